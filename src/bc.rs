@@ -1,0 +1,102 @@
+//! Boundary conditions on particles: tractions, prescribed layer stress and
+//! prescribed velocity, each with a smooth ramp in time.
+//!
+//! Nodal velocity conditions live with the grid ([`crate::mpm::NodeVelocity`]).
+
+use crate::math::{Matrix, Vector};
+
+/// A time factor that rises smoothly from 0 to 1 over `duration` (half-cosine),
+/// then holds at 1. A zero duration is a step at t = 0.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Ramp {
+    /// Rise time [s].
+    pub duration: f64,
+}
+
+impl Ramp {
+    /// A ramp of the given rise time.
+    pub fn over(duration: f64) -> Self {
+        Self { duration }
+    }
+    /// Factor at time t, in [0, 1].
+    pub fn value(&self, t: f64) -> f64 {
+        if t >= self.duration {
+            1.0
+        } else if t <= 0.0 {
+            0.0
+        } else {
+            0.5 * (1.0 - (std::f64::consts::PI * t / self.duration).cos())
+        }
+    }
+    /// Time derivative of the factor.
+    pub fn rate(&self, t: f64) -> f64 {
+        if t >= self.duration || t <= 0.0 {
+            0.0
+        } else {
+            let w = std::f64::consts::PI / self.duration;
+            0.5 * w * (w * t).sin()
+        }
+    }
+}
+
+/// A surface traction t = σₙ·n applied through the outer face of the listed
+/// particles, as an external force t·A_p (eq. 3.5): directly on SPH particles,
+/// through the nodes at the face point x_p + l_p n on material points.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Traction<const D: usize> {
+    /// Loaded particles (the outermost layer).
+    pub particles: Vec<usize>,
+    /// Outward unit normal, along a coordinate axis.
+    pub normal: Vector<D>,
+    /// Normal stress σₙₙ at full load [Pa], tension positive (negative pushes in).
+    pub normal_stress: f64,
+    /// Time factor.
+    pub ramp: Ramp,
+}
+
+impl<const D: usize> Traction<D> {
+    /// The axis the normal points along.
+    pub fn axis(&self) -> usize {
+        self.normal.iamax()
+    }
+    /// Traction vector at time t.
+    pub fn traction(&self, t: f64) -> Vector<D> {
+        self.normal * (self.normal_stress * self.ramp.value(t))
+    }
+}
+
+/// The paper's loading: stress prescribed on named particle layers (their
+/// stress is not integrated from the material law). Alone it leaves a free end
+/// unbalanced, so it is meant to be paired with a [`Traction`] on the outer face.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayerStress<const D: usize> {
+    /// Particles whose stress is prescribed.
+    pub particles: Vec<usize>,
+    /// Stress at full load [Pa].
+    pub stress: Matrix<D>,
+    /// Time factor.
+    pub ramp: Ramp,
+}
+
+/// Prescribed particle velocity (e.g. the ends of an SPH bar held at rest, or
+/// the pulled layers of the plate with a hole).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParticleVelocity<const D: usize> {
+    /// Particles whose velocity is prescribed.
+    pub particles: Vec<usize>,
+    /// Velocity at full ramp [m/s].
+    pub velocity: Vector<D>,
+    /// Time factor.
+    pub ramp: Ramp,
+}
+
+/// All particle boundary conditions of a simulation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ParticleBcs<const D: usize> {
+    /// Surface tractions.
+    pub tractions: Vec<Traction<D>>,
+    /// Prescribed layer stresses.
+    pub layer_stress: Vec<LayerStress<D>>,
+    /// Prescribed particle velocities.
+    pub velocity: Vec<ParticleVelocity<D>>,
+}

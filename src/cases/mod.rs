@@ -1,0 +1,4 @@
+//! The validation cases, built once here and shared by the examples, the tests
+//! and the benches (so they cannot drift apart).
+
+pub mod bar;

@@ -1,0 +1,76 @@
+//! The one error type of the library: every variant carries the data a user
+//! needs to find the problem (a parameter path, a step and particle, a file).
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in building or running a simulation.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter is outside its allowed range.
+    #[error("invalid parameter `{path}`: {reason}")]
+    InvalidParameter {
+        /// Where the parameter lives (e.g. `material.poisson`).
+        path: String,
+        /// What is wrong and what is allowed.
+        reason: String,
+    },
+    /// The requested time step is above the explicit stability limit.
+    #[error("time step {dt:.4e} s exceeds the stability limit {limit:.4e} s ({why})")]
+    TimeStepTooLarge {
+        /// Requested step [s].
+        dt: f64,
+        /// Largest stable step [s].
+        limit: f64,
+        /// Length and wave speed the limit was computed from.
+        why: String,
+    },
+    /// A field became NaN or infinite.
+    #[error("non-finite {field} at step {step}, particle {particle} (t = {time:.6e} s)")]
+    NonFinite {
+        /// Step at which it was found.
+        step: u64,
+        /// Simulated time [s].
+        time: f64,
+        /// Particle index.
+        particle: usize,
+        /// Field name (`x`, `v`, `density`, `stress`, ...).
+        field: &'static str,
+    },
+    /// A material point's shape-function support left the grid.
+    #[error("particle {particle} at {position:?} has support outside the grid (step {step})")]
+    ParticleOutsideGrid {
+        /// Step at which it was found.
+        step: u64,
+        /// Particle index.
+        particle: usize,
+        /// Its position.
+        position: Vec<f64>,
+    },
+    /// Reading or writing a file failed.
+    #[error("i/o error on {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Drawing a plot failed.
+    #[error("plotting {path} failed: {reason}")]
+    Plot {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        reason: String,
+    },
+}
+
+impl Error {
+    /// Shorthand for [`Error::InvalidParameter`].
+    pub fn invalid(path: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter {
+            path: path.into(),
+            reason: reason.into(),
+        }
+    }
+}

@@ -1,0 +1,96 @@
+//! Constitutive models in rate form.
+//!
+//! A model maps the velocity gradient L = ∇v (and the current stress and its own
+//! history variables) to a Cauchy stress rate. Any crate can implement
+//! [`Constitutive`]; the solver wraps each body's model in a [`Body`], which
+//! stores the model's history for that body's particles and is called once per
+//! body and stage (never through a virtual call per particle).
+
+mod linear_elastic;
+
+pub use linear_elastic::LinearElastic;
+
+use crate::math::{Matrix, sym};
+use rayon::prelude::*;
+
+/// A material law in rate form.
+pub trait Constitutive<const D: usize>: Send + Sync + 'static {
+    /// Per-particle history variables (plastic strain, damage, ...); `()` for elasticity.
+    type History: Copy + Default + Send + Sync;
+    /// Name used in logs and result files.
+    fn name(&self) -> &str;
+    /// Cauchy stress rate σ̇ from the stress, the velocity gradient L (Lᵢⱼ = ∂vᵢ/∂xⱼ)
+    /// and the history.
+    fn stress_rate(
+        &self,
+        stress: &Matrix<D>,
+        vel_grad: &Matrix<D>,
+        history: &Self::History,
+    ) -> Matrix<D>;
+    /// Speed of the fastest (dilatational) wave at this density, for the time step
+    /// and for artificial viscosity [m/s].
+    fn wave_speed(&self, density: f64) -> f64;
+    /// Return mapping after a completed step; elastic models keep this default.
+    #[inline]
+    fn project(&self, _stress: &mut Matrix<D>, _history: &mut Self::History) {}
+}
+
+/// The object-safe face of one body's material: batch calls over that body's
+/// contiguous particle range.
+pub trait MaterialBatch<const D: usize>: Send + Sync {
+    /// Name of the model.
+    fn name(&self) -> &str;
+    /// Stress rates for the body's particles (`out` has the body's length).
+    fn stress_rates(&self, stress: &[Matrix<D>], vel_grad: &[Matrix<D>], out: &mut [Matrix<D>]);
+    /// Wave speed at a density.
+    fn wave_speed(&self, density: f64) -> f64;
+    /// Return mapping after a step.
+    fn project(&mut self, stress: &mut [Matrix<D>]);
+}
+
+/// A model plus the history of the particles it governs.
+pub struct Body<M: Constitutive<D>, const D: usize> {
+    /// The material law.
+    pub model: M,
+    /// History variables, one per particle of the body.
+    pub history: Vec<M::History>,
+}
+
+impl<M: Constitutive<D>, const D: usize> Body<M, D> {
+    /// A body of `n` particles with default history.
+    pub fn new(model: M, n: usize) -> Self {
+        Self {
+            model,
+            history: vec![M::History::default(); n],
+        }
+    }
+}
+
+impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
+    fn name(&self) -> &str {
+        self.model.name()
+    }
+    fn stress_rates(&self, stress: &[Matrix<D>], vel_grad: &[Matrix<D>], out: &mut [Matrix<D>]) {
+        out.par_iter_mut()
+            .zip(
+                stress
+                    .par_iter()
+                    .zip(vel_grad.par_iter().zip(self.history.par_iter())),
+            )
+            .for_each(|(o, (s, (l, h)))| *o = self.model.stress_rate(s, l, h));
+    }
+    fn wave_speed(&self, density: f64) -> f64 {
+        self.model.wave_speed(density)
+    }
+    fn project(&mut self, stress: &mut [Matrix<D>]) {
+        for (s, h) in stress.iter_mut().zip(self.history.iter_mut()) {
+            self.model.project(s, h);
+        }
+    }
+}
+
+/// Strain rate ε̇ = sym(L), shared by the SPH and MPM paths.
+#[inline]
+pub fn strain_rate<const D: usize>(vel_grad: &Matrix<D>) -> Matrix<D> {
+    sym(vel_grad)
+}

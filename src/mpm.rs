@@ -1,0 +1,219 @@
+//! Explicit MPM rates (paper eqs 3.2–3.10), written as a semi-discrete ODE.
+//!
+//! Particle-to-grid sums mass Mᵢ = Σ m_p S_ip, momentum pᵢ = Σ m_p v_p S_ip and
+//! force fᵢ = −Σ V_p σ_p ∇S_ip + fᵢᵉˣᵗ; nodes with Mᵢ above a small cut-off get
+//! aᵢ = fᵢ/Mᵢ and vᵢ = pᵢ/Mᵢ; velocity boundary conditions overwrite nodal
+//! components. Grid-to-particle then gives each material point
+//! - dv_p/dt = Σ S_ip aᵢ (the FLIP form of eq. 3.8),
+//! - L_p = Σ vᵢ ⊗ ∇S_ip (eq. 3.10),
+//! - dx_p/dt = Σ S_ip vᵢ: **points move with the grid velocity**, not their own.
+//!   A point's own velocity keeps components the grid cannot see (FLIP); moved
+//!   by them, points wander a fraction of a cell over long runs and strains
+//!   derived from displacements go wrong (physics reference §5.1). The grid
+//!   velocity is the one the strain rate was computed from, so position and
+//!   strain stay consistent.
+//!
+//! Writing MPM as rates lets every integrator (predictor–corrector, leapfrog)
+//! advance MPM, SPH and coupled runs with one time discretisation. Sums over
+//! particles are done in particle order, so they do not depend on threads.
+
+use crate::grid::Grid;
+use crate::math::{Matrix, Vector};
+use crate::shape::{ShapeFn, Stencil};
+use rayon::prelude::*;
+
+/// A prescribed component of nodal velocity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeVelocity {
+    /// Node indices.
+    pub nodes: Vec<usize>,
+    /// Velocity component that is prescribed.
+    pub axis: usize,
+    /// Prescribed value [m/s].
+    pub value: f64,
+}
+
+/// Nodal fields, reset at every rate evaluation.
+#[derive(Clone, Debug, Default)]
+pub struct GridState<const D: usize> {
+    /// Nodal mass.
+    pub mass: Vec<f64>,
+    /// Nodal momentum.
+    pub momentum: Vec<Vector<D>>,
+    /// Nodal force.
+    pub force: Vec<Vector<D>>,
+    /// Nodal velocity (after boundary conditions).
+    pub velocity: Vec<Vector<D>>,
+    /// Nodal acceleration (after boundary conditions).
+    pub accel: Vec<Vector<D>>,
+    /// Nodes touched by a material point.
+    pub active: Vec<bool>,
+}
+
+impl<const D: usize> GridState<D> {
+    /// Zero every field for `n` nodes.
+    pub fn reset(&mut self, n: usize) {
+        self.mass.clear();
+        self.mass.resize(n, 0.0);
+        self.momentum.clear();
+        self.momentum.resize(n, Vector::zeros());
+        self.force.clear();
+        self.force.resize(n, Vector::zeros());
+        self.velocity.clear();
+        self.velocity.resize(n, Vector::zeros());
+        self.accel.clear();
+        self.accel.resize(n, Vector::zeros());
+        self.active.clear();
+        self.active.resize(n, false);
+    }
+}
+
+/// Compute stencils of the flagged particles (in parallel). Returns the first
+/// flagged particle in `must_be_complete` whose support leaves the grid.
+pub fn stencils<const D: usize, S: ShapeFn<D>>(
+    shape: &S,
+    grid: &Grid<D>,
+    x: &[Vector<D>],
+    half_size: &[Vector<D>],
+    wanted: &[bool],
+    must_be_complete: &[bool],
+    out: &mut [Stencil<D>],
+) -> Option<usize> {
+    out.par_iter_mut()
+        .enumerate()
+        .map(|(p, st)| {
+            if !wanted[p] {
+                st.len = 0;
+                return None;
+            }
+            let complete = shape.stencil(grid, &x[p], &half_size[p], st);
+            (!complete && must_be_complete[p]).then_some(p)
+        })
+        .reduce(|| None, |a, b| a.min(b).or(a).or(b))
+}
+
+/// Mark the nodes the given particles touch with a non-zero weight.
+pub fn mark_active<const D: usize>(grid: &mut GridState<D>, stencils: &[Stencil<D>], who: &[bool]) {
+    for (p, st) in stencils.iter().enumerate() {
+        if who[p] {
+            for (n, w, _) in st.iter() {
+                if w > 0.0 {
+                    grid.active[n] = true;
+                }
+            }
+        }
+    }
+}
+
+/// True if a stencil touches an active node with non-zero weight.
+pub fn touches_active<const D: usize>(grid: &GridState<D>, st: &Stencil<D>) -> bool {
+    st.iter().any(|(n, w, _)| w > 0.0 && grid.active[n])
+}
+
+/// Inputs of particle-to-grid.
+pub struct P2gInput<'a, const D: usize> {
+    /// Velocities.
+    pub v: &'a [Vector<D>],
+    /// Current volumes.
+    pub volume: &'a [f64],
+    /// Stresses.
+    pub stress: &'a [Matrix<D>],
+    /// Masses.
+    pub mass: &'a [f64],
+    /// Which particles scatter.
+    pub scatter: &'a [bool],
+    /// Stencils.
+    pub stencils: &'a [Stencil<D>],
+    /// Uniform body acceleration (gravity), if any.
+    pub body_accel: Option<Vector<D>>,
+}
+
+/// Particle-to-grid (eqs 3.2–3.5, internal and body forces).
+pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
+    for p in 0..inp.mass.len() {
+        if !inp.scatter[p] {
+            continue;
+        }
+        let m = inp.mass[p];
+        let vs = inp.stress[p] * inp.volume[p];
+        for (n, w, g) in inp.stencils[p].iter() {
+            grid.mass[n] += m * w;
+            grid.momentum[n] += inp.v[p] * (m * w);
+            grid.force[n] -= vs * g;
+            if let Some(b) = inp.body_accel {
+                grid.force[n] += b * (m * w);
+            }
+        }
+    }
+}
+
+/// Nodal velocities and accelerations (eqs 3.6–3.7) with a mass cut-off, then
+/// velocity boundary conditions.
+pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
+    let GridState {
+        mass,
+        momentum,
+        force,
+        velocity,
+        accel,
+        active,
+    } = grid;
+    velocity
+        .par_iter_mut()
+        .zip(accel.par_iter_mut())
+        .enumerate()
+        .for_each(|(n, (v, a))| {
+            if active[n] && mass[n] > mass_cutoff {
+                *v = momentum[n] / mass[n];
+                *a = force[n] / mass[n];
+            } else {
+                *v = Vector::zeros();
+                *a = Vector::zeros();
+            }
+        });
+    for bc in bcs {
+        for &n in &bc.nodes {
+            velocity[n][bc.axis] = bc.value;
+            accel[n][bc.axis] = 0.0;
+        }
+    }
+}
+
+/// Outputs of grid-to-particle (written only for receiving particles).
+pub struct G2pOutput<'a, const D: usize> {
+    /// dv/dt.
+    pub accel: &'a mut [Vector<D>],
+    /// dx/dt (grid velocity at the point).
+    pub dx: &'a mut [Vector<D>],
+    /// Velocity gradient L.
+    pub vel_grad: &'a mut [Matrix<D>],
+}
+
+/// Grid-to-particle (eqs 3.8–3.10) for the receiving particles.
+pub fn g2p<const D: usize>(
+    grid: &GridState<D>,
+    stencils: &[Stencil<D>],
+    receive: &[bool],
+    out: G2pOutput<'_, D>,
+) {
+    out.accel
+        .par_iter_mut()
+        .zip(out.dx.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
+        .enumerate()
+        .for_each(|(p, (a, (u, l)))| {
+            if !receive[p] {
+                return;
+            }
+            let mut acc = Vector::<D>::zeros();
+            let mut vel = Vector::<D>::zeros();
+            let mut grad = Matrix::<D>::zeros();
+            for (n, w, g) in stencils[p].iter() {
+                acc += grid.accel[n] * w;
+                vel += grid.velocity[n] * w;
+                grad += grid.velocity[n] * g.transpose();
+            }
+            *a = acc;
+            *u = vel;
+            *l = grad;
+        });
+}

@@ -1,0 +1,195 @@
+//! Neighbour search through a cell index with cells of the kernel's support width.
+//!
+//! Particles are binned by a stable counting sort, so each particle's neighbour
+//! list comes out in a fixed order (cell by cell, index by index) whatever the
+//! thread count: sums over it are bit-reproducible. Cost O(N).
+
+use crate::math::Vector;
+use rayon::prelude::*;
+
+/// Neighbour lists in compressed rows: the neighbours of query `q` are
+/// `index[start[q]..start[q + 1]]`.
+#[derive(Clone, Debug, Default)]
+pub struct NeighborList {
+    /// Row starts, one per query particle plus one.
+    pub start: Vec<usize>,
+    /// Neighbour indices.
+    pub index: Vec<u32>,
+    cell_of: Vec<usize>,
+    order: Vec<u32>,
+    cell_start: Vec<usize>,
+}
+
+impl NeighborList {
+    /// Neighbours of query `q`.
+    #[inline]
+    pub fn of(&self, q: usize) -> &[u32] {
+        &self.index[self.start[q]..self.start[q + 1]]
+    }
+
+    /// Rebuild: for every particle `a` with `query[a]`, list every other particle
+    /// `b` with `candidate[b]` and |x_a − x_b| < radius. Non-query particles get
+    /// empty rows.
+    pub fn build<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        query: &[bool],
+        candidate: &[bool],
+        radius: f64,
+    ) {
+        let n = x.len();
+        self.start.clear();
+        self.index.clear();
+        if n == 0 {
+            self.start.push(0);
+            return;
+        }
+        let mut lo = x[0];
+        let mut hi = x[0];
+        for p in x {
+            for d in 0..D {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        let mut dims = [1usize; D];
+        for d in 0..D {
+            dims[d] = ((hi[d] - lo[d]) / radius).floor() as usize + 1;
+        }
+        let cell_coord = |p: &Vector<D>| {
+            let mut c = [0usize; D];
+            for d in 0..D {
+                c[d] = (((p[d] - lo[d]) / radius).floor() as usize).min(dims[d] - 1);
+            }
+            c
+        };
+        let linear = |c: [usize; D]| {
+            let mut k = 0;
+            for d in (0..D).rev() {
+                k = k * dims[d] + c[d];
+            }
+            k
+        };
+        let n_cells: usize = dims.iter().product();
+        self.cell_of.clear();
+        self.cell_of.extend(x.iter().map(|p| linear(cell_coord(p))));
+        self.cell_start.clear();
+        self.cell_start.resize(n_cells + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..n_cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.order.clear();
+        self.order.resize(n, 0);
+        let mut fill = self.cell_start.clone();
+        for (p, &c) in self.cell_of.iter().enumerate() {
+            self.order[fill[c]] = p as u32;
+            fill[c] += 1;
+        }
+        let r2 = radius * radius;
+        let (order, cell_start) = (&self.order, &self.cell_start);
+        let visit = |a: usize, f: &mut dyn FnMut(u32)| {
+            let c = cell_coord(&x[a]);
+            let span = 3usize.pow(D as u32);
+            for k in 0..span {
+                let mut rem = k;
+                let mut nc = [0usize; D];
+                let mut inside = true;
+                for d in 0..D {
+                    let off = (rem % 3) as i64 - 1;
+                    rem /= 3;
+                    let v = c[d] as i64 + off;
+                    if v < 0 || v >= dims[d] as i64 {
+                        inside = false;
+                        break;
+                    }
+                    nc[d] = v as usize;
+                }
+                if !inside {
+                    continue;
+                }
+                let cell = linear(nc);
+                for &b in &order[cell_start[cell]..cell_start[cell + 1]] {
+                    if b as usize != a
+                        && candidate[b as usize]
+                        && (x[a] - x[b as usize]).norm_squared() < r2
+                    {
+                        f(b);
+                    }
+                }
+            }
+        };
+        let counts: Vec<usize> = (0..n)
+            .into_par_iter()
+            .map(|a| {
+                let mut k = 0;
+                if query[a] {
+                    visit(a, &mut |_| k += 1);
+                }
+                k
+            })
+            .collect();
+        self.start.reserve(n + 1);
+        self.start.push(0);
+        for c in &counts {
+            let last = *self.start.last().expect("start is never empty");
+            self.start.push(last + c);
+        }
+        self.index.resize(self.start[n], 0);
+        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
+        let mut rest: &mut [u32] = &mut self.index;
+        for c in &counts {
+            let (row, tail) = rest.split_at_mut(*c);
+            rows.push(row);
+            rest = tail;
+        }
+        rows.into_par_iter().enumerate().for_each(|(a, row)| {
+            if query[a] {
+                let mut k = 0;
+                visit(a, &mut |b| {
+                    row[k] = b;
+                    k += 1;
+                });
+            }
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_all_pairs_search() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let x: Vec<Vector<2>> = (0..500)
+            .map(|_| Vector::<2>::new(rnd(), 0.5 * rnd()))
+            .collect();
+        let query: Vec<bool> = (0..500).map(|i| i % 3 != 0).collect();
+        let mut nl = NeighborList::default();
+        let cand: Vec<bool> = (0..500).map(|i| i % 5 != 1).collect();
+        nl.build(&x, &query, &cand, 0.07);
+        for a in 0..x.len() {
+            let mut got: Vec<u32> = nl.of(a).to_vec();
+            got.sort();
+            let want: Vec<u32> = if query[a] {
+                (0..x.len() as u32)
+                    .filter(|&b| {
+                        b as usize != a && cand[b as usize] && (x[a] - x[b as usize]).norm() < 0.07
+                    })
+                    .collect()
+            } else {
+                vec![]
+            };
+            assert_eq!(got, want, "particle {a}");
+        }
+    }
+}

@@ -1,0 +1,741 @@
+//! The simulation: a [`Model`] (everything that does not change in time, plus
+//! scratch space) that evaluates the rates of a [`State`], and a driver that
+//! advances the state with an [`Integrator`].
+//!
+//! One rates function serves pure SPH, pure MPM and coupled runs: SPH particles
+//! get neighbour-sum rates, material points get grid rates, and the coupling
+//! strategy decides who reads whom. The time step is Δt = C·ℓ/max(c + |v|) with
+//! ℓ the smaller of the particle spacing and the cell width (the shortest length
+//! either discretisation resolves) and c each particle's dilatational wave speed.
+
+use crate::bc::ParticleBcs;
+use crate::coupling::{Coupling, Paper};
+use crate::error::Error;
+use crate::grid::Grid;
+use crate::integrate::{Integrator, IntegratorKind, System};
+use crate::kernel::Kernel;
+use crate::material::{Body, Constitutive, MaterialBatch, strain_rate};
+use crate::math::{Matrix, Vector, ddot};
+use crate::mpm::{self, G2pOutput, GridState, NodeVelocity, P2gInput};
+use crate::neighbors::NeighborList;
+use crate::particles::{Particles, Scheme};
+use crate::shape::{ShapeFn, Stencil};
+use crate::sph::{self, ArtificialViscosity, NoPairTerm, SphInput, SphOutput};
+use crate::state::{Rates, State};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// The largest Courant number accepted for a prescribed time step. Above it the
+/// explicit update is unstable for both SPH and MPM on the particle spacing.
+pub const MAX_COURANT: f64 = 1.0;
+
+/// One body: a contiguous range of particles sharing a material.
+pub struct BodySlot<const D: usize> {
+    /// The particles of the body.
+    pub range: Range<usize>,
+    /// Its material, with the particles' history variables.
+    pub material: Box<dyn MaterialBatch<D>>,
+}
+
+/// Energy and momentum of a state.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Diagnostics<const D: usize> {
+    /// Σ ½ m v² [J].
+    pub kinetic: f64,
+    /// Σ ∫ V σ : ε̇ dt: stress work, the internal energy of the constitutive update [J].
+    pub internal: f64,
+    /// Σ m v [kg m/s].
+    #[serde(skip)]
+    pub momentum: Vector<D>,
+}
+
+impl<const D: usize> Diagnostics<D> {
+    /// Kinetic plus internal energy.
+    pub fn energy(&self) -> f64 {
+        self.kinetic + self.internal
+    }
+}
+
+#[derive(Default)]
+struct Workspace<const D: usize> {
+    neighbors: NeighborList,
+    stencils: Vec<Stencil<D>>,
+    grid: GridState<D>,
+    wave: Vec<f64>,
+    volume: Vec<f64>,
+    vel_grad: Vec<Matrix<D>>,
+    sph: Vec<bool>,
+    mpm: Vec<bool>,
+    candidate: Vec<bool>,
+    all: Vec<bool>,
+    scatter: Vec<bool>,
+}
+
+/// Everything about a simulation except its time-varying state.
+pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    /// Static particle data.
+    pub particles: Particles<D>,
+    /// Bodies and their materials.
+    pub bodies: Vec<BodySlot<D>>,
+    /// Background grid; its cell width is the SPH support radius h.
+    pub grid: Grid<D>,
+    /// SPH kernel.
+    pub kernel: K,
+    /// MPM shape function.
+    pub shape: S,
+    /// Coupling strategy.
+    pub coupling: Box<dyn Coupling>,
+    /// Artificial viscosity; `None` removes it from the SPH loop entirely.
+    pub viscosity: Option<ArtificialViscosity>,
+    /// Mass-proportional damping coefficient c [1/s] (dv/dt −= c v); `None` for none.
+    pub damping: Option<f64>,
+    /// Uniform body acceleration [m/s²].
+    pub gravity: Option<Vector<D>>,
+    /// Prescribed nodal velocities.
+    pub node_bcs: Vec<NodeVelocity>,
+    /// Particle boundary conditions.
+    pub bcs: ParticleBcs<D>,
+    /// Smallest particle spacing [m].
+    pub spacing: f64,
+    /// Nodes lighter than this are treated as empty [kg].
+    pub mass_cutoff: f64,
+    ws: Workspace<D>,
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
+    /// SPH support radius h (= cell width).
+    pub fn h(&self) -> f64 {
+        self.grid.dx
+    }
+
+    /// Dilatational wave speed of every particle at the given densities.
+    fn wave_speeds(&self, density: &[f64], out: &mut [f64]) {
+        for b in &self.bodies {
+            let m = &b.material;
+            out[b.range.clone()]
+                .par_iter_mut()
+                .zip(density[b.range.clone()].par_iter())
+                .for_each(|(c, &rho)| *c = m.wave_speed(rho));
+        }
+    }
+
+    /// Largest stable time step at Courant number 1 for a state, with the length
+    /// and speed it came from.
+    pub fn stable_dt(&self, state: &State<D>) -> (f64, String) {
+        let mut c = vec![0.0; state.len()];
+        self.wave_speeds(&state.density, &mut c);
+        let speed = c
+            .iter()
+            .zip(&state.v)
+            .map(|(c, v)| c + v.norm())
+            .fold(0.0, f64::max);
+        let len = self.spacing.min(self.grid.dx);
+        (
+            len / speed,
+            format!(
+                "length {len} m (min of particle spacing and cell), speed max(c + |v|) = {speed:.6e} m/s"
+            ),
+        )
+    }
+
+    /// Energy and momentum of a state.
+    pub fn diagnostics(&self, state: &State<D>) -> Diagnostics<D> {
+        let mut d = Diagnostics {
+            kinetic: 0.0,
+            internal: 0.0,
+            momentum: Vector::zeros(),
+        };
+        for p in 0..state.len() {
+            let m = self.particles.mass[p];
+            d.kinetic += 0.5 * m * state.v[p].norm_squared();
+            d.internal += state.work[p];
+            d.momentum += state.v[p] * m;
+        }
+        d
+    }
+
+    /// Apply each material's return mapping after a completed step.
+    pub fn project(&mut self, state: &mut State<D>) {
+        for b in &mut self.bodies {
+            b.material.project(&mut state.stress[b.range.clone()]);
+        }
+    }
+
+    fn sph_pass(&mut self, state: &State<D>, out: &mut Rates<D>) {
+        let ws = &mut self.ws;
+        let sees = self.coupling.sph_sees_points();
+        for p in 0..state.len() {
+            ws.candidate[p] = sees || ws.sph[p];
+        }
+        ws.neighbors
+            .build(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
+        let inp = SphInput {
+            x: &state.x,
+            v: &state.v,
+            density: &state.density,
+            stress: &state.stress,
+            mass: &self.particles.mass,
+            wave_speed: &ws.wave,
+            active: &ws.sph,
+            neighbors: &ws.neighbors,
+            h: self.grid.dx,
+        };
+        let o = SphOutput {
+            accel: &mut out.v,
+            drho: &mut out.density,
+            vel_grad: &mut ws.vel_grad,
+        };
+        match &self.viscosity {
+            Some(av) => sph::rates(&self.kernel, av, &inp, o),
+            None => sph::rates(&self.kernel, &NoPairTerm, &inp, o),
+        }
+        for p in 0..state.len() {
+            if ws.sph[p] {
+                out.x[p] = state.v[p];
+            }
+        }
+    }
+
+    fn mpm_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error> {
+        let ws = &mut self.ws;
+        ws.grid.reset(self.grid.num_nodes());
+        let outside = mpm::stencils(
+            &self.shape,
+            &self.grid,
+            &state.x,
+            &self.particles.half_size,
+            &ws.all,
+            &ws.mpm,
+            &mut ws.stencils,
+        );
+        if let Some(p) = outside {
+            return Err(Error::ParticleOutsideGrid {
+                step: 0,
+                particle: p,
+                position: state.x[p].iter().copied().collect(),
+            });
+        }
+        mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.mpm);
+        for p in 0..state.len() {
+            let touches = mpm::touches_active(&ws.grid, &ws.stencils[p]);
+            ws.scatter[p] = self.coupling.scatters(self.particles.scheme[p], touches);
+        }
+        mpm::p2g(
+            &mut ws.grid,
+            &P2gInput {
+                v: &state.v,
+                volume: &ws.volume,
+                stress: &state.stress,
+                mass: &self.particles.mass,
+                scatter: &ws.scatter,
+                stencils: &ws.stencils,
+                body_accel: self.gravity,
+            },
+        );
+        // Tractions on material points act at the face point x_p + l_p n, with the
+        // hat along the normal and the shape function along the face.
+        let mut face = Stencil::<D>::default();
+        for tr in &self.bcs.tractions {
+            let axis = tr.axis();
+            let tv = tr.traction(t);
+            for &p in &tr.particles {
+                if !ws.mpm[p] {
+                    continue;
+                }
+                let lp = self.particles.half_size[p];
+                let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
+                let xs = state.x[p] + tr.normal * lp[axis];
+                let mut lp_face = lp;
+                lp_face[axis] = 0.0;
+                self.shape.stencil(&self.grid, &xs, &lp_face, &mut face);
+                for (n, w, _) in face.iter() {
+                    ws.grid.force[n] += tv * (area * w);
+                }
+            }
+        }
+        mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
+        mpm::g2p(
+            &ws.grid,
+            &ws.stencils,
+            &ws.mpm,
+            G2pOutput {
+                accel: &mut out.v,
+                dx: &mut out.x,
+                vel_grad: &mut ws.vel_grad,
+            },
+        );
+        for p in 0..state.len() {
+            if ws.mpm[p] {
+                out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
+            }
+        }
+        Ok(())
+    }
+
+    fn resize(&mut self, n: usize) {
+        let ws = &mut self.ws;
+        if ws.sph.len() == n {
+            return;
+        }
+        ws.stencils = vec![Stencil::default(); n];
+        ws.wave = vec![0.0; n];
+        ws.volume = vec![0.0; n];
+        ws.vel_grad = vec![Matrix::zeros(); n];
+        ws.sph = self
+            .particles
+            .scheme
+            .iter()
+            .map(|&s| s == Scheme::Sph)
+            .collect();
+        ws.mpm = self
+            .particles
+            .scheme
+            .iter()
+            .map(|&s| s == Scheme::Mpm)
+            .collect();
+        ws.candidate = vec![true; n];
+        ws.all = vec![true; n];
+        ws.scatter = vec![false; n];
+    }
+
+    /// The grid state of the last rate evaluation (nodal mass, velocity, ...).
+    pub fn grid_state(&self) -> &GridState<D> {
+        &self.ws.grid
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
+    fn rates(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error> {
+        let n = state.len();
+        self.resize(n);
+        {
+            let mut wave = std::mem::take(&mut self.ws.wave);
+            self.wave_speeds(&state.density, &mut wave);
+            self.ws.wave = wave;
+        }
+        for p in 0..n {
+            self.ws.volume[p] = self.particles.mass[p] / state.density[p];
+        }
+        if self.ws.sph.iter().any(|&s| s) {
+            self.sph_pass(state, out);
+        }
+        if self.ws.mpm.iter().any(|&s| s) {
+            self.mpm_pass(state, t, out)?;
+        }
+        let ws = &self.ws;
+        out.strain
+            .par_iter_mut()
+            .zip(ws.vel_grad.par_iter())
+            .for_each(|(e, l)| *e = strain_rate(l));
+        for b in &self.bodies {
+            let r = b.range.clone();
+            b.material.stress_rates(
+                &state.stress[r.clone()],
+                &ws.vel_grad[r.clone()],
+                &mut out.stress[r],
+            );
+        }
+        for p in 0..n {
+            out.work[p] = ws.volume[p] * ddot(&state.stress[p], &out.strain[p]);
+        }
+        if let Some(c) = self.damping {
+            for p in 0..n {
+                out.v[p] -= state.v[p] * c;
+            }
+        }
+        if let Some(g) = self.gravity {
+            for p in 0..n {
+                if ws.sph[p] {
+                    out.v[p] += g;
+                }
+            }
+        }
+        for tr in &self.bcs.tractions {
+            let axis = tr.axis();
+            let tv = tr.traction(t);
+            for &p in &tr.particles {
+                if ws.sph[p] {
+                    let lp = self.particles.half_size[p];
+                    let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
+                    out.v[p] += tv * (area / self.particles.mass[p]);
+                }
+            }
+        }
+        for ls in &self.bcs.layer_stress {
+            let rate = ls.stress * ls.ramp.rate(t);
+            for &p in &ls.particles {
+                out.stress[p] = rate;
+            }
+        }
+        for pv in &self.bcs.velocity {
+            let a = pv.velocity * pv.ramp.rate(t);
+            for &p in &pv.particles {
+                out.v[p] = a;
+                out.x[p] = state.v[p];
+            }
+        }
+        Ok(())
+    }
+
+    fn constrain(&self, state: &mut State<D>, t: f64) {
+        for ls in &self.bcs.layer_stress {
+            let s = ls.stress * ls.ramp.value(t);
+            for &p in &ls.particles {
+                state.stress[p] = s;
+            }
+        }
+        for pv in &self.bcs.velocity {
+            let v = pv.velocity * pv.ramp.value(t);
+            for &p in &pv.particles {
+                state.v[p] = v;
+            }
+        }
+    }
+}
+
+/// A model, its state and an integrator: what a user steps.
+pub struct Simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    /// The model.
+    pub model: Model<D, K, S>,
+    state: State<D>,
+    integrator: Box<dyn Integrator<D>>,
+    /// Simulated time [s].
+    pub time: f64,
+    /// Completed steps.
+    pub step: u64,
+    dt: f64,
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
+    /// The current state.
+    pub fn state(&self) -> &State<D> {
+        &self.state
+    }
+    /// Mutable access to the state (invalidates the integrator's cache).
+    pub fn state_mut(&mut self) -> &mut State<D> {
+        self.integrator.invalidate();
+        &mut self.state
+    }
+    /// Time step [s].
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Name of the integrator.
+    pub fn integrator_name(&self) -> &'static str {
+        self.integrator.name()
+    }
+    /// Set the time step from a Courant number: Δt = C·ℓ/max(c + |v|).
+    pub fn set_courant(&mut self, courant: f64) -> Result<f64, Error> {
+        if !(courant > 0.0 && courant <= MAX_COURANT) {
+            return Err(Error::invalid(
+                "courant",
+                format!("must lie in (0, {MAX_COURANT}], got {courant}"),
+            ));
+        }
+        let (limit, _) = self.model.stable_dt(&self.state);
+        self.dt = courant * limit;
+        Ok(self.dt)
+    }
+    /// Set the time step explicitly; refused above the stability limit.
+    pub fn set_dt(&mut self, dt: f64) -> Result<(), Error> {
+        let (limit, why) = self.model.stable_dt(&self.state);
+        let limit = MAX_COURANT * limit;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(Error::invalid(
+                "dt",
+                format!("must be positive and finite, got {dt}"),
+            ));
+        }
+        if dt > limit {
+            return Err(Error::TimeStepTooLarge { dt, limit, why });
+        }
+        self.dt = dt;
+        Ok(())
+    }
+    /// Energy and momentum now.
+    pub fn diagnostics(&self) -> Diagnostics<D> {
+        self.model.diagnostics(&self.state)
+    }
+    /// Advance one step. A non-finite field stops the run with the step,
+    /// particle and field named; the state is left as it was before the step.
+    pub fn advance(&mut self) -> Result<(), Error> {
+        let before = self.state.clone();
+        let res = self
+            .integrator
+            .step(&mut self.model, &mut self.state, self.time, self.dt);
+        let res = res.and_then(|_| match self.state.first_non_finite() {
+            Some((particle, field)) => Err(Error::NonFinite {
+                step: self.step + 1,
+                time: self.time + self.dt,
+                particle,
+                field,
+            }),
+            None => Ok(()),
+        });
+        if let Err(e) = res {
+            self.state = before;
+            self.integrator.invalidate();
+            return Err(match e {
+                Error::ParticleOutsideGrid {
+                    particle, position, ..
+                } => Error::ParticleOutsideGrid {
+                    step: self.step + 1,
+                    particle,
+                    position,
+                },
+                e => e,
+            });
+        }
+        self.model.project(&mut self.state);
+        self.time += self.dt;
+        self.step += 1;
+        Ok(())
+    }
+    /// Advance `n` steps, calling `observe` after each.
+    pub fn run(&mut self, n: u64, mut observe: impl FnMut(&Self)) -> Result<(), Error> {
+        for _ in 0..n {
+            self.advance()?;
+            observe(self);
+        }
+        Ok(())
+    }
+    /// Evaluate the rates at the current state without stepping (for tests and probes).
+    pub fn rates(&mut self) -> Result<Rates<D>, Error> {
+        let mut r = Rates::zeros(self.state.len());
+        self.model.rates(&self.state, self.time, &mut r)?;
+        Ok(r)
+    }
+}
+
+/// Assembles a [`Simulation`]: bodies of particles, boundary conditions,
+/// effects, coupling and integrator.
+pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    particles: Particles<D>,
+    x: Vec<Vector<D>>,
+    bodies: Vec<BodySlot<D>>,
+    grid: Grid<D>,
+    kernel: K,
+    shape: S,
+    coupling: Box<dyn Coupling>,
+    viscosity: Option<ArtificialViscosity>,
+    damping: Option<f64>,
+    gravity: Option<Vector<D>>,
+    node_bcs: Vec<NodeVelocity>,
+    bcs: ParticleBcs<D>,
+    spacing: f64,
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
+    /// Start from a grid (its cell width is also the SPH support radius), a
+    /// kernel and a shape function. The coupling defaults to [`Paper`].
+    pub fn new(grid: Grid<D>, kernel: K, shape: S) -> Self {
+        Self {
+            particles: Particles::default(),
+            x: Vec::new(),
+            bodies: Vec::new(),
+            grid,
+            kernel,
+            shape,
+            coupling: Box::new(Paper),
+            viscosity: None,
+            damping: None,
+            gravity: None,
+            node_bcs: Vec::new(),
+            bcs: ParticleBcs::default(),
+            spacing: f64::INFINITY,
+        }
+    }
+
+    /// Add a body: particles at `positions` on a lattice of spacing `spacing`
+    /// (volume spacing^D each, GIMP half-size spacing/2), of one material and
+    /// density, each advanced by the scheme `scheme_at` returns for its position.
+    /// Returns the body's particle range.
+    pub fn body<M: Constitutive<D>>(
+        &mut self,
+        positions: &[Vector<D>],
+        spacing: f64,
+        density: f64,
+        material: M,
+        scheme_at: impl Fn(&Vector<D>) -> Scheme,
+    ) -> Result<Range<usize>, Error> {
+        if positions.is_empty() {
+            return Err(Error::invalid(
+                "body.positions",
+                "a body needs at least one particle",
+            ));
+        }
+        if !(spacing > 0.0 && spacing.is_finite()) {
+            return Err(Error::invalid(
+                "body.spacing",
+                format!("must be positive, got {spacing}"),
+            ));
+        }
+        if !(density > 0.0 && density.is_finite()) {
+            return Err(Error::invalid(
+                "body.density",
+                format!("must be positive, got {density}"),
+            ));
+        }
+        let start = self.x.len();
+        let vol = spacing.powi(D as i32);
+        for x in positions {
+            self.x.push(*x);
+            self.particles.mass.push(density * vol);
+            self.particles.rest_density.push(density);
+            self.particles.half_size.push(Vector::repeat(0.5 * spacing));
+            self.particles.scheme.push(scheme_at(x));
+            self.particles.body.push(self.bodies.len());
+        }
+        let range = start..self.x.len();
+        self.bodies.push(BodySlot {
+            range: range.clone(),
+            material: Box::new(Body::new(material, positions.len())),
+        });
+        self.spacing = self.spacing.min(spacing);
+        Ok(range)
+    }
+
+    /// Indices of the particles added so far that satisfy a predicate on position.
+    pub fn particles_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
+        (0..self.x.len()).filter(|&p| pred(&self.x[p])).collect()
+    }
+
+    /// Indices of the grid nodes that satisfy a predicate on position.
+    pub fn nodes_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
+        (0..self.grid.num_nodes())
+            .filter(|&n| pred(&self.grid.node_position(n)))
+            .collect()
+    }
+
+    /// Use another coupling strategy.
+    pub fn coupling(mut self, c: impl Coupling + 'static) -> Self {
+        self.coupling = Box::new(c);
+        self
+    }
+    /// Turn artificial viscosity on (it is off unless asked for).
+    pub fn viscosity(mut self, av: ArtificialViscosity) -> Self {
+        self.viscosity = Some(av);
+        self
+    }
+    /// Mass-proportional damping dv/dt −= c v (off unless asked for).
+    pub fn damping(mut self, c: f64) -> Self {
+        self.damping = Some(c);
+        self
+    }
+    /// Uniform body acceleration.
+    pub fn gravity(mut self, g: Vector<D>) -> Self {
+        self.gravity = Some(g);
+        self
+    }
+    /// Prescribe a nodal velocity component.
+    pub fn node_velocity(mut self, bc: NodeVelocity) -> Self {
+        self.node_bcs.push(bc);
+        self
+    }
+    /// Particle boundary conditions.
+    pub fn bcs(&mut self) -> &mut ParticleBcs<D> {
+        &mut self.bcs
+    }
+
+    /// Finish with an integrator and a Courant number.
+    pub fn build(
+        self,
+        integrator: IntegratorKind,
+        courant: f64,
+    ) -> Result<Simulation<D, K, S>, Error> {
+        if self.x.is_empty() {
+            return Err(Error::invalid("bodies", "the simulation has no particles"));
+        }
+        let n = self.x.len();
+        let check = |list: &[usize], what: &str| -> Result<(), Error> {
+            match list.iter().find(|&&p| p >= n) {
+                Some(p) => Err(Error::invalid(
+                    what,
+                    format!("particle index {p} out of range (n = {n})"),
+                )),
+                None => Ok(()),
+            }
+        };
+        for t in &self.bcs.tractions {
+            check(&t.particles, "traction.particles")?;
+            let nonzero = t.normal.iter().filter(|c| **c != 0.0).count();
+            if nonzero != 1 || (t.normal.norm() - 1.0).abs() > 1e-12 {
+                return Err(Error::invalid(
+                    "traction.normal",
+                    "must be a unit vector along a coordinate axis",
+                ));
+            }
+        }
+        for l in &self.bcs.layer_stress {
+            check(&l.particles, "layer_stress.particles")?;
+        }
+        for v in &self.bcs.velocity {
+            check(&v.particles, "particle_velocity.particles")?;
+        }
+        let nn = self.grid.num_nodes();
+        for b in &self.node_bcs {
+            if b.axis >= D || b.nodes.iter().any(|&i| i >= nn) {
+                return Err(Error::invalid(
+                    "node_velocity",
+                    "axis or node index out of range",
+                ));
+            }
+        }
+        if let Some(c) = self.damping
+            && !(c >= 0.0 && c.is_finite())
+        {
+            return Err(Error::invalid(
+                "damping",
+                format!("must be non-negative, got {c}"),
+            ));
+        }
+        let max_mass = self.particles.mass.iter().copied().fold(0.0, f64::max);
+        let mut state = State::zeros(n);
+        state.x = self.x;
+        state.density = self.particles.rest_density.clone();
+        let model = Model {
+            particles: self.particles,
+            bodies: self.bodies,
+            grid: self.grid,
+            kernel: self.kernel,
+            shape: self.shape,
+            coupling: self.coupling,
+            viscosity: self.viscosity,
+            damping: self.damping,
+            gravity: self.gravity,
+            node_bcs: self.node_bcs,
+            bcs: self.bcs,
+            spacing: self.spacing,
+            mass_cutoff: 1e-10 * max_mass,
+            ws: Workspace::default(),
+        };
+        // Material points must start with their whole support on the grid.
+        for p in 0..n {
+            if model.particles.scheme[p] == Scheme::Mpm {
+                let mut st = Stencil::default();
+                if !model.shape.stencil(
+                    &model.grid,
+                    &state.x[p],
+                    &model.particles.half_size[p],
+                    &mut st,
+                ) {
+                    return Err(Error::ParticleOutsideGrid {
+                        step: 0,
+                        particle: p,
+                        position: state.x[p].iter().copied().collect(),
+                    });
+                }
+            }
+        }
+        let mut sim = Simulation {
+            model,
+            state,
+            integrator: integrator.build(),
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+        };
+        sim.set_courant(courant)?;
+        Ok(sim)
+    }
+}

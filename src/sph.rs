@@ -1,0 +1,229 @@
+//! SPH rates for elastic solids (Gray, Monaghan & Swift 2001; paper eqs 2.5–2.9).
+//!
+//! For every particle `a` advanced by SPH, summing over all neighbours `b`
+//! (SPH particles and material points alike, which is half of the coupling):
+//! - continuity (2.5): dρₐ/dt = Σ m_b (vₐ − v_b)·∇ₐWₐb;
+//! - momentum (2.6): dvₐ/dt = Σ m_b (σₐ/ρₐ² + σ_b/ρ_b² − Πₐb I)·∇ₐWₐb;
+//! - velocity gradient (2.9, difference form): Lₐ = Σ (m_b/ρ_b)(v_b − vₐ) ⊗ ∇ₐWₐb,
+//!   whose symmetric part is the strain rate.
+//!
+//! Extra pair terms (artificial viscosity; later artificial stress) are a type
+//! parameter: a scene that does not name one runs a loop with no trace of it.
+
+use crate::kernel::Kernel;
+use crate::math::{Matrix, Vector};
+use crate::neighbors::NeighborList;
+use rayon::prelude::*;
+
+/// What a pair term sees of one interacting pair (a, b).
+#[derive(Clone, Copy, Debug)]
+pub struct Pair<const D: usize> {
+    /// xₐ − x_b.
+    pub x_ab: Vector<D>,
+    /// vₐ − v_b.
+    pub v_ab: Vector<D>,
+    /// |xₐ − x_b|.
+    pub r: f64,
+    /// ∇ₐWₐb.
+    pub grad_w: Vector<D>,
+    /// Mass of b.
+    pub m_b: f64,
+    /// Densities of a and b.
+    pub rho_a: f64,
+    /// Density of b.
+    pub rho_b: f64,
+    /// Wave speeds of a and b.
+    pub c_a: f64,
+    /// Wave speed of b.
+    pub c_b: f64,
+    /// Support radius h.
+    pub h: f64,
+}
+
+/// An extra acceleration contributed by each pair inside the SPH neighbour loop.
+pub trait PairTerm<const D: usize>: Sync {
+    /// Contribution to dvₐ/dt from neighbour b.
+    fn accel(&self, pair: &Pair<D>) -> Vector<D>;
+}
+
+/// No extra pair term: compiles to nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoPairTerm;
+
+impl<const D: usize> PairTerm<D> for NoPairTerm {
+    #[inline(always)]
+    fn accel(&self, _: &Pair<D>) -> Vector<D> {
+        Vector::zeros()
+    }
+}
+
+/// Monaghan artificial viscosity (eqs 2.7–2.8), entering the momentum equation as
+/// −m_b Πₐb ∇ₐWₐb (the dissipative sign; the paper's OCR shows "+").
+///
+/// Πₐb = (−α c̄ μ + β μ²)/ρ̄ for approaching pairs (vₐb·xₐb < 0), else 0, with
+/// μ = ℓ vₐb·xₐb / (r² + ε ℓ²). The length ℓ is the smoothing length of
+/// Monaghan's convention, half the support radius (ℓ = h/2), so the usual α, β
+/// keep their meaning.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ArtificialViscosity {
+    /// Linear (bulk) coefficient α.
+    pub alpha: f64,
+    /// Quadratic (von Neumann–Richtmyer) coefficient β.
+    pub beta: f64,
+    /// Singularity guard ε (η² with η = 0.1).
+    pub eps: f64,
+}
+
+impl Default for ArtificialViscosity {
+    fn default() -> Self {
+        Self {
+            alpha: 1.0,
+            beta: 1.0,
+            eps: 0.01,
+        }
+    }
+}
+
+impl<const D: usize> PairTerm<D> for ArtificialViscosity {
+    #[inline]
+    fn accel(&self, p: &Pair<D>) -> Vector<D> {
+        let vx = p.v_ab.dot(&p.x_ab);
+        if vx >= 0.0 {
+            return Vector::zeros();
+        }
+        let l = 0.5 * p.h;
+        let mu = l * vx / (p.r * p.r + self.eps * l * l);
+        let c = 0.5 * (p.c_a + p.c_b);
+        let rho = 0.5 * (p.rho_a + p.rho_b);
+        let pi = (-self.alpha * c * mu + self.beta * mu * mu) / rho;
+        p.grad_w * (-p.m_b * pi)
+    }
+}
+
+/// Read-only inputs of the SPH pass.
+pub struct SphInput<'a, const D: usize> {
+    /// Positions.
+    pub x: &'a [Vector<D>],
+    /// Velocities.
+    pub v: &'a [Vector<D>],
+    /// Densities.
+    pub density: &'a [f64],
+    /// Stresses.
+    pub stress: &'a [Matrix<D>],
+    /// Masses.
+    pub mass: &'a [f64],
+    /// Wave speeds (used by pair terms).
+    pub wave_speed: &'a [f64],
+    /// Which particles take SPH rates.
+    pub active: &'a [bool],
+    /// Neighbour lists of the active particles.
+    pub neighbors: &'a NeighborList,
+    /// Support radius.
+    pub h: f64,
+}
+
+/// Outputs of the SPH pass (written only for active particles).
+pub struct SphOutput<'a, const D: usize> {
+    /// dv/dt.
+    pub accel: &'a mut [Vector<D>],
+    /// dρ/dt.
+    pub drho: &'a mut [f64],
+    /// Velocity gradient L.
+    pub vel_grad: &'a mut [Matrix<D>],
+}
+
+/// Evaluate the SPH rates of every active particle (gather: each particle sums
+/// over its own ordered neighbour list, so results do not depend on threads).
+pub fn rates<const D: usize, K: Kernel<D>, P: PairTerm<D>>(
+    kernel: &K,
+    pair_term: &P,
+    inp: &SphInput<'_, D>,
+    out: SphOutput<'_, D>,
+) {
+    out.accel
+        .par_iter_mut()
+        .zip(out.drho.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
+        .enumerate()
+        .for_each(|(a, (acc, (drho, l)))| {
+            if !inp.active[a] {
+                return;
+            }
+            let rho_a = inp.density[a];
+            let sa = inp.stress[a] / (rho_a * rho_a);
+            let mut f = Vector::<D>::zeros();
+            let mut dr = 0.0;
+            let mut grad = Matrix::<D>::zeros();
+            for &b in inp.neighbors.of(a) {
+                let b = b as usize;
+                let x_ab = inp.x[a] - inp.x[b];
+                let r = x_ab.norm();
+                let gw = kernel.grad_w(&x_ab, inp.h);
+                let v_ab = inp.v[a] - inp.v[b];
+                let m_b = inp.mass[b];
+                let rho_b = inp.density[b];
+                dr += m_b * v_ab.dot(&gw);
+                grad -= (v_ab * gw.transpose()) * (m_b / rho_b);
+                f += (sa + inp.stress[b] / (rho_b * rho_b)) * gw * m_b;
+                let pair = Pair {
+                    x_ab,
+                    v_ab,
+                    r,
+                    grad_w: gw,
+                    m_b,
+                    rho_a,
+                    rho_b,
+                    c_a: inp.wave_speed[a],
+                    c_b: inp.wave_speed[b],
+                    h: inp.h,
+                };
+                f += pair_term.accel(&pair);
+            }
+            *acc = f;
+            *drho = dr;
+            *l = grad;
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::CubicSpline;
+
+    /// Two particles approaching head-on: the viscous acceleration opposes the
+    /// relative velocity, so it removes kinetic energy.
+    #[test]
+    fn artificial_viscosity_dissipates() {
+        let x = [Vector::<2>::new(0.0, 0.0), Vector::<2>::new(0.05, 0.01)];
+        let v = [Vector::<2>::new(10.0, 0.0), Vector::<2>::new(-10.0, 0.0)];
+        let mut nl = NeighborList::default();
+        nl.build(&x, &[true, true], &[true, true], 0.1);
+        let inp = SphInput {
+            x: &x,
+            v: &v,
+            density: &[1000.0; 2],
+            stress: &[Matrix::zeros(); 2],
+            mass: &[2.5; 2],
+            wave_speed: &[100.0; 2],
+            active: &[true, true],
+            neighbors: &nl,
+            h: 0.1,
+        };
+        let mut acc = [Vector::<2>::zeros(); 2];
+        let mut drho = [0.0; 2];
+        let mut l = [Matrix::<2>::zeros(); 2];
+        rates(
+            &CubicSpline,
+            &ArtificialViscosity::default(),
+            &inp,
+            SphOutput {
+                accel: &mut acc,
+                drho: &mut drho,
+                vel_grad: &mut l,
+            },
+        );
+        let power: f64 = (0..2).map(|i| 2.5 * acc[i].dot(&v[i])).sum();
+        assert!(power < 0.0, "viscous power {power} must be negative");
+        // Equal and opposite: momentum is conserved by the pair term.
+        assert!((acc[0] + acc[1]).norm() < 1e-12 * acc[0].norm());
+    }
+}

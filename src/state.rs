@@ -1,0 +1,169 @@
+//! What an integrator advances (`State`) and its time derivative (`Rates`).
+//!
+//! Every particle carries the full state whatever scheme advances it: that is
+//! what makes the coupling "only a choice of update scheme". The layout is a
+//! structure of arrays, one `Vec` per field, in particle order.
+
+use crate::math::{Matrix, Vector};
+
+/// The time-varying particle fields.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct State<const D: usize> {
+    /// Position [m].
+    pub x: Vec<Vector<D>>,
+    /// Velocity [m/s].
+    pub v: Vec<Vector<D>>,
+    /// Density [kg/m³]; the volume is mass / density.
+    pub density: Vec<f64>,
+    /// Cauchy stress [Pa], tension positive.
+    pub stress: Vec<Matrix<D>>,
+    /// Small strain [-], the time integral of the strain rate.
+    pub strain: Vec<Matrix<D>>,
+    /// Stress work done on the particle, ∫ V σ : ε̇ dt [J]: the internal energy
+    /// that matches the constitutive update exactly, whatever the material.
+    pub work: Vec<f64>,
+}
+
+/// Time derivatives of every [`State`] field.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Rates<const D: usize> {
+    /// dx/dt: the velocity that moves the particle (see [`crate::mpm`]).
+    pub x: Vec<Vector<D>>,
+    /// dv/dt.
+    pub v: Vec<Vector<D>>,
+    /// dρ/dt.
+    pub density: Vec<f64>,
+    /// dσ/dt.
+    pub stress: Vec<Matrix<D>>,
+    /// dε/dt (the strain rate).
+    pub strain: Vec<Matrix<D>>,
+    /// d(work)/dt = V σ : ε̇.
+    pub work: Vec<f64>,
+}
+
+impl<const D: usize> State<D> {
+    /// A state of `n` particles at rest at the origin.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            x: vec![Vector::zeros(); n],
+            v: vec![Vector::zeros(); n],
+            density: vec![0.0; n],
+            stress: vec![Matrix::zeros(); n],
+            strain: vec![Matrix::zeros(); n],
+            work: vec![0.0; n],
+        }
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True if there are no particles.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// `self = base + a·r` for every field.
+    pub fn set_axpy(&mut self, base: &State<D>, a: f64, r: &Rates<D>) {
+        self.set_drift(base, a, r);
+        for (o, (b, d)) in self.v.iter_mut().zip(base.v.iter().zip(&r.v)) {
+            *o = b + d * a;
+        }
+    }
+
+    /// `self = base + a·r` for every field except the velocity (the drift of a
+    /// kick–drift–kick step).
+    pub fn set_drift(&mut self, base: &State<D>, a: f64, r: &Rates<D>) {
+        for (o, (b, d)) in self.x.iter_mut().zip(base.x.iter().zip(&r.x)) {
+            *o = b + d * a;
+        }
+        for (o, (b, d)) in self
+            .density
+            .iter_mut()
+            .zip(base.density.iter().zip(&r.density))
+        {
+            *o = b + d * a;
+        }
+        for (o, (b, d)) in self
+            .stress
+            .iter_mut()
+            .zip(base.stress.iter().zip(&r.stress))
+        {
+            *o = b + d * a;
+        }
+        for (o, (b, d)) in self
+            .strain
+            .iter_mut()
+            .zip(base.strain.iter().zip(&r.strain))
+        {
+            *o = b + d * a;
+        }
+        for (o, (b, d)) in self.work.iter_mut().zip(base.work.iter().zip(&r.work)) {
+            *o = b + d * a;
+        }
+    }
+
+    /// `self = (a + b) / 2` for every field except the velocity, which is taken from `v`.
+    pub fn set_midpoint(&mut self, a: &State<D>, b: &State<D>, v: &[Vector<D>]) {
+        for (o, (p, q)) in self.x.iter_mut().zip(a.x.iter().zip(&b.x)) {
+            *o = (p + q) * 0.5;
+        }
+        for (o, (p, q)) in self
+            .density
+            .iter_mut()
+            .zip(a.density.iter().zip(&b.density))
+        {
+            *o = 0.5 * (p + q);
+        }
+        for (o, (p, q)) in self.stress.iter_mut().zip(a.stress.iter().zip(&b.stress)) {
+            *o = (p + q) * 0.5;
+        }
+        for (o, (p, q)) in self.strain.iter_mut().zip(a.strain.iter().zip(&b.strain)) {
+            *o = (p + q) * 0.5;
+        }
+        for (o, (p, q)) in self.work.iter_mut().zip(a.work.iter().zip(&b.work)) {
+            *o = 0.5 * (p + q);
+        }
+        self.v.copy_from_slice(v);
+    }
+
+    /// The first non-finite value, as `(particle, field)`.
+    pub fn first_non_finite(&self) -> Option<(usize, &'static str)> {
+        for p in 0..self.len() {
+            if !self.x[p].iter().all(|c| c.is_finite()) {
+                return Some((p, "position"));
+            }
+            if !self.v[p].iter().all(|c| c.is_finite()) {
+                return Some((p, "velocity"));
+            }
+            if !(self.density[p].is_finite() && self.density[p] > 0.0) {
+                return Some((p, "density"));
+            }
+            if !self.stress[p].iter().all(|c| c.is_finite()) {
+                return Some((p, "stress"));
+            }
+            if !self.strain[p].iter().all(|c| c.is_finite()) {
+                return Some((p, "strain"));
+            }
+            if !self.work[p].is_finite() {
+                return Some((p, "work"));
+            }
+        }
+        None
+    }
+}
+
+impl<const D: usize> Rates<D> {
+    /// Zero rates for `n` particles.
+    pub fn zeros(n: usize) -> Self {
+        Self {
+            x: vec![Vector::zeros(); n],
+            v: vec![Vector::zeros(); n],
+            density: vec![0.0; n],
+            stress: vec![Matrix::zeros(); n],
+            strain: vec![Matrix::zeros(); n],
+            work: vec![0.0; n],
+        }
+    }
+}
