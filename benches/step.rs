@@ -1,1 +1,77 @@
-fn main() {}
+//! Cost of one full time step (predictor–corrector, two rate evaluations) of a
+//! free copper block, for each method, in 2-D and 3-D at a few particle counts.
+//! Criterion reports throughput in particle-steps per second; the summary at
+//! the end prints ns per particle-step.
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_main};
+use mpmsph::cases::bar::Method;
+use mpmsph::cases::block::{self, BlockSpec};
+use mpmsph::prelude::*;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn shaken<const D: usize>(cells: usize, method: Method) -> Simulation<D, CubicSpline, Gimp> {
+    let spec = BlockSpec::cells(cells);
+    let mut sim =
+        block::free::<D, _>(&spec, method, Gimp, IntegratorKind::PredictorCorrector).unwrap();
+    let st = sim.state_mut();
+    for (v, x) in st.v.iter_mut().zip(&st.x) {
+        for d in 0..D {
+            v[d] = 1.0 * (7.0 * x[(d + 1) % D]).sin();
+        }
+    }
+    sim
+}
+
+fn ns_per_particle_step<const D: usize>(sim: &mut Simulation<D, CubicSpline, Gimp>) -> f64 {
+    let n = sim.state().len() as f64;
+    let steps = (2e6 / n).clamp(5.0, 200.0) as u64;
+    let t0 = Instant::now();
+    sim.run(steps, |_| {}).unwrap();
+    t0.elapsed().as_secs_f64() * 1e9 / (n * steps as f64)
+}
+
+fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize], summary: &mut Vec<String>) {
+    let mut group = c.benchmark_group(format!("step_{D}d"));
+    group.sample_size(10);
+    for &cells in sizes {
+        for method in Method::ALL {
+            let mut sim = shaken::<D>(cells, method);
+            let n = sim.state().len();
+            group.throughput(Throughput::Elements(n as u64));
+            group.bench_with_input(BenchmarkId::new(method.name(), n), &n, |b, _| {
+                b.iter(|| {
+                    sim.advance().unwrap();
+                    black_box(sim.state().x[0])
+                })
+            });
+            let mut sim = shaken::<D>(cells, method);
+            summary.push(format!(
+                "{D}-D {:<8} {n:>7} particles: {:>8.0} ns/particle-step",
+                method.name(),
+                ns_per_particle_step(&mut sim)
+            ));
+        }
+    }
+    group.finish();
+}
+
+fn steps(c: &mut Criterion) {
+    let mut summary = Vec::new();
+    bench_dim::<2>(c, &[8, 16, 32], &mut summary);
+    bench_dim::<3>(c, &[6, 10], &mut summary);
+    println!(
+        "\nFull predictor-corrector step, {} threads:",
+        rayon::current_num_threads()
+    );
+    for s in summary {
+        println!("  {s}");
+    }
+}
+
+// The macro generates an undocumented public function.
+#[allow(missing_docs)]
+mod group {
+    criterion::criterion_group!(benches, super::steps);
+}
+criterion_main!(group::benches);

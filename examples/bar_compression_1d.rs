@@ -76,7 +76,7 @@ fn main() -> Result<(), Error> {
                             .map(|p| (st.x[p][0], f(p)))
                             .collect()
                     };
-                    let ends = vec![(0.0, 0.0), (1.0, 0.0)];
+                    let ends = [(0.0, 0.0), (1.0, 0.0)];
                     let line = |v: f64| ends.iter().map(|(x, _)| (*x, v)).collect::<Vec<_>>();
                     Plot::new(
                         &format!(

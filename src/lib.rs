@@ -33,6 +33,10 @@
 //! ```
 #![deny(missing_docs)]
 
+/// Smallest number of items a rayon task is given: below it, splitting costs
+/// more than the work (and small cases then run on one thread).
+pub const PAR_MIN_LEN: usize = 256;
+
 pub mod bc;
 pub mod cases;
 pub mod coupling;

@@ -81,6 +81,7 @@ pub fn stencils<const D: usize, S: ShapeFn<D>>(
 ) -> Option<usize> {
     out.par_iter_mut()
         .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
         .map(|(p, st)| {
             if !wanted[p] {
                 st.len = 0;
@@ -147,8 +148,15 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
     }
 }
 
-/// Nodal velocities and accelerations (eqs 3.6–3.7) with a mass cut-off, then
-/// velocity boundary conditions.
+/// Nodal velocities and accelerations (eqs 3.6–3.7), then velocity boundary
+/// conditions.
+///
+/// vᵢ = pᵢ/Mᵢ is a mass-weighted average of particle velocities, bounded for any
+/// Mᵢ > 0, so every touched node gets it. The acceleration aᵢ = fᵢ/Mᵢ is kept
+/// only above `mass_cutoff`. In this rates form a material point receives
+/// S_ip aᵢ, which stays bounded even for tiny Mᵢ (Mᵢ ≥ m_p S_ip), so the default
+/// cut-off is zero and no nodal force, hence no momentum, is ever dropped; a
+/// positive cut-off drops the force of lighter nodes.
 pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
     let GridState {
         mass,
@@ -162,14 +170,19 @@ pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[N
         .par_iter_mut()
         .zip(accel.par_iter_mut())
         .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
         .for_each(|(n, (v, a))| {
-            if active[n] && mass[n] > mass_cutoff {
-                *v = momentum[n] / mass[n];
-                *a = force[n] / mass[n];
+            let m = mass[n];
+            *v = if active[n] && m > 0.0 {
+                momentum[n] / m
             } else {
-                *v = Vector::zeros();
-                *a = Vector::zeros();
-            }
+                Vector::zeros()
+            };
+            *a = if active[n] && m > mass_cutoff && m > 0.0 {
+                force[n] / m
+            } else {
+                Vector::zeros()
+            };
         });
     for bc in bcs {
         for &n in &bc.nodes {
@@ -200,6 +213,7 @@ pub fn g2p<const D: usize>(
         .par_iter_mut()
         .zip(out.dx.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
         .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
         .for_each(|(p, (a, (u, l)))| {
             if !receive[p] {
                 return;

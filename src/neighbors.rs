@@ -123,6 +123,7 @@ impl NeighborList {
         };
         let counts: Vec<usize> = (0..n)
             .into_par_iter()
+            .with_min_len(crate::PAR_MIN_LEN)
             .map(|a| {
                 let mut k = 0;
                 if query[a] {
@@ -145,15 +146,18 @@ impl NeighborList {
             rows.push(row);
             rest = tail;
         }
-        rows.into_par_iter().enumerate().for_each(|(a, row)| {
-            if query[a] {
-                let mut k = 0;
-                visit(a, &mut |b| {
-                    row[k] = b;
-                    k += 1;
-                });
-            }
-        });
+        rows.into_par_iter()
+            .enumerate()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(a, row)| {
+                if query[a] {
+                    let mut k = 0;
+                    visit(a, &mut |b| {
+                        row[k] = b;
+                        k += 1;
+                    });
+                }
+            });
     }
 }
 

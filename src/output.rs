@@ -107,6 +107,22 @@ const PALETTE: [RGBColor; 6] = [
 
 static FONT: Once = Once::new();
 
+/// Tick label: plain decimals for ordinary ranges, scientific for tiny or huge
+/// ones, with enough digits to tell neighbouring ticks apart.
+fn tick(v: f64, span: f64) -> String {
+    let span = span.abs().max(f64::MIN_POSITIVE);
+    if v == 0.0 {
+        return "0".into();
+    }
+    let sig = ((v.abs() / span).log10().ceil() as i32 + 1).clamp(2, 12) as usize;
+    if !(1e-2..1e4).contains(&v.abs()) || sig > 6 {
+        format!("{:.*e}", sig - 1, v)
+    } else {
+        let decimals = (-(span / 10.0).log10().floor()).max(0.0) as usize;
+        format!("{v:.decimals$}")
+    }
+}
+
 fn register_font() {
     FONT.call_once(|| {
         // DejaVu Sans (free licence, assets/DejaVuSans.LICENSE): embedded so plots
@@ -195,12 +211,14 @@ impl Plot {
             b.caption(&self.title, ("sans-serif", 22))
                 .margin(12)
                 .x_label_area_size(45)
-                .y_label_area_size(80);
+                .y_label_area_size(100);
             macro_rules! body {
                 ($chart:expr) => {{
                     let mut chart = $chart;
                     chart
                         .configure_mesh()
+                        .x_label_formatter(&|v| tick(*v, x1 - x0))
+                        .y_label_formatter(&|v| tick(*v, y1 - y0))
                         .x_desc(self.x_label.as_str())
                         .y_desc(self.y_label.as_str())
                         .label_style(("sans-serif", 15))

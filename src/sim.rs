@@ -97,7 +97,7 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub bcs: ParticleBcs<D>,
     /// Smallest particle spacing [m].
     pub spacing: f64,
-    /// Nodes lighter than this are treated as empty [kg].
+    /// Nodes lighter than this get no acceleration [kg]; zero by default (see [`mpm::solve`]).
     pub mass_cutoff: f64,
     ws: Workspace<D>,
 }
@@ -115,6 +115,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             out[b.range.clone()]
                 .par_iter_mut()
                 .zip(density[b.range.clone()].par_iter())
+                .with_min_len(crate::PAR_MIN_LEN)
                 .for_each(|(c, &rho)| *c = m.wave_speed(rho));
         }
     }
@@ -326,6 +327,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         out.strain
             .par_iter_mut()
             .zip(ws.vel_grad.par_iter())
+            .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(e, l)| *e = strain_rate(l));
         for b in &self.bodies {
             let r = b.range.clone();
@@ -689,7 +691,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 format!("must be non-negative, got {c}"),
             ));
         }
-        let max_mass = self.particles.mass.iter().copied().fold(0.0, f64::max);
         let mut state = State::zeros(n);
         state.x = self.x;
         state.density = self.particles.rest_density.clone();
@@ -706,7 +707,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             node_bcs: self.node_bcs,
             bcs: self.bcs,
             spacing: self.spacing,
-            mass_cutoff: 1e-10 * max_mass,
+            mass_cutoff: 0.0,
             ws: Workspace::default(),
         };
         // Material points must start with their whole support on the grid.

@@ -144,6 +144,7 @@ pub fn rates<const D: usize, K: Kernel<D>, P: PairTerm<D>>(
         .par_iter_mut()
         .zip(out.drho.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
         .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
         .for_each(|(a, (acc, (drho, l)))| {
             if !inp.active[a] {
                 return;

@@ -2,3 +2,4 @@
 //! and the benches (so they cannot drift apart).
 
 pub mod bar;
+pub mod block;

@@ -77,6 +77,7 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
                     .par_iter()
                     .zip(vel_grad.par_iter().zip(self.history.par_iter())),
             )
+            .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(o, (s, (l, h)))| *o = self.model.stress_rate(s, l, h));
     }
     fn wave_speed(&self, density: f64) -> f64 {

@@ -1,0 +1,7 @@
+//! Physics tests: each asserts an analytic solution, a conservation law or a
+//! symmetry, with a tolerance whose origin the test states.
+
+mod bar_compression;
+mod bar_reversibility;
+mod patch;
+mod translation;
