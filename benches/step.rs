@@ -40,9 +40,21 @@ fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize], summary: &mut V
             let n = sim.state().len();
             group.throughput(Throughput::Elements(n as u64));
             group.bench_with_input(BenchmarkId::new(method.name(), n), &n, |b, _| {
-                b.iter(|| {
-                    sim.advance().unwrap();
-                    black_box(sim.state().x[0])
+                // Restart from the initial state every 100 steps so the timed
+                // steps never depend on how long criterion runs.
+                let initial = sim.state().clone();
+                b.iter_custom(|iters| {
+                    let mut total = std::time::Duration::ZERO;
+                    for k in 0..iters {
+                        if k % 100 == 0 {
+                            sim.state_mut().clone_from(&initial);
+                        }
+                        let t0 = Instant::now();
+                        sim.advance().unwrap();
+                        total += t0.elapsed();
+                        black_box(sim.state().x[0]);
+                    }
+                    total
                 })
             });
             let mut sim = shaken::<D>(cells, method);

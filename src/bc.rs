@@ -9,7 +9,7 @@ use crate::math::{Matrix, Vector};
 /// then holds at 1. A zero duration is a step at t = 0.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ramp {
-    /// Rise time [s].
+    /// Rise time (s).
     pub duration: f64,
 }
 
@@ -48,7 +48,7 @@ pub struct Traction<const D: usize> {
     pub particles: Vec<usize>,
     /// Outward unit normal, along a coordinate axis.
     pub normal: Vector<D>,
-    /// Normal stress σₙₙ at full load [Pa], tension positive (negative pushes in).
+    /// Normal stress σₙₙ at full load (Pa), tension positive (negative pushes in).
     pub normal_stress: f64,
     /// Time factor.
     pub ramp: Ramp,
@@ -72,7 +72,7 @@ impl<const D: usize> Traction<D> {
 pub struct LayerStress<const D: usize> {
     /// Particles whose stress is prescribed.
     pub particles: Vec<usize>,
-    /// Stress at full load [Pa].
+    /// Stress at full load (Pa).
     pub stress: Matrix<D>,
     /// Time factor.
     pub ramp: Ramp,
@@ -84,7 +84,7 @@ pub struct LayerStress<const D: usize> {
 pub struct ParticleVelocity<const D: usize> {
     /// Particles whose velocity is prescribed.
     pub particles: Vec<usize>,
-    /// Velocity at full ramp [m/s].
+    /// Velocity at full ramp (m/s).
     pub velocity: Vector<D>,
     /// Time factor.
     pub ramp: Ramp,

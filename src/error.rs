@@ -17,9 +17,9 @@ pub enum Error {
     /// The requested time step is above the explicit stability limit.
     #[error("time step {dt:.4e} s exceeds the stability limit {limit:.4e} s ({why})")]
     TimeStepTooLarge {
-        /// Requested step [s].
+        /// Requested step (s).
         dt: f64,
-        /// Largest stable step [s].
+        /// Largest stable step (s).
         limit: f64,
         /// Length and wave speed the limit was computed from.
         why: String,
@@ -29,7 +29,7 @@ pub enum Error {
     NonFinite {
         /// Step at which it was found.
         step: u64,
-        /// Simulated time [s].
+        /// Simulated time (s).
         time: f64,
         /// Particle index.
         particle: usize,

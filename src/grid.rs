@@ -10,9 +10,9 @@ use crate::math::Vector;
 /// A regular grid of nodes `origin + i·dx`, `0 ≤ i_d < dims[d]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid<const D: usize> {
-    /// Position of node (0, …, 0) [m].
+    /// Position of node (0, …, 0) (m).
     pub origin: Vector<D>,
-    /// Cell width [m]; also the SPH support radius h.
+    /// Cell width (m); also the SPH support radius h.
     pub dx: f64,
     /// Number of nodes along each axis.
     pub dims: [usize; D],

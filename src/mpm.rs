@@ -29,7 +29,7 @@ pub struct NodeVelocity {
     pub nodes: Vec<usize>,
     /// Velocity component that is prescribed.
     pub axis: usize,
-    /// Prescribed value [m/s].
+    /// Prescribed value (m/s).
     pub value: f64,
 }
 

@@ -29,11 +29,11 @@ impl Scheme {
 /// Static per-particle data, structure of arrays.
 #[derive(Clone, Debug, Default)]
 pub struct Particles<const D: usize> {
-    /// Mass [kg] (fixed).
+    /// Mass (kg) (fixed).
     pub mass: Vec<f64>,
-    /// Density at rest [kg/m³]; rest volume = mass / rest density.
+    /// Density at rest (kg/m³); rest volume = mass / rest density.
     pub rest_density: Vec<f64>,
-    /// GIMP half-size along each axis [m] (fixed: uGIMP).
+    /// GIMP half-size along each axis (m) (fixed: uGIMP).
     pub half_size: Vec<Vector<D>>,
     /// Scheme that advances the particle.
     pub scheme: Vec<Scheme>,
@@ -50,7 +50,7 @@ impl<const D: usize> Particles<D> {
     pub fn is_empty(&self) -> bool {
         self.mass.is_empty()
     }
-    /// Rest volume [m³].
+    /// Rest volume (m³).
     pub fn rest_volume(&self, p: usize) -> f64 {
         self.mass[p] / self.rest_density[p]
     }

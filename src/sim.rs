@@ -40,11 +40,11 @@ pub struct BodySlot<const D: usize> {
 /// Energy and momentum of a state.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Diagnostics<const D: usize> {
-    /// Σ ½ m v² [J].
+    /// Σ ½ m v² (J).
     pub kinetic: f64,
-    /// Σ ∫ V σ : ε̇ dt: stress work, the internal energy of the constitutive update [J].
+    /// Σ ∫ V σ : ε̇ dt: stress work, the internal energy of the constitutive update (J).
     pub internal: f64,
-    /// Σ m v [kg m/s].
+    /// Σ m v (kg m/s).
     #[serde(skip)]
     pub momentum: Vector<D>,
 }
@@ -87,17 +87,17 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub coupling: Box<dyn Coupling>,
     /// Artificial viscosity; `None` removes it from the SPH loop entirely.
     pub viscosity: Option<ArtificialViscosity>,
-    /// Mass-proportional damping coefficient c [1/s] (dv/dt −= c v); `None` for none.
+    /// Mass-proportional damping coefficient c (1/s) (dv/dt −= c v); `None` for none.
     pub damping: Option<f64>,
-    /// Uniform body acceleration [m/s²].
+    /// Uniform body acceleration (m/s²).
     pub gravity: Option<Vector<D>>,
     /// Prescribed nodal velocities.
     pub node_bcs: Vec<NodeVelocity>,
     /// Particle boundary conditions.
     pub bcs: ParticleBcs<D>,
-    /// Smallest particle spacing [m].
+    /// Smallest particle spacing (m).
     pub spacing: f64,
-    /// Nodes lighter than this get no acceleration [kg]; zero by default (see [`mpm::solve`]).
+    /// Nodes lighter than this get no acceleration (kg); zero by default (see [`mpm::solve`]).
     pub mass_cutoff: f64,
     ws: Workspace<D>,
 }
@@ -401,7 +401,7 @@ pub struct Simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub model: Model<D, K, S>,
     state: State<D>,
     integrator: Box<dyn Integrator<D>>,
-    /// Simulated time [s].
+    /// Simulated time (s).
     pub time: f64,
     /// Completed steps.
     pub step: u64,
@@ -418,7 +418,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         self.integrator.invalidate();
         &mut self.state
     }
-    /// Time step [s].
+    /// Time step (s).
     pub fn dt(&self) -> f64 {
         self.dt
     }

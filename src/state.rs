@@ -9,17 +9,17 @@ use crate::math::{Matrix, Vector};
 /// The time-varying particle fields.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct State<const D: usize> {
-    /// Position [m].
+    /// Position (m).
     pub x: Vec<Vector<D>>,
-    /// Velocity [m/s].
+    /// Velocity (m/s).
     pub v: Vec<Vector<D>>,
-    /// Density [kg/m³]; the volume is mass / density.
+    /// Density (kg/m³); the volume is mass / density.
     pub density: Vec<f64>,
-    /// Cauchy stress [Pa], tension positive.
+    /// Cauchy stress (Pa), tension positive.
     pub stress: Vec<Matrix<D>>,
-    /// Small strain [-], the time integral of the strain rate.
+    /// Small strain (-), the time integral of the strain rate.
     pub strain: Vec<Matrix<D>>,
-    /// Stress work done on the particle, ∫ V σ : ε̇ dt [J]: the internal energy
+    /// Stress work done on the particle, ∫ V σ : ε̇ dt (J): the internal energy
     /// that matches the constitutive update exactly, whatever the material.
     pub work: Vec<f64>,
 }

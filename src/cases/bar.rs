@@ -16,22 +16,22 @@ use crate::particles::{Scheme, lattice};
 use crate::shape::ShapeFn;
 use crate::sim::{Simulation, SimulationBuilder};
 
-/// Density of copper [kg/m³].
+/// Density of copper (kg/m³).
 pub const DENSITY: f64 = 8960.0;
-/// Young's modulus of copper [Pa].
+/// Young's modulus of copper (Pa).
 pub const YOUNG: f64 = 1.28e11;
-/// Bar length [m].
+/// Bar length (m).
 pub const LENGTH: f64 = 1.0;
-/// Cell width = SPH support radius [m].
+/// Cell width = SPH support radius (m).
 pub const CELL: f64 = 0.1;
-/// Particle spacing [m].
+/// Particle spacing (m).
 pub const SPACING: f64 = 0.05;
-/// Applied compressive stress [Pa].
+/// Applied compressive stress (Pa).
 pub const LOAD: f64 = 1.0e6;
 /// Analytic static strain −σ/E.
 pub const STRAIN_ANALYTIC: f64 = -LOAD / YOUNG;
 
-/// Bar wave speed √(E/ρ) [m/s].
+/// Bar wave speed √(E/ρ) (m/s).
 pub fn wave_speed() -> f64 {
     (YOUNG / DENSITY).sqrt()
 }
@@ -156,7 +156,7 @@ fn b_x(p: usize) -> f64 {
     (p as f64 + 0.5) * SPACING
 }
 
-/// Time for a wave to cross the bar [s].
+/// Time for a wave to cross the bar (s).
 pub fn transit_time() -> f64 {
     LENGTH / wave_speed()
 }

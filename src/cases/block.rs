@@ -30,11 +30,11 @@ pub fn copper<const D: usize>() -> LinearElastic {
 /// Geometry of a block.
 #[derive(Clone, Copy, Debug)]
 pub struct BlockSpec {
-    /// Edge length of the cubic block [m].
+    /// Edge length of the cubic block (m).
     pub size: f64,
-    /// Cell width = SPH support [m].
+    /// Cell width = SPH support (m).
     pub cell: f64,
-    /// Particle spacing [m].
+    /// Particle spacing (m).
     pub spacing: f64,
     /// Plane x₀ = interface: SPH below, MPM above (for [`Method::Coupled`]).
     pub interface: f64,

@@ -12,13 +12,13 @@ use crate::math::{Matrix, sym};
 /// - 3-D: λ, μ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearElastic {
-    /// Young's modulus [Pa].
+    /// Young's modulus (Pa).
     pub young: f64,
     /// Poisson's ratio.
     pub poisson: f64,
-    /// Effective first Lamé constant of the idealisation [Pa].
+    /// Effective first Lamé constant of the idealisation (Pa).
     pub lambda: f64,
-    /// Shear modulus [Pa].
+    /// Shear modulus (Pa).
     pub mu: f64,
     /// Which idealisation the constants describe.
     pub kind: ElasticKind,

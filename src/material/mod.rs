@@ -28,7 +28,7 @@ pub trait Constitutive<const D: usize>: Send + Sync + 'static {
         history: &Self::History,
     ) -> Matrix<D>;
     /// Speed of the fastest (dilatational) wave at this density, for the time step
-    /// and for artificial viscosity [m/s].
+    /// and for artificial viscosity (m/s).
     fn wave_speed(&self, density: f64) -> f64;
     /// Return mapping after a completed step; elastic models keep this default.
     #[inline]
