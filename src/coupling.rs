@@ -1,10 +1,18 @@
 //! How SPH particles and material points see each other: coupling strategies.
 //!
 //! Every particle carries the full state; a coupling decides which operator
-//! reads which particle. The solver asks the strategy two questions:
-//! which particles contribute to the grid sums, and whether SPH neighbour sums
-//! include material points. Each particle is then advanced by its own scheme
-//! only.
+//! reads which particle. Two families exist:
+//!
+//! - **one-way** couplings (the paper's): each particle is advanced by its own
+//!   scheme, reading the other scheme's particles; the solver asks which
+//!   particles contribute to the grid sums and whether SPH sums include
+//!   material points;
+//! - **adjoint** couplings ([`AdjointForm`]): one strain-rate operator B for all
+//!   particles, ε̇ = B v, each particle's row a blend α·(SPH row) + (1 − α)·(MPM
+//!   row), and forces that are its exact adjoint, F = −Bᵀ(Vσ). Then the stress
+//!   power equals the work of the forces and pair forces balance, so energy and
+//!   momentum are conserved; the remaining question is static consistency,
+//!   which [`Consistent`] settles with a band correction.
 
 use crate::particles::Scheme;
 
@@ -18,6 +26,27 @@ pub trait Coupling: Send + Sync {
     fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool;
     /// Whether SPH neighbour sums include material points.
     fn sph_sees_points(&self) -> bool;
+    /// `Some` for an adjoint coupling: how its operator is built.
+    fn adjoint(&self) -> Option<AdjointForm> {
+        None
+    }
+}
+
+/// How an adjoint coupling builds its strain-rate operator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdjointForm {
+    /// Width of the linear SPH→MPM blend of α, in cells, centred on the
+    /// interface; 0 for a sharp switch.
+    pub blend_cells: f64,
+    /// Use the kernel-gradient-corrected SPH gradient (Randles–Libersky):
+    /// Lₐ = [Σ V (v_b − vₐ) ⊗ ∇W] Mₐ⁻¹ with Mₐ = Σ V (x_b − xₐ) ⊗ ∇W, exact for
+    /// linear fields in every dimension and at free surfaces.
+    pub corrected_gradient: bool,
+    /// Add the band correction: a fixed sparse operator δB, computed from the
+    /// initial configuration, that makes the coupled operator reproduce linear
+    /// fields and obey the discrete divergence theorem Σₚ Vₚ Bₚq = 0 at every
+    /// interior particle of the band.
+    pub band_correction: bool,
 }
 
 /// The coupling of Raymond, Jones & Williams (2016), as the paper describes it.
@@ -61,5 +90,70 @@ impl Coupling for Uncoupled {
     }
     fn sph_sees_points(&self) -> bool {
         false
+    }
+}
+
+/// The one-cell linear blend (physics reference §5.1): α = 1 in SPH, 0 in MPM,
+/// linear across one cell centred on the interface; SPH rows use the adjoint
+/// weights m_b/ρₐ; forces are the exact adjoint. Conserves energy and momentum,
+/// but leaves ghost forces in the band (a uniform stress is not in equilibrium
+/// there).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Blended;
+
+impl Coupling for Blended {
+    fn name(&self) -> &'static str {
+        "blended"
+    }
+    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool {
+        scheme == Scheme::Mpm || touches_active_node
+    }
+    fn sph_sees_points(&self) -> bool {
+        true
+    }
+    fn adjoint(&self) -> Option<AdjointForm> {
+        Some(AdjointForm {
+            blend_cells: 1.0,
+            corrected_gradient: false,
+            band_correction: false,
+        })
+    }
+}
+
+/// Conservative and consistent: the sharp adjoint coupling (each particle's
+/// row from its own scheme, forces the exact adjoint) with corrected SPH
+/// gradients and the band correction, so that it conserves energy and momentum
+/// *and* passes the patch test (linear velocity → uniform strain rate, uniform
+/// stress → no force on any interior particle).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Consistent;
+
+impl Coupling for Consistent {
+    fn name(&self) -> &'static str {
+        "consistent"
+    }
+    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool {
+        scheme == Scheme::Mpm || touches_active_node
+    }
+    fn sph_sees_points(&self) -> bool {
+        true
+    }
+    fn adjoint(&self) -> Option<AdjointForm> {
+        Some(AdjointForm {
+            blend_cells: 0.0,
+            corrected_gradient: true,
+            band_correction: true,
+        })
+    }
+}
+
+/// A coupling by name: `paper`, `blended`, `consistent`, `uncoupled`.
+pub fn by_name(name: &str) -> Option<Box<dyn Coupling>> {
+    match name {
+        "paper" => Some(Box::new(Paper)),
+        "blended" => Some(Box::new(Blended)),
+        "consistent" => Some(Box::new(Consistent)),
+        "uncoupled" => Some(Box::new(Uncoupled)),
+        _ => None,
     }
 }

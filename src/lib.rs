@@ -37,6 +37,8 @@
 /// more than the work (and small cases then run on one thread).
 pub const PAR_MIN_LEN: usize = 256;
 
+pub mod adjoint;
+pub mod band;
 pub mod bc;
 pub mod cases;
 pub mod coupling;
@@ -58,7 +60,7 @@ pub mod state;
 /// The names most programs need.
 pub mod prelude {
     pub use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
-    pub use crate::coupling::{Coupling, Paper, Uncoupled};
+    pub use crate::coupling::{Blended, Consistent, Coupling, Paper, Uncoupled};
     pub use crate::error::Error;
     pub use crate::grid::Grid;
     pub use crate::integrate::{Integrator, IntegratorKind, Leapfrog, PredictorCorrector, System};

@@ -127,6 +127,9 @@ pub struct P2gInput<'a, const D: usize> {
     pub stencils: &'a [Stencil<D>],
     /// Uniform body acceleration (gravity), if any.
     pub body_accel: Option<Vector<D>>,
+    /// Share of each particle's stress and body force carried by the grid
+    /// (1 − α in a blended coupling); `None` means all of it.
+    pub grid_share: Option<&'a [f64]>,
 }
 
 /// Particle-to-grid (eqs 3.2–3.5, internal and body forces).
@@ -136,13 +139,16 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
             continue;
         }
         let m = inp.mass[p];
-        let vs = inp.stress[p] * inp.volume[p];
+        let share = inp.grid_share.map_or(1.0, |s| s[p]);
+        let vs = inp.stress[p] * (inp.volume[p] * share);
         for (n, w, g) in inp.stencils[p].iter() {
             grid.mass[n] += m * w;
             grid.momentum[n] += inp.v[p] * (m * w);
-            grid.force[n] -= vs * g;
-            if let Some(b) = inp.body_accel {
-                grid.force[n] += b * (m * w);
+            if share != 0.0 {
+                grid.force[n] -= vs * g;
+                if let Some(b) = inp.body_accel {
+                    grid.force[n] += b * (m * w * share);
+                }
             }
         }
     }

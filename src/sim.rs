@@ -8,8 +8,10 @@
 //! ℓ the smaller of the particle spacing and the cell width (the shortest length
 //! either discretisation resolves) and c each particle's dilatational wave speed.
 
+use crate::adjoint::{self, ForceInput, Hourglass, SphRows};
+use crate::band::{self, BandCorrection, BandInput};
 use crate::bc::ParticleBcs;
-use crate::coupling::{Coupling, Paper};
+use crate::coupling::{AdjointForm, Coupling, Paper};
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::{Integrator, IntegratorKind, System};
@@ -69,6 +71,18 @@ struct Workspace<const D: usize> {
     candidate: Vec<bool>,
     all: Vec<bool>,
     scatter: Vec<bool>,
+    // Adjoint couplings only.
+    alpha: Vec<f64>,
+    grid_row: Vec<bool>,
+    grid_share: Vec<f64>,
+    l_sph: Vec<Matrix<D>>,
+    l_grid: Vec<Matrix<D>>,
+    m_inv: Vec<Matrix<D>>,
+    p_stress: Vec<Matrix<D>>,
+    vs: Vec<Matrix<D>>,
+    acc_grid: Vec<Vector<D>>,
+    v_grid: Vec<Vector<D>>,
+    band: Option<BandCorrection<D>>,
 }
 
 /// Everything about a simulation except its time-varying state.
@@ -89,6 +103,8 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub viscosity: Option<ArtificialViscosity>,
     /// Mass-proportional damping coefficient c (1/s) (dv/dt −= c v); `None` for none.
     pub damping: Option<f64>,
+    /// Hourglass control of SPH pairs (adjoint couplings only); `None` for none.
+    pub hourglass: Option<Hourglass>,
     /// Uniform body acceleration (m/s²).
     pub gravity: Option<Vector<D>>,
     /// Prescribed nodal velocities.
@@ -231,6 +247,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 scatter: &ws.scatter,
                 stencils: &ws.stencils,
                 body_accel: self.gravity,
+                grid_share: None,
             },
         );
         // Tractions on material points act at the face point x_p + l_p n, with the
@@ -273,6 +290,290 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         Ok(())
     }
 
+    /// Gravity and tractions acting directly on particles: on SPH particles in
+    /// a one-way coupling, on the SPH share α of each particle in an adjoint one.
+    fn sph_external(&self, t: f64, state: &State<D>, out: &mut Rates<D>) {
+        let share = |p: usize| {
+            if self.coupling.adjoint().is_some() {
+                self.ws.alpha[p]
+            } else if self.ws.sph[p] {
+                1.0
+            } else {
+                0.0
+            }
+        };
+        if let Some(g) = self.gravity {
+            for p in 0..state.len() {
+                out.v[p] += g * share(p);
+            }
+        }
+        for tr in &self.bcs.tractions {
+            let axis = tr.axis();
+            let tv = tr.traction(t);
+            for &p in &tr.particles {
+                let a = share(p);
+                if a > 0.0 {
+                    let lp = self.particles.half_size[p];
+                    let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
+                    out.v[p] += tv * (a * area / self.particles.mass[p]);
+                }
+            }
+        }
+    }
+
+    /// Stencils, active nodes and scatter flags for an adjoint coupling: nodes
+    /// touched by a particle with α < 1 are active, and every particle touching
+    /// an active node scatters (so nodal velocities are complete and grid
+    /// shares sum to one).
+    fn adjoint_stencils(&mut self, x: &[Vector<D>]) -> Result<(), Error> {
+        let ws = &mut self.ws;
+        ws.grid.reset(self.grid.num_nodes());
+        for p in 0..x.len() {
+            ws.grid_row[p] = ws.alpha[p] < 1.0;
+        }
+        let outside = mpm::stencils(
+            &self.shape,
+            &self.grid,
+            x,
+            &self.particles.half_size,
+            &ws.all,
+            &ws.grid_row,
+            &mut ws.stencils,
+        );
+        if let Some(p) = outside {
+            return Err(Error::ParticleOutsideGrid {
+                step: 0,
+                particle: p,
+                position: x[p].iter().copied().collect(),
+            });
+        }
+        mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.grid_row);
+        for p in 0..x.len() {
+            ws.scatter[p] = mpm::touches_active(&ws.grid, &ws.stencils[p]);
+            ws.grid_share[p] = if ws.scatter[p] {
+                1.0 - ws.alpha[p]
+            } else {
+                0.0
+            };
+        }
+        Ok(())
+    }
+
+    /// The nominal (uncorrected) coupled velocity gradient of every particle
+    /// for positions `x`, velocities `v` and densities `rho`, with stress
+    /// `stress` also pushed to the grid (zero when only L is wanted).
+    fn adjoint_core(
+        &mut self,
+        x: &[Vector<D>],
+        v: &[Vector<D>],
+        rho: &[f64],
+        stress: &[Matrix<D>],
+        t: f64,
+        form: AdjointForm,
+    ) -> Result<(), Error> {
+        let n = x.len();
+        let h = self.grid.dx;
+        {
+            let ws = &mut self.ws;
+            ws.neighbors.build(x, &ws.all, &ws.all, h);
+            let rows = SphRows {
+                x,
+                v,
+                density: rho,
+                mass: &self.particles.mass,
+                alpha: &ws.alpha,
+                neighbors: &ws.neighbors,
+                h,
+            };
+            adjoint::gradients(
+                &self.kernel,
+                &rows,
+                form.corrected_gradient,
+                &mut ws.l_sph,
+                &mut ws.m_inv,
+            );
+        }
+        self.adjoint_stencils(x)?;
+        let ws = &mut self.ws;
+        for p in 0..n {
+            ws.volume[p] = self.particles.mass[p] / rho[p];
+        }
+        mpm::p2g(
+            &mut ws.grid,
+            &P2gInput {
+                v,
+                volume: &ws.volume,
+                stress,
+                mass: &self.particles.mass,
+                scatter: &ws.scatter,
+                stencils: &ws.stencils,
+                body_accel: self.gravity,
+                grid_share: Some(&ws.grid_share),
+            },
+        );
+        let mut face = Stencil::<D>::default();
+        for tr in &self.bcs.tractions {
+            let axis = tr.axis();
+            let tv = tr.traction(t);
+            for &p in &tr.particles {
+                let share = ws.grid_share[p];
+                if share <= 0.0 {
+                    continue;
+                }
+                let lp = self.particles.half_size[p];
+                let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
+                let xs = x[p] + tr.normal * lp[axis];
+                let mut lp_face = lp;
+                lp_face[axis] = 0.0;
+                self.shape.stencil(&self.grid, &xs, &lp_face, &mut face);
+                for (nd, w, _) in face.iter() {
+                    ws.grid.force[nd] += tv * (share * area * w);
+                }
+            }
+        }
+        mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
+        mpm::g2p(
+            &ws.grid,
+            &ws.stencils,
+            &ws.scatter,
+            G2pOutput {
+                accel: &mut ws.acc_grid,
+                dx: &mut ws.v_grid,
+                vel_grad: &mut ws.l_grid,
+            },
+        );
+        for p in 0..n {
+            let a = ws.alpha[p];
+            ws.vel_grad[p] = ws.l_sph[p] * a
+                + if a < 1.0 {
+                    ws.l_grid[p] * (1.0 - a)
+                } else {
+                    Matrix::zeros()
+                };
+        }
+        Ok(())
+    }
+
+    /// Rates for an adjoint coupling: one strain-rate operator for every
+    /// particle and forces that are its exact adjoint.
+    fn adjoint_pass(
+        &mut self,
+        state: &State<D>,
+        t: f64,
+        out: &mut Rates<D>,
+        form: AdjointForm,
+    ) -> Result<(), Error> {
+        let n = state.len();
+        if self.ws.alpha.len() != n {
+            self.ws.alpha = adjoint::blend_weights(
+                &state.x,
+                &self.particles.scheme,
+                form.blend_cells * self.grid.dx,
+                self.spacing,
+            );
+            for p in 0..n {
+                self.ws.grid_row[p] = self.ws.alpha[p] < 1.0;
+            }
+        }
+        if form.band_correction && self.ws.band.is_none() {
+            self.ws.band = Some(self.band_correction(state, form)?);
+        }
+        self.adjoint_core(&state.x, &state.v, &state.density, &state.stress, t, form)?;
+        let ws = &mut self.ws;
+        if let Some(band) = &ws.band {
+            band.add_velocity_gradient(&state.v, &mut ws.vel_grad);
+        }
+        for p in 0..n {
+            let a = ws.alpha[p];
+            let rho = state.density[p];
+            ws.p_stress[p] = if a > 0.0 {
+                state.stress[p] * ws.m_inv[p].transpose() * (a / (rho * rho))
+            } else {
+                Matrix::zeros()
+            };
+        }
+        let rows = SphRows {
+            x: &state.x,
+            v: &state.v,
+            density: &state.density,
+            mass: &self.particles.mass,
+            alpha: &ws.alpha,
+            neighbors: &ws.neighbors,
+            h: self.grid.dx,
+        };
+        let fin = ForceInput {
+            p: &ws.p_stress,
+            vel_grad: &ws.vel_grad,
+            wave_speed: &ws.wave,
+            viscosity: self.viscosity,
+            hourglass: self.hourglass,
+        };
+        adjoint::forces(&self.kernel, &rows, &fin, &mut out.v);
+        for p in 0..n {
+            if ws.scatter[p] {
+                out.v[p] += ws.acc_grid[p];
+            }
+            let a = ws.alpha[p];
+            out.x[p] = if ws.scatter[p] && a < 1.0 {
+                state.v[p] * a + ws.v_grid[p] * (1.0 - a)
+            } else {
+                state.v[p]
+            };
+            out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
+        }
+        if let Some(band) = &ws.band {
+            for p in 0..n {
+                ws.vs[p] = state.stress[p] * ws.volume[p];
+            }
+            band.add_forces(&ws.vs, &self.particles.mass, &mut out.v);
+        }
+        self.sph_external(t, state, out);
+        Ok(())
+    }
+
+    /// Solve for the band correction in the configuration of `state`.
+    fn band_correction(
+        &mut self,
+        state: &State<D>,
+        form: AdjointForm,
+    ) -> Result<BandCorrection<D>, Error> {
+        let n = state.len();
+        let x = state.x.clone();
+        let rho = state.density.clone();
+        let volume: Vec<f64> = (0..n).map(|p| self.particles.mass[p] / rho[p]).collect();
+        let zeros = vec![Matrix::<D>::zeros(); n];
+        let lp = self
+            .particles
+            .half_size
+            .iter()
+            .map(|l| l.amax())
+            .fold(0.0, f64::max);
+        let scheme = self.particles.scheme.clone();
+        let inp = BandInput {
+            x: &x,
+            volume: &volume,
+            scheme: &scheme,
+            reach: 2.0 * (self.grid.dx + lp),
+            spacing: self.spacing,
+        };
+        let mut err = None;
+        let corr = band::solve(&inp, |v| {
+            if let Err(e) = self.adjoint_core(&x, v, &rho, &zeros, 0.0, form) {
+                err.get_or_insert(e);
+            }
+            self.ws.vel_grad.clone()
+        });
+        match err {
+            Some(e) => Err(e),
+            None => Ok(corr),
+        }
+    }
+
+    /// Figures of the band correction, once it has been computed.
+    pub fn band_report(&self) -> Option<crate::band::CorrectionReport> {
+        self.ws.band.as_ref().map(|b| b.report)
+    }
+
     fn resize(&mut self, n: usize) {
         let ws = &mut self.ws;
         if ws.sph.len() == n {
@@ -297,6 +598,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.candidate = vec![true; n];
         ws.all = vec![true; n];
         ws.scatter = vec![false; n];
+        ws.grid_row = vec![false; n];
+        ws.grid_share = vec![0.0; n];
+        ws.l_sph = vec![Matrix::zeros(); n];
+        ws.l_grid = vec![Matrix::zeros(); n];
+        ws.m_inv = vec![Matrix::identity(); n];
+        ws.p_stress = vec![Matrix::zeros(); n];
+        ws.vs = vec![Matrix::zeros(); n];
+        ws.acc_grid = vec![Vector::zeros(); n];
+        ws.v_grid = vec![Vector::zeros(); n];
+        ws.alpha.clear();
+        ws.band = None;
     }
 
     /// The grid state of the last rate evaluation (nodal mass, velocity, ...).
@@ -317,11 +629,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         for p in 0..n {
             self.ws.volume[p] = self.particles.mass[p] / state.density[p];
         }
-        if self.ws.sph.iter().any(|&s| s) {
-            self.sph_pass(state, out);
-        }
-        if self.ws.mpm.iter().any(|&s| s) {
-            self.mpm_pass(state, t, out)?;
+        let adjoint = self.coupling.adjoint();
+        if let Some(form) = adjoint {
+            self.adjoint_pass(state, t, out, form)?;
+        } else {
+            if self.ws.sph.iter().any(|&s| s) {
+                self.sph_pass(state, out);
+            }
+            if self.ws.mpm.iter().any(|&s| s) {
+                self.mpm_pass(state, t, out)?;
+            }
+            self.sph_external(t, state, out);
         }
         let ws = &self.ws;
         out.strain
@@ -343,24 +661,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         if let Some(c) = self.damping {
             for p in 0..n {
                 out.v[p] -= state.v[p] * c;
-            }
-        }
-        if let Some(g) = self.gravity {
-            for p in 0..n {
-                if ws.sph[p] {
-                    out.v[p] += g;
-                }
-            }
-        }
-        for tr in &self.bcs.tractions {
-            let axis = tr.axis();
-            let tv = tr.traction(t);
-            for &p in &tr.particles {
-                if ws.sph[p] {
-                    let lp = self.particles.half_size[p];
-                    let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
-                    out.v[p] += tv * (area / self.particles.mass[p]);
-                }
             }
         }
         for ls in &self.bcs.layer_stress {
@@ -417,6 +717,14 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     pub fn state_mut(&mut self) -> &mut State<D> {
         self.integrator.invalidate();
         &mut self.state
+    }
+    /// Replace the coupling strategy (before or between steps); scratch data that
+    /// depends on it (blend weights, band correction) is rebuilt at the next step.
+    pub fn set_coupling(&mut self, coupling: Box<dyn Coupling>) {
+        self.model.coupling = coupling;
+        self.model.ws.alpha.clear();
+        self.model.ws.band = None;
+        self.integrator.invalidate();
     }
     /// Time step (s).
     pub fn dt(&self) -> f64 {
@@ -521,6 +829,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     coupling: Box<dyn Coupling>,
     viscosity: Option<ArtificialViscosity>,
     damping: Option<f64>,
+    hourglass: Option<Hourglass>,
     gravity: Option<Vector<D>>,
     node_bcs: Vec<NodeVelocity>,
     bcs: ParticleBcs<D>,
@@ -541,6 +850,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             coupling: Box::new(Paper),
             viscosity: None,
             damping: None,
+            hourglass: None,
             gravity: None,
             node_bcs: Vec::new(),
             bcs: ParticleBcs::default(),
@@ -624,6 +934,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.damping = Some(c);
         self
     }
+    /// Hourglass control of SPH pairs (needs an adjoint coupling).
+    pub fn hourglass(mut self, hg: Hourglass) -> Self {
+        self.hourglass = Some(hg);
+        self
+    }
     /// Uniform body acceleration.
     pub fn gravity(mut self, g: Vector<D>) -> Self {
         self.gravity = Some(g);
@@ -691,6 +1006,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 format!("must be non-negative, got {c}"),
             ));
         }
+        if self.hourglass.is_some() && self.coupling.adjoint().is_none() {
+            return Err(Error::invalid(
+                "hourglass",
+                format!(
+                    "hourglass control needs an adjoint coupling (blended or consistent), not `{}`",
+                    self.coupling.name()
+                ),
+            ));
+        }
         let mut state = State::zeros(n);
         state.x = self.x;
         state.density = self.particles.rest_density.clone();
@@ -703,6 +1027,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             coupling: self.coupling,
             viscosity: self.viscosity,
             damping: self.damping,
+            hourglass: self.hourglass,
             gravity: self.gravity,
             node_bcs: self.node_bcs,
             bcs: self.bcs,

@@ -310,3 +310,22 @@ pub fn run_reversal(
         v_end,
     })
 }
+
+/// A free bar (no boundary conditions) with initial velocity `v0(x)`, for the
+/// momentum and energy ledgers.
+pub fn free_vibration<S: ShapeFn<1>>(
+    method: Method,
+    shape: S,
+    integrator: IntegratorKind,
+    courant: f64,
+    v0: impl Fn(f64) -> f64,
+) -> Result<Simulation<1, CubicSpline, S>, Error> {
+    let b = builder(method, shape)?;
+    let mut sim = b.build(integrator, courant)?;
+    let st = sim.state_mut();
+    for p in 0..st.len() {
+        st.v[p][0] = v0(st.x[p][0]);
+    }
+    sim.set_courant(courant)?;
+    Ok(sim)
+}

@@ -1,0 +1,201 @@
+//! The SPH half of the adjoint couplings.
+//!
+//! Each particle `a` has a blend weight αₐ ∈ [0, 1] (1 in SPH, 0 in MPM). Its
+//! SPH row of the strain-rate operator is
+//! L_SPH,a = [Σ_b (m_b/ρₐ)(v_b − vₐ) ⊗ ∇ₐWₐb] Mₐ⁻¹, with Mₐ = I or, for the
+//! corrected gradient, Mₐ = Σ_b (m_b/ρₐ)(x_b − xₐ) ⊗ ∇ₐWₐb. The weights m_b/ρₐ
+//! (not the paper's m_b/ρ_b) are what makes the Gray–Monaghan force the adjoint.
+//!
+//! The adjoint of α times those rows is again a Gray–Monaghan sum, with the
+//! stress replaced by Pₐ = αₐ σₐ Mₐ⁻ᵀ / ρₐ²:
+//! dvₐ/dt = Σ_b m_b (Pₐ + P_b) ∇ₐWₐb. Material points (α = 0) have P = 0 and
+//! receive only the reactions of their SPH neighbours.
+
+use crate::kernel::Kernel;
+use crate::math::{Matrix, Vector};
+use crate::neighbors::NeighborList;
+use crate::particles::Scheme;
+use crate::sph::{ArtificialViscosity, Pair, PairTerm};
+use rayon::prelude::*;
+
+/// Blend weights α: 1 for SPH and 0 for MPM particles when `width` is zero;
+/// otherwise linear across `width` (m) centred on the interface, with the
+/// interface half a particle spacing beyond the nearest particle of the other
+/// scheme.
+pub fn blend_weights<const D: usize>(
+    x: &[Vector<D>],
+    scheme: &[Scheme],
+    width: f64,
+    spacing: f64,
+) -> Vec<f64> {
+    let n = x.len();
+    let sharp: Vec<f64> = scheme
+        .iter()
+        .map(|&s| if s == Scheme::Sph { 1.0 } else { 0.0 })
+        .collect();
+    if width <= 0.0 {
+        return sharp;
+    }
+    let radius = 0.5 * width + spacing;
+    let mut nl = NeighborList::default();
+    let all = vec![true; n];
+    nl.build(x, &all, &all, radius);
+    (0..n)
+        .map(|p| {
+            let nearest = nl
+                .of(p)
+                .iter()
+                .filter(|&&q| scheme[q as usize] != scheme[p])
+                .map(|&q| (x[p] - x[q as usize]).norm())
+                .fold(f64::INFINITY, f64::min);
+            if !nearest.is_finite() {
+                return sharp[p];
+            }
+            let d = nearest - 0.5 * spacing;
+            let signed = if scheme[p] == Scheme::Sph { d } else { -d };
+            (0.5 + signed / width).clamp(0.0, 1.0)
+        })
+        .collect()
+}
+
+/// Inputs shared by the two SPH passes.
+pub struct SphRows<'a, const D: usize> {
+    /// Positions.
+    pub x: &'a [Vector<D>],
+    /// Velocities.
+    pub v: &'a [Vector<D>],
+    /// Densities.
+    pub density: &'a [f64],
+    /// Masses.
+    pub mass: &'a [f64],
+    /// Blend weights α.
+    pub alpha: &'a [f64],
+    /// Neighbour lists of every particle (all types).
+    pub neighbors: &'a NeighborList,
+    /// Support radius.
+    pub h: f64,
+}
+
+/// Pass 1: the SPH velocity gradient of every particle with α > 0, and the
+/// inverse gradient-correction matrix Mₐ⁻¹ (identity when not corrected).
+pub fn gradients<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    rows: &SphRows<'_, D>,
+    corrected: bool,
+    vel_grad: &mut [Matrix<D>],
+    m_inv: &mut [Matrix<D>],
+) {
+    vel_grad
+        .par_iter_mut()
+        .zip(m_inv.par_iter_mut())
+        .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
+        .for_each(|(a, (l, mi))| {
+            *mi = Matrix::identity();
+            if rows.alpha[a] <= 0.0 {
+                *l = Matrix::zeros();
+                return;
+            }
+            let inv_rho = 1.0 / rows.density[a];
+            let mut grad = Matrix::<D>::zeros();
+            let mut moment = Matrix::<D>::zeros();
+            for &b in rows.neighbors.of(a) {
+                let b = b as usize;
+                let x_ba = rows.x[b] - rows.x[a];
+                let gw = kernel.grad_w(&(-x_ba), rows.h) * (rows.mass[b] * inv_rho);
+                grad += (rows.v[b] - rows.v[a]) * gw.transpose();
+                moment += x_ba * gw.transpose();
+            }
+            if corrected {
+                // A particle with too few neighbours for a full-rank moment keeps
+                // the plain gradient rather than an ill-conditioned inverse.
+                if let Some(inv) = moment
+                    .try_inverse()
+                    .filter(|m| m.iter().all(|c| c.is_finite()))
+                {
+                    *mi = inv;
+                }
+            }
+            *l = grad * *mi;
+        });
+}
+
+/// Viscous hourglass control for SPH pairs: penalises the part of the relative
+/// velocity that the particles' own velocity gradients do not explain,
+/// eₐb = vₐb − ½(Lₐ + L_b) xₐb, so it vanishes for every linear velocity field
+/// (the patch test is untouched) and acts on the odd–even mode that the
+/// nearest-neighbour SPH stencil at h = 2·spacing cannot see.
+/// dvₐ/dt −= Σ_b (m_b/ρ̄) 2ν eₐb |∇ₐWₐb| / rₐb with ν = `coefficient`·c̄·h.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Hourglass {
+    /// Dimensionless coefficient of ν = coefficient·c̄·h.
+    pub coefficient: f64,
+}
+
+/// Inputs of the force pass beyond [`SphRows`].
+pub struct ForceInput<'a, const D: usize> {
+    /// Pₐ = αₐ σₐ Mₐ⁻ᵀ / ρₐ² of every particle (zero where α = 0).
+    pub p: &'a [Matrix<D>],
+    /// Full velocity gradient of every particle (for hourglass control).
+    pub vel_grad: &'a [Matrix<D>],
+    /// Wave speeds.
+    pub wave_speed: &'a [f64],
+    /// Artificial viscosity, if on.
+    pub viscosity: Option<ArtificialViscosity>,
+    /// Hourglass control, if on.
+    pub hourglass: Option<Hourglass>,
+}
+
+/// Pass 2: dvₐ/dt = Σ_b m_b (Pₐ + P_b) ∇ₐWₐb for every particle, plus the
+/// dissipative pair terms on pairs with an SPH share ½(αₐ + α_b) > 0.
+pub fn forces<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    rows: &SphRows<'_, D>,
+    f: &ForceInput<'_, D>,
+    accel: &mut [Vector<D>],
+) {
+    accel
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
+        .for_each(|(a, acc)| {
+            let mut sum = Vector::<D>::zeros();
+            for &b in rows.neighbors.of(a) {
+                let b = b as usize;
+                let x_ab = rows.x[a] - rows.x[b];
+                let gw = kernel.grad_w(&x_ab, rows.h);
+                let m_b = rows.mass[b];
+                sum += (f.p[a] + f.p[b]) * gw * m_b;
+                let share = 0.5 * (rows.alpha[a] + rows.alpha[b]);
+                if share <= 0.0 {
+                    continue;
+                }
+                let r = x_ab.norm();
+                let v_ab = rows.v[a] - rows.v[b];
+                if let Some(av) = f.viscosity {
+                    let pair = Pair {
+                        x_ab,
+                        v_ab,
+                        r,
+                        grad_w: gw,
+                        m_b,
+                        rho_a: rows.density[a],
+                        rho_b: rows.density[b],
+                        c_a: f.wave_speed[a],
+                        c_b: f.wave_speed[b],
+                        h: rows.h,
+                    };
+                    sum += av.accel(&pair) * share;
+                }
+                if let Some(hg) = f.hourglass
+                    && r > 0.0
+                {
+                    let e = v_ab - (f.vel_grad[a] + f.vel_grad[b]) * x_ab * 0.5;
+                    let nu = hg.coefficient * 0.5 * (f.wave_speed[a] + f.wave_speed[b]) * rows.h;
+                    let rho = 0.5 * (rows.density[a] + rows.density[b]);
+                    sum -= e * (share * m_b / rho * 2.0 * nu * gw.norm() / r);
+                }
+            }
+            *acc = sum;
+        });
+}

@@ -1,0 +1,362 @@
+//! The band correction of the [`crate::coupling::Consistent`] coupling.
+//!
+//! Write the coupled strain-rate operator as ε̇ₚ = sym Σ_q v_q ⊗ gₚq. Forces that
+//! are its adjoint, F_q = −Σₚ Vₚ σₚ gₚq, conserve energy and momentum for any g.
+//! Static consistency asks two more things of g:
+//! - rows (patch test): Σ_q gₚq = 0 and Σ_q (x_q − xₚ) ⊗ gₚq = I, so a linear
+//!   velocity gives its exact, uniform strain rate;
+//! - columns (no ghost force): Σₚ Vₚ gₚq = 0 for every interior particle q, the
+//!   discrete divergence theorem, so a uniform stress exerts no force.
+//!
+//! Pure SPH (corrected gradient) and pure MPM satisfy both away from the band;
+//! the sharp coupled operator breaks the column condition where the two meet.
+//! The correction is the smallest change δg (least squares), restricted to the
+//! entries that touch the band, that restores every row and column condition
+//! there. It is one sparse linear solve (conjugate gradients on the normal
+//! equations) in the initial configuration, and works for any dimension and
+//! interface shape. The result is a fixed sparse operator added to the nominal
+//! one at every evaluation, so forces stay its exact adjoint.
+
+use crate::math::{Matrix, Vector};
+use crate::neighbors::NeighborList;
+use crate::particles::Scheme;
+use std::collections::BTreeMap;
+
+/// A fixed sparse correction δg of the strain-rate operator.
+#[derive(Clone, Debug, Default)]
+pub struct BandCorrection<const D: usize> {
+    /// Entries (p, q, δgₚq) sorted by row p.
+    pub by_row: Vec<(u32, u32, Vector<D>)>,
+    /// The same entries sorted by column q.
+    pub by_col: Vec<(u32, u32, Vector<D>)>,
+    /// What the solve achieved.
+    pub report: CorrectionReport,
+}
+
+/// Figures of a band correction solve.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct CorrectionReport {
+    /// Particles in the band.
+    pub band: usize,
+    /// Corrected operator entries.
+    pub entries: usize,
+    /// Row and column constraints imposed.
+    pub constraints: usize,
+    /// Largest scaled constraint violation before the correction.
+    pub residual_before: f64,
+    /// Largest scaled constraint violation after it.
+    pub residual_after: f64,
+    /// Conjugate-gradient iterations.
+    pub iterations: usize,
+}
+
+impl<const D: usize> BandCorrection<D> {
+    /// L_p += Σ_q v_q ⊗ δgₚq.
+    pub fn add_velocity_gradient(&self, v: &[Vector<D>], l: &mut [Matrix<D>]) {
+        for &(p, q, g) in &self.by_row {
+            l[p as usize] += v[q as usize] * g.transpose();
+        }
+    }
+    /// dv_q/dt −= (1/m_q) Σₚ Vₚ σₚ δgₚq, given `vs[p] = Vₚ σₚ`.
+    pub fn add_forces(&self, vs: &[Matrix<D>], mass: &[f64], accel: &mut [Vector<D>]) {
+        for &(p, q, g) in &self.by_col {
+            accel[q as usize] -= vs[p as usize] * g / mass[q as usize];
+        }
+    }
+}
+
+/// Everything the solve needs to know about the particles.
+pub struct BandInput<'a, const D: usize> {
+    /// Positions (initial configuration).
+    pub x: &'a [Vector<D>],
+    /// Volumes.
+    pub volume: &'a [f64],
+    /// Schemes.
+    pub scheme: &'a [Scheme],
+    /// Reach of one row of the operator: 2(dx + l_p) for MPM rows.
+    pub reach: f64,
+    /// Particle spacing (volume scale and length unit of the solve).
+    pub spacing: f64,
+}
+
+/// Compute the correction. `nominal(v)` must return the nominal velocity
+/// gradient of every particle for the velocity field `v` (linear in `v` up to a
+/// constant offset from prescribed nodal velocities).
+pub fn solve<const D: usize>(
+    inp: &BandInput<'_, D>,
+    mut nominal: impl FnMut(&[Vector<D>]) -> Vec<Matrix<D>>,
+) -> BandCorrection<D> {
+    let n = inp.x.len();
+    let all = vec![true; n];
+    let mut nl = NeighborList::default();
+    nl.build(inp.x, &all, &all, inp.reach);
+    let band: Vec<bool> = (0..n)
+        .map(|p| {
+            nl.of(p)
+                .iter()
+                .any(|&q| inp.scheme[q as usize] != inp.scheme[p])
+        })
+        .collect();
+    if !band.iter().any(|&b| b) {
+        return BandCorrection::default();
+    }
+    let probe_set: Vec<bool> = (0..n)
+        .map(|q| band[q] || nl.of(q).iter().any(|&p| band[p as usize]))
+        .collect();
+    // Columns near a free surface have a legitimate non-zero sum (the boundary
+    // term of the divergence theorem) and are left unconstrained. A Shepard sum
+    // over the operator's reach tells them apart.
+    let interior: Vec<bool> = (0..n)
+        .map(|q| {
+            let w = |r: f64| {
+                let s = r / inp.reach;
+                if s >= 1.0 {
+                    0.0
+                } else {
+                    (1.0 - s).powi(4) * (1.0 + 4.0 * s)
+                }
+            };
+            let own = w(0.0) * inp.volume[q];
+            let sum: f64 = own
+                + nl.of(q)
+                    .iter()
+                    .map(|&p| w((inp.x[q] - inp.x[p as usize]).norm()) * inp.volume[p as usize])
+                    .sum::<f64>();
+            // Normalise by the same sum over a full ball (a lattice estimate).
+            let full = ball_integral::<D>(inp.reach);
+            sum / full > 0.98
+        })
+        .collect();
+    let zero = vec![Vector::<D>::zeros(); n];
+    let l0 = nominal(&zero);
+    let h = inp.reach;
+    let vref = inp.spacing.powi(D as i32);
+    let mut entries: BTreeMap<(u32, u32), Vector<D>> = BTreeMap::new();
+    let mut col_sum: BTreeMap<u32, Vector<D>> = BTreeMap::new();
+    for q in (0..n).filter(|&q| probe_set[q]) {
+        let mut g = vec![Vector::<D>::zeros(); n];
+        for c in 0..D {
+            let mut v = zero.clone();
+            v[q][c] = 1.0;
+            let l = nominal(&v);
+            for p in 0..n {
+                let row = (l[p] - l0[p]).row(c).transpose();
+                g[p] += row / D as f64;
+            }
+        }
+        let mut cs = Vector::<D>::zeros();
+        for p in 0..n {
+            if g[p].amax() * h > 1e-13 {
+                cs += g[p] * inp.volume[p];
+                if band[p] || band[q] {
+                    entries.insert((p as u32, q as u32), g[p]);
+                }
+            }
+        }
+        // Interior columns must sum to zero; the others keep their nominal
+        // sum (the boundary term), so the correction may not change them.
+        col_sum.insert(q as u32, if interior[q] { cs } else { Vector::zeros() });
+    }
+    // Row sums Σ_q g and first moments Σ_q x_q ⊗ g of every row, from D + 1 probes.
+    let mut v = zero.clone();
+    for vq in v.iter_mut() {
+        vq[0] = 1.0;
+    }
+    let trans: Vec<Vector<D>> = nominal(&v)
+        .iter()
+        .zip(&l0)
+        .map(|(l, l0)| (l - l0).row(0).transpose())
+        .collect();
+    let mut moment = vec![Matrix::<D>::zeros(); n];
+    for d in 0..D {
+        let mut v = zero.clone();
+        for (vq, xq) in v.iter_mut().zip(inp.x) {
+            vq[0] = xq[d];
+        }
+        let l = nominal(&v);
+        for p in 0..n {
+            let diff = l[p] - l0[p];
+            let row = diff.row(0);
+            for j in 0..D {
+                moment[p][(d, j)] = row[j];
+            }
+        }
+    }
+    let keys: Vec<(u32, u32)> = entries.keys().copied().collect();
+    let mut rows: Vec<u32> = keys.iter().map(|k| k.0).collect();
+    rows.dedup();
+    let row_index: BTreeMap<u32, usize> = rows.iter().enumerate().map(|(i, &p)| (p, i)).collect();
+    let mut cols: Vec<u32> = keys.iter().map(|k| k.1).collect();
+    cols.sort_unstable();
+    cols.dedup();
+    let col_index: BTreeMap<u32, usize> = cols.iter().enumerate().map(|(i, &q)| (q, i)).collect();
+    // Constraint vector layout: per row D (translation) + D² (moment), then per column D.
+    let nr = rows.len() * (D + D * D);
+    let m = nr + cols.len() * D;
+    let mut rhs = vec![0.0; m];
+    // Rows and columns near a free surface are not linear-exact or balanced in
+    // the nominal operator either (one-sided stencils, boundary terms); the
+    // correction must leave them as they are rather than "fix" them.
+    for (i, &p) in rows.iter().enumerate() {
+        let p = p as usize;
+        if !interior[p] {
+            continue;
+        }
+        let base = i * (D + D * D);
+        // Scaled: u = δg·h, positions in units of h.
+        for j in 0..D {
+            rhs[base + j] = -trans[p][j] * h;
+        }
+        let mom = moment[p] - inp.x[p] * trans[p].transpose();
+        for d in 0..D {
+            for j in 0..D {
+                let target = if d == j { 1.0 } else { 0.0 };
+                rhs[base + D + d * D + j] = target - mom[(d, j)];
+            }
+        }
+    }
+    for (k, &q) in cols.iter().enumerate() {
+        for j in 0..D {
+            rhs[nr + k * D + j] =
+                -col_sum.get(&q).copied().unwrap_or_else(Vector::zeros)[j] * h / vref;
+        }
+    }
+    let coef: Vec<(usize, Vector<D>, f64, Option<usize>)> = keys
+        .iter()
+        .map(|&(p, q)| {
+            let (pu, qu) = (p as usize, q as usize);
+            (
+                row_index[&p],
+                (inp.x[qu] - inp.x[pu]) / h,
+                inp.volume[pu] / vref,
+                col_index.get(&q).copied(),
+            )
+        })
+        .collect();
+    // A: entries → constraints; Aᵀ: constraints → entries.
+    let apply_a = |u: &[Vector<D>], out: &mut [f64]| {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
+            let base = ri * (D + D * D);
+            for j in 0..D {
+                out[base + j] += u[e][j];
+                for d in 0..D {
+                    out[base + D + d * D + j] += dx[d] * u[e][j];
+                }
+            }
+            if let Some(ci) = ci {
+                for j in 0..D {
+                    out[nr + ci * D + j] += vol * u[e][j];
+                }
+            }
+        }
+    };
+    let apply_at = |lam: &[f64], out: &mut [Vector<D>]| {
+        for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
+            let base = ri * (D + D * D);
+            let mut u = Vector::<D>::zeros();
+            for j in 0..D {
+                u[j] = lam[base + j];
+                for d in 0..D {
+                    u[j] += dx[d] * lam[base + D + d * D + j];
+                }
+                if let Some(ci) = ci {
+                    u[j] += vol * lam[nr + ci * D + j];
+                }
+            }
+            out[e] = u;
+        }
+    };
+    let residual_before = rhs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    if let Ok(path) = std::env::var("MPMSPH_DUMP_BAND") {
+        let mut s = format!("{m} {} {nr}\n", keys.len());
+        for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
+            s += &format!(
+                "E {e} {} {} {ri} {} {vol} {}\n",
+                keys[e].0,
+                keys[e].1,
+                dx[0],
+                ci.map_or(-1, |c| c as i64)
+            );
+        }
+        for r in &rhs {
+            s += &format!("R {r}\n");
+        }
+        let _ = std::fs::write(path, s);
+    }
+    // Conjugate gradients on (A Aᵀ) λ = r; δ = Aᵀ λ is the least-norm correction.
+    let ne = keys.len();
+    let mut lam = vec![0.0; m];
+    let mut r = rhs.clone();
+    let mut pdir = r.clone();
+    let mut tmp_u = vec![Vector::<D>::zeros(); ne];
+    let mut ap = vec![0.0; m];
+    let mut rr: f64 = r.iter().map(|x| x * x).sum();
+    let r0 = rr.sqrt().max(f64::MIN_POSITIVE);
+    let mut iterations = 0;
+    // The normal matrix is singular where constraints are redundant (they are
+    // consistent): CG converges, but iterating past convergence amplifies
+    // round-off, so it stops at a relative residual of 1e-13.
+    for it in 0..(20 * m).max(100) {
+        if rr.sqrt() <= 1e-13 * r0 {
+            break;
+        }
+        apply_at(&pdir, &mut tmp_u);
+        apply_a(&tmp_u, &mut ap);
+        let pap: f64 = pdir.iter().zip(&ap).map(|(a, b)| a * b).sum();
+        if pap <= 0.0 {
+            break;
+        }
+        let step = rr / pap;
+        for i in 0..m {
+            lam[i] += step * pdir[i];
+            r[i] -= step * ap[i];
+        }
+        let rr_new: f64 = r.iter().map(|x| x * x).sum();
+        for i in 0..m {
+            pdir[i] = r[i] + (rr_new / rr) * pdir[i];
+        }
+        rr = rr_new;
+        iterations = it + 1;
+    }
+    let mut u = vec![Vector::<D>::zeros(); ne];
+    apply_at(&lam, &mut u);
+    let mut check = vec![0.0; m];
+    apply_a(&u, &mut check);
+    let residual_after = check
+        .iter()
+        .zip(&rhs)
+        .fold(0.0f64, |a, (c, r)| a.max((c - r).abs()));
+    let mut by_row: Vec<(u32, u32, Vector<D>)> = keys
+        .iter()
+        .zip(&u)
+        .filter(|(_, u)| u.amax() > 0.0)
+        .map(|(&(p, q), u)| (p, q, u / h))
+        .collect();
+    by_row.sort_by_key(|e| (e.0, e.1));
+    let mut by_col = by_row.clone();
+    by_col.sort_by_key(|e| (e.1, e.0));
+    BandCorrection {
+        report: CorrectionReport {
+            band: band.iter().filter(|&&b| b).count(),
+            entries: by_row.len(),
+            constraints: m,
+            residual_before,
+            residual_after,
+            iterations,
+        },
+        by_row,
+        by_col,
+    }
+}
+
+/// ∫ (1 − r/R)⁴(1 + 4r/R) dV over the ball of radius R in D dimensions.
+fn ball_integral<const D: usize>(r: f64) -> f64 {
+    // Radial integrals of (1 − s)⁴(1 + 4s) sᴰ⁻¹ on [0, 1]: 1/3, 1/14, 1/42.
+    use std::f64::consts::PI;
+    match D {
+        1 => 2.0 * r / 3.0,
+        2 => 2.0 * PI * r * r / 14.0,
+        _ => 4.0 * PI * r.powi(3) / 42.0,
+    }
+}
