@@ -10,10 +10,15 @@ use mpmsph::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
 
-fn shaken<const D: usize>(cells: usize, method: Method) -> Simulation<D, CubicSpline, Gimp> {
+fn shaken<const D: usize>(
+    cells: usize,
+    method: Method,
+    coupling: &str,
+) -> Simulation<D, CubicSpline, Gimp> {
     let spec = BlockSpec::cells(cells);
     let mut sim =
         block::free::<D, _>(&spec, method, Gimp, IntegratorKind::PredictorCorrector).unwrap();
+    sim.set_coupling(mpmsph::coupling::by_name(coupling).unwrap());
     let st = sim.state_mut();
     for (v, x) in st.v.iter_mut().zip(&st.x) {
         for d in 0..D {
@@ -31,15 +36,28 @@ fn ns_per_particle_step<const D: usize>(sim: &mut Simulation<D, CubicSpline, Gim
     t0.elapsed().as_secs_f64() * 1e9 / (n * steps as f64)
 }
 
-fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize], summary: &mut Vec<String>) {
+fn bench_dim<const D: usize>(
+    c: &mut Criterion,
+    sizes: &[usize],
+    couplings: &[&str],
+    summary: &mut Vec<String>,
+) {
     let mut group = c.benchmark_group(format!("step_{D}d"));
     group.sample_size(10);
     for &cells in sizes {
-        for method in Method::ALL {
-            let mut sim = shaken::<D>(cells, method);
+        let variants = [(Method::Sph, "paper"), (Method::Mpm, "paper")]
+            .into_iter()
+            .chain(couplings.iter().map(|&c| (Method::Coupled, c)));
+        for (method, coupling) in variants {
+            let label = if method == Method::Coupled {
+                format!("coupled-{coupling}")
+            } else {
+                method.name().to_string()
+            };
+            let mut sim = shaken::<D>(cells, method, coupling);
             let n = sim.state().len();
             group.throughput(Throughput::Elements(n as u64));
-            group.bench_with_input(BenchmarkId::new(method.name(), n), &n, |b, _| {
+            group.bench_with_input(BenchmarkId::new(&label, n), &n, |b, _| {
                 // Restart from the initial state every 100 steps so the timed
                 // steps never depend on how long criterion runs.
                 let initial = sim.state().clone();
@@ -57,10 +75,10 @@ fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize], summary: &mut V
                     total
                 })
             });
-            let mut sim = shaken::<D>(cells, method);
+            let mut sim = shaken::<D>(cells, method, coupling);
             summary.push(format!(
-                "{D}-D {:<8} {n:>7} particles: {:>8.0} ns/particle-step",
-                method.name(),
+                "{D}-D {:<19} {n:>7} particles: {:>8.0} ns/particle-step",
+                label,
                 ns_per_particle_step(&mut sim)
             ));
         }
@@ -70,8 +88,10 @@ fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize], summary: &mut V
 
 fn steps(c: &mut Criterion) {
     let mut summary = Vec::new();
-    bench_dim::<2>(c, &[8, 16, 32], &mut summary);
-    bench_dim::<3>(c, &[6, 10], &mut summary);
+    // The consistent coupling's one-time band correction is skipped in 3-D here
+    // (its setup cost, not the step, dominates at these sizes).
+    bench_dim::<2>(c, &[8, 16, 32], &["paper", "consistent"], &mut summary);
+    bench_dim::<3>(c, &[6, 10], &["paper"], &mut summary);
     println!(
         "\nFull predictor-corrector step, {} threads:",
         rayon::current_num_threads()

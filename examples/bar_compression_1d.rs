@@ -17,6 +17,13 @@ const RAMP_TRANSITS: f64 = 5.0; // load ramp, in wave transits of the bar
 const RUN_TRANSITS: f64 = 40.0; // ramp + hold, damped to rest
 // ANCHOR_END: parameters
 
+fn variant_label(method: Method, coupling: Option<&str>) -> String {
+    match coupling {
+        Some(c) => format!("{}-{c}", method.name()),
+        None => method.name().to_string(),
+    }
+}
+
 fn out_dir() -> PathBuf {
     let args: Vec<String> = std::env::args().collect();
     match args.iter().position(|a| a == "--out") {
@@ -29,22 +36,24 @@ fn main() -> Result<(), Error> {
     let out = out_dir();
     let mut results = Vec::new();
     println!(
-        "{:<8} {:<20} {:<13} {:>14} {:>11} {:>11}",
+        "{:<19} {:<20} {:<13} {:>14} {:>11} {:>11}",
         "method", "integrator", "loading", "strain", "rel err", "worst rel"
     );
-    for method in Method::ALL {
+    for (method, coupling) in bar::VARIANTS {
+        let label = variant_label(method, coupling);
         for integ in [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog] {
             for loading in [Loading::Traction, Loading::LayerStress] {
                 // ANCHOR: run
                 let mut sim =
                     bar::compression(method, Gimp, integ, loading, RAMP_TRANSITS, COURANT)?;
+                bar::apply_variant(&mut sim, coupling)?;
                 let t0 = Instant::now();
                 let r = bar::run_compression(&mut sim, RUN_TRANSITS)?;
                 // ANCHOR_END: run
                 let wall = t0.elapsed().as_secs_f64();
                 println!(
-                    "{:<8} {:<20} {:<13} {:>14.6e} {:>11.3e} {:>11.3e}",
-                    method.name(),
+                    "{:<19} {:<20} {:<13} {:>14.6e} {:>11.3e} {:>11.3e}",
+                    label,
                     integ.name(),
                     loading.name(),
                     r.strain,
@@ -52,7 +61,7 @@ fn main() -> Result<(), Error> {
                     r.rel_error_worst
                 );
                 let st = sim.state();
-                let tag = format!("{}_{}_{}", method.name(), integ.name(), loading.name());
+                let tag = format!("{label}_{}_{}", integ.name(), loading.name());
                 let rows: Vec<Vec<String>> = (0..st.len())
                     .map(|p| {
                         vec![
@@ -127,6 +136,7 @@ fn main() -> Result<(), Error> {
                 }
                 results.push(serde_json::json!({
                     "method": method.name(),
+                    "coupling": coupling,
                     "integrator": integ.name(),
                     "loading": loading.name(),
                     "strain": r.strain,

@@ -17,6 +17,13 @@ const AMPLITUDE: f64 = 0.01; // v₀ = 0.01 c
 const MODES: [u32; 2] = [10, 1];
 // ANCHOR_END: parameters
 
+fn variant_label(method: Method, coupling: Option<&str>) -> String {
+    match coupling {
+        Some(c) => format!("{}-{c}", method.name()),
+        None => method.name().to_string(),
+    }
+}
+
 fn out_dir() -> PathBuf {
     let args: Vec<String> = std::env::args().collect();
     match args.iter().position(|a| a == "--out") {
@@ -34,28 +41,30 @@ fn main() -> Result<(), Error> {
         "E / E0",
     );
     println!(
-        "{:<8} {:<20} {:>5} {:>14} {:>14} {:>14}",
+        "{:<19} {:<20} {:>5} {:>14} {:>14} {:>14}",
         "method", "integrator", "mode", "v error", "E drift", "E excursion"
     );
-    for (mi, method) in Method::ALL.into_iter().enumerate() {
+    for (mi, (method, coupling)) in bar::VARIANTS.into_iter().enumerate() {
+        let label = variant_label(method, coupling);
         for integ in [IntegratorKind::Leapfrog, IntegratorKind::PredictorCorrector] {
             for mode in MODES {
                 // ANCHOR: run
                 let mut sim = bar::reversibility(method, Gimp, integ, mode, AMPLITUDE, COURANT)?;
+                bar::apply_variant(&mut sim, coupling)?;
                 let t0 = Instant::now();
                 let r = bar::run_reversal(&mut sim, STEPS)?;
                 // ANCHOR_END: run
                 let wall = t0.elapsed().as_secs_f64();
                 println!(
-                    "{:<8} {:<20} {:>5} {:>14.3e} {:>14.3e} {:>14.3e}",
-                    method.name(),
+                    "{:<19} {:<20} {:>5} {:>14.3e} {:>14.3e} {:>14.3e}",
+                    label,
                     integ.name(),
                     mode,
                     r.velocity_error_rel,
                     r.energy_drift_rel,
                     r.energy_excursion_rel
                 );
-                let tag = format!("{}_{}_mode{}", method.name(), integ.name(), mode);
+                let tag = format!("{label}_{}_mode{mode}", integ.name());
                 let rows: Vec<Vec<String>> = (0..r.v0.len())
                     .map(|p| {
                         let st = sim.state();
@@ -109,6 +118,7 @@ fn main() -> Result<(), Error> {
                 }
                 results.push(serde_json::json!({
                     "method": method.name(),
+                    "coupling": coupling,
                     "integrator": integ.name(),
                     "mode": format!("sin({mode}πx)"),
                     "velocity_error_rel": r.velocity_error_rel,

@@ -11,7 +11,7 @@
 use crate::adjoint::{self, ForceInput, Hourglass, SphRows};
 use crate::band::{self, BandCorrection, BandInput};
 use crate::bc::ParticleBcs;
-use crate::coupling::{AdjointForm, Coupling, Paper};
+use crate::coupling::{AdjointForm, Consistent, Coupling};
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::{Integrator, IntegratorKind, System};
@@ -838,7 +838,8 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
 
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
     /// Start from a grid (its cell width is also the SPH support radius), a
-    /// kernel and a shape function. The coupling defaults to [`Paper`].
+    /// kernel and a shape function. The coupling defaults to [`Consistent`],
+    /// the one that conserves energy and momentum and passes the patch test.
     pub fn new(grid: Grid<D>, kernel: K, shape: S) -> Self {
         Self {
             particles: Particles::default(),
@@ -847,7 +848,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             grid,
             kernel,
             shape,
-            coupling: Box::new(Paper),
+            coupling: Box::new(Consistent),
             viscosity: None,
             damping: None,
             hourglass: None,
@@ -922,6 +923,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
     /// Use another coupling strategy.
     pub fn coupling(mut self, c: impl Coupling + 'static) -> Self {
         self.coupling = Box::new(c);
+        self
+    }
+    /// Use another coupling strategy, already boxed.
+    pub fn coupling_boxed(mut self, c: Box<dyn Coupling>) -> Self {
+        self.coupling = c;
         self
     }
     /// Turn artificial viscosity on (it is off unless asked for).

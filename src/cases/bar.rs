@@ -5,6 +5,7 @@
 //! pure MPM, and coupled (MPM on [0, 0.3] and [0.7, 1], SPH between).
 
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
+use crate::coupling::{Consistent, Coupling, Paper};
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
@@ -91,6 +92,39 @@ impl Loading {
     }
 }
 
+/// The coupling a method uses here: for the pure methods the one-way `paper`
+/// path, which is plain Gray–Monaghan SPH or plain MPM when only one scheme is
+/// present; for the coupled bar the library default (`consistent`).
+/// [`Simulation::set_coupling`] switches it before the first step.
+pub fn standard_coupling(method: Method) -> Box<dyn Coupling> {
+    match method {
+        Method::Sph | Method::Mpm => Box::new(Paper),
+        Method::Coupled => Box::new(Consistent),
+    }
+}
+
+/// The variants the 1-D examples report: each pure method, and the coupled bar
+/// with the paper's coupling and with the default one.
+pub const VARIANTS: [(Method, Option<&str>); 4] = [
+    (Method::Sph, None),
+    (Method::Mpm, None),
+    (Method::Coupled, Some("paper")),
+    (Method::Coupled, Some("consistent")),
+];
+
+/// Apply a variant's coupling to a freshly built simulation.
+pub fn apply_variant<S: ShapeFn<1>>(
+    sim: &mut Simulation<1, CubicSpline, S>,
+    coupling: Option<&str>,
+) -> Result<(), Error> {
+    if let Some(name) = coupling {
+        let c = crate::coupling::by_name(name)
+            .ok_or_else(|| Error::invalid("coupling", format!("unknown coupling `{name}`")))?;
+        sim.set_coupling(c);
+    }
+    Ok(())
+}
+
 fn builder<S: ShapeFn<1>>(
     method: Method,
     shape: S,
@@ -98,7 +132,8 @@ fn builder<S: ShapeFn<1>>(
     // One cell of padding: a GIMP point in the end cell reaches L + l_p past its
     // nearest node, so the first outward motion would leave an unpadded grid.
     let grid = Grid::covering(Vector::repeat(-CELL), Vector::repeat(LENGTH + CELL), CELL)?;
-    let mut b = SimulationBuilder::new(grid, CubicSpline, shape);
+    let mut b =
+        SimulationBuilder::new(grid, CubicSpline, shape).coupling_boxed(standard_coupling(method));
     let pts = lattice(Vector::repeat(0.0), Vector::repeat(LENGTH), SPACING);
     b.body(&pts, SPACING, DENSITY, LinearElastic::bar(YOUNG)?, |x| {
         method.scheme_at(x[0])

@@ -64,6 +64,22 @@ pub fn builder<const D: usize, S: ShapeFn<D>>(
     method: Method,
     shape: S,
 ) -> Result<SimulationBuilder<D, CubicSpline, S>, Error> {
+    let interface = spec.interface;
+    let b = builder_with(spec, shape, move |x: &Vector<D>| match method {
+        Method::Sph => Scheme::Sph,
+        Method::Mpm => Scheme::Mpm,
+        Method::Coupled if x[0] < interface => Scheme::Sph,
+        Method::Coupled => Scheme::Mpm,
+    })?;
+    Ok(b.coupling_boxed(crate::cases::bar::standard_coupling(method)))
+}
+
+/// A builder holding the block with schemes assigned by `scheme_at`.
+pub fn builder_with<const D: usize, S: ShapeFn<D>>(
+    spec: &BlockSpec,
+    shape: S,
+    scheme_at: impl Fn(&Vector<D>) -> Scheme,
+) -> Result<SimulationBuilder<D, CubicSpline, S>, Error> {
     let pad = spec.padding * spec.cell;
     let grid = Grid::covering(
         Vector::repeat(-pad),
@@ -72,13 +88,7 @@ pub fn builder<const D: usize, S: ShapeFn<D>>(
     )?;
     let mut b = SimulationBuilder::new(grid, CubicSpline, shape);
     let pts = lattice(Vector::repeat(0.0), Vector::repeat(spec.size), spec.spacing);
-    let scheme = |x: &Vector<D>| match method {
-        Method::Sph => Scheme::Sph,
-        Method::Mpm => Scheme::Mpm,
-        Method::Coupled if x[0] < spec.interface => Scheme::Sph,
-        Method::Coupled => Scheme::Mpm,
-    };
-    b.body(&pts, spec.spacing, DENSITY, copper::<D>(), scheme)?;
+    b.body(&pts, spec.spacing, DENSITY, copper::<D>(), scheme_at)?;
     Ok(b)
 }
 

@@ -3,3 +3,4 @@
 
 pub mod bar;
 pub mod block;
+pub mod coupling;

@@ -1,11 +1,12 @@
 //! Paper §5.2: the free bar under 1 MPa compression at both ends, damped to
 //! rest. Static strain −σ/E = −7.8125e-6 exactly; target: every interior
-//! particle within 0.1 % (ten times better than the paper's 1.04 %).
+//! particle within 0.1 % (ten times better than the paper's 1.04 %), for SPH,
+//! MPM and the coupled bar with the paper's and the default coupling.
 
 use mpmsph::cases::bar::{self, Loading, Method};
 use mpmsph::prelude::*;
 
-fn compress(method: Method, loading: Loading) -> bar::CompressionResult {
+fn compress(method: Method, coupling: Option<&str>, loading: Loading) -> bar::CompressionResult {
     let mut sim = bar::compression(
         method,
         Gimp,
@@ -15,9 +16,10 @@ fn compress(method: Method, loading: Loading) -> bar::CompressionResult {
         0.1,
     )
     .unwrap();
+    bar::apply_variant(&mut sim, coupling).unwrap();
     let r = bar::run_compression(&mut sim, 40.0).unwrap();
     eprintln!(
-        "{} {}: mean {:.3e}, worst {:.3e}",
+        "{} {coupling:?} {}: mean {:.3e}, worst {:.3e}",
         method.name(),
         loading.name(),
         r.rel_error,
@@ -28,11 +30,11 @@ fn compress(method: Method, loading: Loading) -> bar::CompressionResult {
 
 #[test]
 fn traction_gives_analytic_strain_for_every_method() {
-    for m in Method::ALL {
-        let r = compress(m, Loading::Traction);
+    for (m, c) in bar::VARIANTS {
+        let r = compress(m, c, Loading::Traction);
         assert!(
             r.rel_error_worst < 1e-3,
-            "{}: worst interior particle {:.3e} off",
+            "{} {c:?}: worst interior particle {:.3e} off",
             m.name(),
             r.rel_error_worst
         );
@@ -41,11 +43,11 @@ fn traction_gives_analytic_strain_for_every_method() {
 
 #[test]
 fn paper_layer_loading_with_balancing_traction_is_also_exact() {
-    for m in Method::ALL {
-        let r = compress(m, Loading::LayerStress);
+    for (m, c) in bar::VARIANTS {
+        let r = compress(m, c, Loading::LayerStress);
         assert!(
             r.rel_error_worst < 1e-3,
-            "{}: worst interior particle {:.3e} off",
+            "{} {c:?}: worst interior particle {:.3e} off",
             m.name(),
             r.rel_error_worst
         );

@@ -9,14 +9,15 @@ use mpmsph::prelude::*;
 
 #[test]
 fn leapfrog_reverses_every_method_and_mode() {
-    for method in Method::ALL {
+    for (method, coupling) in bar::VARIANTS {
         for mode in [10, 1] {
             let mut sim =
                 bar::reversibility(method, Gimp, IntegratorKind::Leapfrog, mode, 0.01, 0.1)
                     .unwrap();
+            bar::apply_variant(&mut sim, coupling).unwrap();
             let r = bar::run_reversal(&mut sim, 500).unwrap();
             eprintln!(
-                "{} sin({mode}πx): v error {:.2e}, energy drift {:.2e}",
+                "{} {coupling:?} sin({mode}πx): v error {:.2e}, energy drift {:.2e}",
                 method.name(),
                 r.velocity_error_rel,
                 r.energy_drift_rel
@@ -38,7 +39,7 @@ fn leapfrog_reverses_every_method_and_mode() {
 }
 
 /// Velocity of the sin(πx) mode at a fixed physical time, for a Courant number.
-fn velocity_at(method: Method, courant: f64, time: f64) -> Vec<f64> {
+fn velocity_at(method: Method, coupling: Option<&str>, courant: f64, time: f64) -> Vec<f64> {
     let mut sim = bar::reversibility(
         method,
         Gimp,
@@ -48,6 +49,7 @@ fn velocity_at(method: Method, courant: f64, time: f64) -> Vec<f64> {
         courant,
     )
     .unwrap();
+    bar::apply_variant(&mut sim, coupling).unwrap();
     let steps = (time / sim.dt()).round() as u64;
     // Land exactly on `time`: the step is adjusted down, never up.
     sim.set_dt(time / steps as f64).unwrap();
@@ -57,11 +59,11 @@ fn velocity_at(method: Method, courant: f64, time: f64) -> Vec<f64> {
 
 #[test]
 fn predictor_corrector_is_second_order() {
-    for method in Method::ALL {
+    for (method, coupling) in bar::VARIANTS {
         let time = 0.6 * bar::transit_time();
-        let reference = velocity_at(method, 0.0125, time);
+        let reference = velocity_at(method, coupling, 0.0125, time);
         let err = |c: f64| {
-            let v = velocity_at(method, c, time);
+            let v = velocity_at(method, coupling, c, time);
             let num: f64 = v
                 .iter()
                 .zip(&reference)
@@ -72,7 +74,7 @@ fn predictor_corrector_is_second_order() {
         };
         let (e1, e2) = (err(0.2), err(0.1));
         eprintln!(
-            "{}: error at C = 0.2: {e1:.3e}, at C = 0.1: {e2:.3e}, ratio {:.2}",
+            "{} {coupling:?}: error at C = 0.2: {e1:.3e}, at C = 0.1: {e2:.3e}, ratio {:.2}",
             method.name(),
             e1 / e2
         );

@@ -3,5 +3,7 @@
 
 mod bar_compression;
 mod bar_reversibility;
+mod conservation;
+mod coupling;
 mod patch;
 mod translation;

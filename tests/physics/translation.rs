@@ -17,6 +17,8 @@ fn translate<const D: usize>() {
         IntegratorKind::PredictorCorrector,
     )
     .unwrap();
+    // The paper's coupling: the core test; `consistent` has its own (tests/physics/coupling.rs).
+    sim.set_coupling(Box::new(Paper));
     let mut u = Vector::<D>::zeros();
     for d in 0..D {
         u[d] = 150.0 * (1.0 - 0.3 * d as f64);
