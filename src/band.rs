@@ -79,12 +79,11 @@ pub struct BandInput<'a, const D: usize> {
     pub spacing: f64,
 }
 
-/// Compute the correction. `nominal(v)` must return the nominal velocity
-/// gradient of every particle for the velocity field `v` (linear in `v` up to a
-/// constant offset from prescribed nodal velocities).
+/// Compute the correction. `rows(p)` must return the entries (q, gₚq) of row
+/// p of the nominal operator, L_p = Σ_q v_q ⊗ gₚq.
 pub fn solve<const D: usize>(
     inp: &BandInput<'_, D>,
-    mut nominal: impl FnMut(&[Vector<D>]) -> Vec<Matrix<D>>,
+    rows: impl Fn(usize) -> Vec<(u32, Vector<D>)>,
 ) -> BandCorrection<D> {
     let n = inp.x.len();
     let all = vec![true; n];
@@ -127,59 +126,37 @@ pub fn solve<const D: usize>(
             sum / full > 0.98
         })
         .collect();
-    let zero = vec![Vector::<D>::zeros(); n];
-    let l0 = nominal(&zero);
     let h = inp.reach;
     let vref = inp.spacing.powi(D as i32);
+    // Rows are needed for every particle whose row reaches a probed column.
+    let needed: Vec<bool> = (0..n)
+        .map(|p| probe_set[p] || nl.of(p).iter().any(|&q| probe_set[q as usize]))
+        .collect();
     let mut entries: BTreeMap<(u32, u32), Vector<D>> = BTreeMap::new();
     let mut col_sum: BTreeMap<u32, Vector<D>> = BTreeMap::new();
-    for q in (0..n).filter(|&q| probe_set[q]) {
-        let mut g = vec![Vector::<D>::zeros(); n];
-        for c in 0..D {
-            let mut v = zero.clone();
-            v[q][c] = 1.0;
-            let l = nominal(&v);
-            for p in 0..n {
-                let row = (l[p] - l0[p]).row(c).transpose();
-                g[p] += row / D as f64;
-            }
-        }
-        let mut cs = Vector::<D>::zeros();
-        for p in 0..n {
-            if g[p].amax() * h > 1e-13 {
-                cs += g[p] * inp.volume[p];
-                if band[p] || band[q] {
-                    entries.insert((p as u32, q as u32), g[p]);
-                }
-            }
-        }
-        // Interior columns must sum to zero; the others keep their nominal
-        // sum (the boundary term), so the correction may not change them.
-        col_sum.insert(q as u32, if interior[q] { cs } else { Vector::zeros() });
-    }
-    // Row sums Σ_q g and first moments Σ_q x_q ⊗ g of every row, from D + 1 probes.
-    let mut v = zero.clone();
-    for vq in v.iter_mut() {
-        vq[0] = 1.0;
-    }
-    let trans: Vec<Vector<D>> = nominal(&v)
-        .iter()
-        .zip(&l0)
-        .map(|(l, l0)| (l - l0).row(0).transpose())
-        .collect();
+    let mut trans = vec![Vector::<D>::zeros(); n];
     let mut moment = vec![Matrix::<D>::zeros(); n];
-    for d in 0..D {
-        let mut v = zero.clone();
-        for (vq, xq) in v.iter_mut().zip(inp.x) {
-            vq[0] = xq[d];
-        }
-        let l = nominal(&v);
-        for p in 0..n {
-            let diff = l[p] - l0[p];
-            let row = diff.row(0);
-            for j in 0..D {
-                moment[p][(d, j)] = row[j];
+    for p in (0..n).filter(|&p| needed[p]) {
+        for (q, g) in rows(p) {
+            let qu = q as usize;
+            if g.amax() * h <= 1e-13 {
+                continue;
             }
+            trans[p] += g;
+            moment[p] += inp.x[qu] * g.transpose();
+            if probe_set[qu] {
+                *col_sum.entry(q).or_insert_with(Vector::zeros) += g * inp.volume[p];
+            }
+            if band[p] || band[qu] {
+                entries.insert((p as u32, q), g);
+            }
+        }
+    }
+    // Interior columns must sum to zero; the others keep their nominal sum
+    // (the boundary term), so the correction may not change them.
+    for (q, cs) in col_sum.iter_mut() {
+        if !interior[*q as usize] {
+            *cs = Vector::zeros();
         }
     }
     let keys: Vec<(u32, u32)> = entries.keys().copied().collect();

@@ -531,42 +531,95 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         Ok(())
     }
 
-    /// Solve for the band correction in the configuration of `state`.
+    /// Solve for the band correction in the configuration of `state`, from
+    /// the explicit entries of the nominal operator: SPH rows
+    /// gₚq = α Mₚ⁻ᵀ ∇ₚWₚq m_q/ρₚ (and −Σ on the diagonal), grid rows
+    /// gₚq = (1 − α) Σᵢ ∇Sᵢₚ m_q Sᵢq / Mᵢ over nodes without velocity conditions.
     fn band_correction(
         &mut self,
         state: &State<D>,
         form: AdjointForm,
     ) -> Result<BandCorrection<D>, Error> {
         let n = state.len();
-        let x = state.x.clone();
-        let rho = state.density.clone();
-        let volume: Vec<f64> = (0..n).map(|p| self.particles.mass[p] / rho[p]).collect();
-        let zeros = vec![Matrix::<D>::zeros(); n];
+        let zeros_v = vec![Vector::<D>::zeros(); n];
+        let zeros_s = vec![Matrix::<D>::zeros(); n];
+        self.adjoint_core(&state.x, &zeros_v, &state.density, &zeros_s, 0.0, form)?;
+        let ws = &self.ws;
+        let nn = self.grid.num_nodes();
+        let mut bc_node = vec![false; nn];
+        for bc in &self.node_bcs {
+            for &i in &bc.nodes {
+                bc_node[i] = true;
+            }
+        }
+        // Node → (particle, weight) lists of the scattering particles.
+        let mut start = vec![0usize; nn + 1];
+        for q in 0..n {
+            if ws.scatter[q] {
+                for (i, _, _) in ws.stencils[q].iter() {
+                    start[i + 1] += 1;
+                }
+            }
+        }
+        for i in 0..nn {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut list = vec![(0u32, 0.0f64); start[nn]];
+        for q in 0..n {
+            if ws.scatter[q] {
+                for (i, w, _) in ws.stencils[q].iter() {
+                    list[fill[i]] = (q as u32, w);
+                    fill[i] += 1;
+                }
+            }
+        }
+        let h = self.grid.dx;
+        let mass = &self.particles.mass;
+        let rows = |p: usize| -> Vec<(u32, Vector<D>)> {
+            let mut row: std::collections::BTreeMap<u32, Vector<D>> =
+                std::collections::BTreeMap::new();
+            let a = ws.alpha[p];
+            if a > 0.0 {
+                let mt = ws.m_inv[p].transpose();
+                for &b in ws.neighbors.of(p) {
+                    let bu = b as usize;
+                    let g = mt
+                        * self.kernel.grad_w(&(state.x[p] - state.x[bu]), h)
+                        * (a * mass[bu] / state.density[p]);
+                    *row.entry(b).or_insert_with(Vector::zeros) += g;
+                    *row.entry(p as u32).or_insert_with(Vector::zeros) -= g;
+                }
+            }
+            if a < 1.0 {
+                for (i, _, gip) in ws.stencils[p].iter() {
+                    let mi = ws.grid.mass[i];
+                    if bc_node[i] || mi <= 0.0 {
+                        continue;
+                    }
+                    for &(q, s) in &list[start[i]..start[i + 1]] {
+                        *row.entry(q).or_insert_with(Vector::zeros) +=
+                            gip * ((1.0 - a) * mass[q as usize] * s / mi);
+                    }
+                }
+            }
+            row.into_iter().collect()
+        };
         let lp = self
             .particles
             .half_size
             .iter()
             .map(|l| l.amax())
             .fold(0.0, f64::max);
-        let scheme = self.particles.scheme.clone();
+        let volume: Vec<f64> = (0..n).map(|p| mass[p] / state.density[p]).collect();
         let inp = BandInput {
-            x: &x,
+            x: &state.x,
             volume: &volume,
-            scheme: &scheme,
+            scheme: &self.particles.scheme,
             reach: 2.0 * (self.grid.dx + lp),
             spacing: self.spacing,
         };
-        let mut err = None;
-        let corr = band::solve(&inp, |v| {
-            if let Err(e) = self.adjoint_core(&x, v, &rho, &zeros, 0.0, form) {
-                err.get_or_insert(e);
-            }
-            self.ws.vel_grad.clone()
-        });
-        match err {
-            Some(e) => Err(e),
-            None => Ok(corr),
-        }
+        Ok(band::solve(&inp, rows))
     }
 
     /// Figures of the band correction, once it has been computed.

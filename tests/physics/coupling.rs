@@ -1,4 +1,4 @@
-//! The couplings' static consistency in D = 1 and 2, for a straight band and a
+//! The couplings' static consistency in D = 1, 2 and 3, for a straight band and a
 //! circular one (an SPH disc inside an MPM block).
 //!
 //! With forces the exact adjoint of the strain rates, two facts make a
@@ -154,4 +154,16 @@ fn consistent_compression_is_exact_at_every_interior_particle() {
         "worst interior particle {:.3e}",
         r.rel_error_worst
     );
+}
+
+#[test]
+fn consistent_coupling_passes_the_patch_test_3d_straight_band() {
+    let spec = BlockSpec::cells(8);
+    let mut sim =
+        block::free::<3, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
+    sim.set_coupling(Box::new(Consistent));
+    let (patch, ghost) = consistency(&mut sim, spec.size);
+    eprintln!("3-D straight consistent: patch {patch:.2e}, ghost {ghost:.2e}");
+    assert!(patch < 1e-12, "strain-rate error {patch:e}");
+    assert!(ghost < 1e-10, "ghost force {ghost:e} σ₀A");
 }
