@@ -10,14 +10,12 @@ use mpmsph::prelude::*;
 use std::hint::black_box;
 use std::time::Instant;
 
-fn shaken<const D: usize>(
-    cells: usize,
-    method: Method,
-    coupling: &str,
-) -> Simulation<D, CubicSpline, Gimp> {
+fn shaken<const D: usize>(cells: usize, method: Method, coupling: &str) -> Simulation<D, CubicSpline, Gimp>
+where
+    Const<D>: Dim<D>,
+{
     let spec = BlockSpec::cells(cells);
-    let mut sim =
-        block::free::<D, _>(&spec, method, Gimp, IntegratorKind::PredictorCorrector).unwrap();
+    let mut sim = block::free::<D, _>(&spec, method, Gimp, IntegratorKind::PredictorCorrector).unwrap();
     sim.set_coupling(mpmsph::coupling::by_name(coupling).unwrap());
     let st = sim.state_mut();
     for (v, x) in st.v.iter_mut().zip(&st.x) {
@@ -36,12 +34,10 @@ fn ns_per_particle_step<const D: usize>(sim: &mut Simulation<D, CubicSpline, Gim
     t0.elapsed().as_secs_f64() * 1e9 / (n * steps as f64)
 }
 
-fn bench_dim<const D: usize>(
-    c: &mut Criterion,
-    sizes: &[usize],
-    couplings: &[&str],
-    summary: &mut Vec<String>,
-) {
+fn bench_dim<const D: usize>(c: &mut Criterion, sizes: &[usize], couplings: &[&str], summary: &mut Vec<String>)
+where
+    Const<D>: Dim<D>,
+{
     let mut group = c.benchmark_group(format!("step_{D}d"));
     group.sample_size(10);
     for &cells in sizes {
@@ -49,11 +45,8 @@ fn bench_dim<const D: usize>(
             .into_iter()
             .chain(couplings.iter().map(|&c| (Method::Coupled, c)));
         for (method, coupling) in variants {
-            let label = if method == Method::Coupled {
-                format!("coupled-{coupling}")
-            } else {
-                method.name().to_string()
-            };
+            let label =
+                if method == Method::Coupled { format!("coupled-{coupling}") } else { method.name().to_string() };
             let mut sim = shaken::<D>(cells, method, coupling);
             let n = sim.state().len();
             group.throughput(Throughput::Elements(n as u64));
@@ -92,10 +85,7 @@ fn steps(c: &mut Criterion) {
     // (its setup cost, not the step, dominates at these sizes).
     bench_dim::<2>(c, &[8, 16, 32], &["paper", "consistent"], &mut summary);
     bench_dim::<3>(c, &[6, 10], &["paper"], &mut summary);
-    println!(
-        "\nFull predictor-corrector step, {} threads:",
-        rayon::current_num_threads()
-    );
+    println!("\nFull predictor-corrector step, {} threads:", rayon::current_num_threads());
     for s in summary {
         println!("  {s}");
     }

@@ -44,8 +44,7 @@ fn main() -> Result<(), Error> {
         for integ in [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog] {
             for loading in [Loading::Traction, Loading::LayerStress] {
                 // ANCHOR: run
-                let mut sim =
-                    bar::compression(method, Gimp, integ, loading, RAMP_TRANSITS, COURANT)?;
+                let mut sim = bar::compression(method, Gimp, integ, loading, RAMP_TRANSITS, COURANT)?;
                 bar::apply_variant(&mut sim, coupling)?;
                 let t0 = Instant::now();
                 let r = bar::run_compression(&mut sim, RUN_TRANSITS)?;
@@ -73,11 +72,7 @@ fn main() -> Result<(), Error> {
                         ]
                     })
                     .collect();
-                write_csv(
-                    &out.join(format!("profile_{tag}.csv")),
-                    &["x", "v", "stress", "strain", "scheme"],
-                    &rows,
-                )?;
+                write_csv(&out.join(format!("profile_{tag}.csv")), &["x", "v", "stress", "strain", "scheme"], &rows)?;
                 if integ == IntegratorKind::PredictorCorrector {
                     let pick = |s: Scheme, f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
                         (0..st.len())
@@ -88,50 +83,22 @@ fn main() -> Result<(), Error> {
                     let ends = [(0.0, 0.0), (1.0, 0.0)];
                     let line = |v: f64| ends.iter().map(|(x, _)| (*x, v)).collect::<Vec<_>>();
                     Plot::new(
-                        &format!(
-                            "{} bar, {} loading: final strain",
-                            method.name(),
-                            loading.name()
-                        ),
+                        &format!("{} bar, {} loading: final strain", method.name(), loading.name()),
                         "x [m]",
                         "strain",
                     )
                     .with("analytic", line(bar::STRAIN_ANALYTIC), Style::Line, 2)
-                    .with(
-                        "SPH",
-                        pick(Scheme::Sph, &|p| st.strain[p][(0, 0)]),
-                        Style::Dots,
-                        0,
-                    )
-                    .with(
-                        "MPM",
-                        pick(Scheme::Mpm, &|p| st.strain[p][(0, 0)]),
-                        Style::Squares,
-                        1,
-                    )
+                    .with("SPH", pick(Scheme::Sph, &|p| st.strain[p][(0, 0)]), Style::Dots, 0)
+                    .with("MPM", pick(Scheme::Mpm, &|p| st.strain[p][(0, 0)]), Style::Squares, 1)
                     .draw(&out.join(format!("strain_{tag}.png")))?;
                     Plot::new(
-                        &format!(
-                            "{} bar, {} loading: final stress",
-                            method.name(),
-                            loading.name()
-                        ),
+                        &format!("{} bar, {} loading: final stress", method.name(), loading.name()),
                         "x [m]",
                         "stress [Pa]",
                     )
                     .with("analytic", line(-bar::LOAD), Style::Line, 2)
-                    .with(
-                        "SPH",
-                        pick(Scheme::Sph, &|p| st.stress[p][(0, 0)]),
-                        Style::Dots,
-                        0,
-                    )
-                    .with(
-                        "MPM",
-                        pick(Scheme::Mpm, &|p| st.stress[p][(0, 0)]),
-                        Style::Squares,
-                        1,
-                    )
+                    .with("SPH", pick(Scheme::Sph, &|p| st.stress[p][(0, 0)]), Style::Dots, 0)
+                    .with("MPM", pick(Scheme::Mpm, &|p| st.stress[p][(0, 0)]), Style::Squares, 1)
                     .draw(&out.join(format!("stress_{tag}.png")))?;
                 }
                 results.push(serde_json::json!({
@@ -151,10 +118,7 @@ fn main() -> Result<(), Error> {
             }
         }
     }
-    write_json(
-        &out.join("summary.json"),
-        &serde_json::json!({ "case": "bar_compression_1d", "results": results }),
-    )?;
+    write_json(&out.join("summary.json"), &serde_json::json!({ "case": "bar_compression_1d", "results": results }))?;
     println!("results in {}", out.display());
     Ok(())
 }

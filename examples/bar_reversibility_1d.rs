@@ -35,11 +35,7 @@ fn out_dir() -> PathBuf {
 fn main() -> Result<(), Error> {
     let out = out_dir();
     let mut results = Vec::new();
-    let mut energy_plot = Plot::new(
-        "Energy during forward run and reversal (sin πx)",
-        "step",
-        "E / E0",
-    );
+    let mut energy_plot = Plot::new("Energy during forward run and reversal (sin πx)", "step", "E / E0");
     println!(
         "{:<19} {:<20} {:>5} {:>14} {:>14} {:>14}",
         "method", "integrator", "mode", "v error", "E drift", "E excursion"
@@ -86,34 +82,15 @@ fn main() -> Result<(), Error> {
                 if integ == IntegratorKind::Leapfrog {
                     let x: Vec<f64> = sim.state().x.iter().map(|x| x[0]).collect();
                     Plot::new(
-                        &format!(
-                            "{} bar, sin({}πx): velocity after reversal",
-                            method.name(),
-                            mode
-                        ),
+                        &format!("{} bar, sin({}πx): velocity after reversal", method.name(), mode),
                         "x [m]",
                         "v [m/s]",
                     )
-                    .with(
-                        "-v0",
-                        x.iter().zip(&r.v0).map(|(x, v)| (*x, -v)).collect(),
-                        Style::Line,
-                        2,
-                    )
-                    .with(
-                        "v_end",
-                        x.iter().zip(&r.v_end).map(|(x, v)| (*x, *v)).collect(),
-                        Style::Dots,
-                        0,
-                    )
+                    .with("-v0", x.iter().zip(&r.v0).map(|(x, v)| (*x, -v)).collect(), Style::Line, 2)
+                    .with("v_end", x.iter().zip(&r.v_end).map(|(x, v)| (*x, *v)).collect(), Style::Dots, 0)
                     .draw(&out.join(format!("velocity_{tag}.png")))?;
                     if mode == 1 {
-                        energy_plot = energy_plot.with(
-                            method.name(),
-                            r.energy_history.clone(),
-                            Style::Line,
-                            mi,
-                        );
+                        energy_plot = energy_plot.with(method.name(), r.energy_history.clone(), Style::Line, mi);
                     }
                 }
                 results.push(serde_json::json!({
@@ -132,10 +109,7 @@ fn main() -> Result<(), Error> {
         }
     }
     energy_plot.draw(&out.join("energy_history.png"))?;
-    write_json(
-        &out.join("summary.json"),
-        &serde_json::json!({ "case": "bar_reversibility_1d", "results": results }),
-    )?;
+    write_json(&out.join("summary.json"), &serde_json::json!({ "case": "bar_reversibility_1d", "results": results }))?;
     println!("results in {}", out.display());
     Ok(())
 }

@@ -28,23 +28,11 @@ fn out_dir() -> PathBuf {
 fn main() -> Result<(), Error> {
     let out = out_dir();
     let mut results = Vec::new();
-    let mut plot = Plot::new(
-        "Coupled bar, sin(πx) at 1e-4 c, leapfrog, C = 0.1",
-        "step",
-        "|E/E0 - 1|",
-    );
+    let mut plot = Plot::new("Coupled bar, sin(πx) at 1e-4 c, leapfrog, C = 0.1", "step", "|E/E0 - 1|");
     plot.log_y = true;
     println!(
         "{:<11} {:>10} {:>10} {:>7} {:>10} {:>10} {:>10} {:>10} {:>10}",
-        "coupling",
-        "E exc 1e4",
-        "E exc 1e5",
-        "C ratio",
-        "momentum",
-        "ghost",
-        "patch",
-        "compress",
-        "reversal"
+        "coupling", "E exc 1e4", "E exc 1e5", "C ratio", "momentum", "ghost", "patch", "compress", "reversal"
     );
     for (k, name) in COUPLINGS.into_iter().enumerate() {
         let t0 = Instant::now();
@@ -57,15 +45,7 @@ fn main() -> Result<(), Error> {
         let reversal = cc::reversal_error(name)?;
         // ANCHOR_END: measure
         let history = cc::energy_history(name, SHORT, 20)?;
-        plot = plot.with(
-            name,
-            history
-                .iter()
-                .map(|&(s, e)| (s, (e - 1.0).abs().max(1e-12)))
-                .collect(),
-            Style::Line,
-            k,
-        );
+        plot = plot.with(name, history.iter().map(|&(s, e)| (s, (e - 1.0).abs().max(1e-12))).collect(), Style::Line, k);
         println!(
             "{:<11} {:>10.3e} {:>10.3e} {:>7.2} {:>10.3e} {:>10.3e} {:>10.3e} {:>10.3e} {:>10.3e}",
             name,
@@ -94,10 +74,7 @@ fn main() -> Result<(), Error> {
         }));
     }
     plot.draw(&out.join("energy_history.png"))?;
-    write_json(
-        &out.join("summary.json"),
-        &serde_json::json!({ "case": "coupling_1d", "results": results }),
-    )?;
+    write_json(&out.join("summary.json"), &serde_json::json!({ "case": "coupling_1d", "results": results }))?;
     println!("results in {}", out.display());
     Ok(())
 }

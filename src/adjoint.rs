@@ -22,17 +22,9 @@ use rayon::prelude::*;
 /// otherwise linear across `width` (m) centred on the interface, with the
 /// interface half a particle spacing beyond the nearest particle of the other
 /// scheme.
-pub fn blend_weights<const D: usize>(
-    x: &[Vector<D>],
-    scheme: &[Scheme],
-    width: f64,
-    spacing: f64,
-) -> Vec<f64> {
+pub fn blend_weights<const D: usize>(x: &[Vector<D>], scheme: &[Scheme], width: f64, spacing: f64) -> Vec<f64> {
     let n = x.len();
-    let sharp: Vec<f64> = scheme
-        .iter()
-        .map(|&s| if s == Scheme::Sph { 1.0 } else { 0.0 })
-        .collect();
+    let sharp: Vec<f64> = scheme.iter().map(|&s| if s == Scheme::Sph { 1.0 } else { 0.0 }).collect();
     if width <= 0.0 {
         return sharp;
     }
@@ -85,12 +77,8 @@ pub fn gradients<const D: usize, K: Kernel<D>>(
     vel_grad: &mut [Matrix<D>],
     m_inv: &mut [Matrix<D>],
 ) {
-    vel_grad
-        .par_iter_mut()
-        .zip(m_inv.par_iter_mut())
-        .enumerate()
-        .with_min_len(crate::PAR_MIN_LEN)
-        .for_each(|(a, (l, mi))| {
+    vel_grad.par_iter_mut().zip(m_inv.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+        |(a, (l, mi))| {
             *mi = Matrix::identity();
             if rows.alpha[a] <= 0.0 {
                 *l = Matrix::zeros();
@@ -109,15 +97,13 @@ pub fn gradients<const D: usize, K: Kernel<D>>(
             if corrected {
                 // A particle with too few neighbours for a full-rank moment keeps
                 // the plain gradient rather than an ill-conditioned inverse.
-                if let Some(inv) = moment
-                    .try_inverse()
-                    .filter(|m| m.iter().all(|c| c.is_finite()))
-                {
+                if let Some(inv) = moment.try_inverse().filter(|m| m.iter().all(|c| c.is_finite())) {
                     *mi = inv;
                 }
             }
             *l = grad * *mi;
-        });
+        },
+    );
 }
 
 /// Viscous hourglass control for SPH pairs: penalises the part of the relative
@@ -144,6 +130,8 @@ pub struct ForceInput<'a, const D: usize> {
     pub viscosity: Option<ArtificialViscosity>,
     /// Hourglass control, if on.
     pub hourglass: Option<Hourglass>,
+    /// Artificial stress (tensors Rₐ, W(Δp), exponent), if on.
+    pub artificial_stress: Option<(&'a [Matrix<D>], f64, i32)>,
 }
 
 /// Pass 2: dvₐ/dt = Σ_b m_b (Pₐ + P_b) ∇ₐWₐb for every particle, plus the
@@ -154,48 +142,53 @@ pub fn forces<const D: usize, K: Kernel<D>>(
     f: &ForceInput<'_, D>,
     accel: &mut [Vector<D>],
 ) {
-    accel
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(crate::PAR_MIN_LEN)
-        .for_each(|(a, acc)| {
-            let mut sum = Vector::<D>::zeros();
-            for &b in rows.neighbors.of(a) {
-                let b = b as usize;
-                let x_ab = rows.x[a] - rows.x[b];
-                let gw = kernel.grad_w(&x_ab, rows.h);
-                let m_b = rows.mass[b];
-                sum += (f.p[a] + f.p[b]) * gw * m_b;
-                let share = 0.5 * (rows.alpha[a] + rows.alpha[b]);
-                if share <= 0.0 {
-                    continue;
-                }
-                let r = x_ab.norm();
-                let v_ab = rows.v[a] - rows.v[b];
-                if let Some(av) = f.viscosity {
-                    let pair = Pair {
-                        x_ab,
-                        v_ab,
-                        r,
-                        grad_w: gw,
-                        m_b,
-                        rho_a: rows.density[a],
-                        rho_b: rows.density[b],
-                        c_a: f.wave_speed[a],
-                        c_b: f.wave_speed[b],
-                        h: rows.h,
-                    };
-                    sum += av.accel(&pair) * share;
-                }
-                if let Some(hg) = f.hourglass
-                    && r > 0.0
-                {
-                    let e = v_ab - (f.vel_grad[a] + f.vel_grad[b]) * x_ab * 0.5;
-                    let nu = hg.coefficient * 0.5 * (f.wave_speed[a] + f.wave_speed[b]) * rows.h;
-                    let rho = 0.5 * (rows.density[a] + rows.density[b]);
-                    sum -= e * (share * m_b / rho * 2.0 * nu * gw.norm() / r);
+    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, acc)| {
+        let mut sum = Vector::<D>::zeros();
+        for &b in rows.neighbors.of(a) {
+            let b = b as usize;
+            let x_ab = rows.x[a] - rows.x[b];
+            let gw = kernel.grad_w(&x_ab, rows.h);
+            let m_b = rows.mass[b];
+            sum += (f.p[a] + f.p[b]) * gw * m_b;
+            let share = 0.5 * (rows.alpha[a] + rows.alpha[b]);
+            if share <= 0.0 {
+                continue;
+            }
+            let r = x_ab.norm();
+            let v_ab = rows.v[a] - rows.v[b];
+            if let Some(av) = f.viscosity {
+                let pair = Pair {
+                    x_ab,
+                    v_ab,
+                    r,
+                    grad_w: gw,
+                    m_b,
+                    rho_a: rows.density[a],
+                    rho_b: rows.density[b],
+                    c_a: f.wave_speed[a],
+                    c_b: f.wave_speed[b],
+                    h: rows.h,
+                    a,
+                    b,
+                };
+                sum += av.accel(&pair) * share;
+            }
+            if let Some((rt, w_dp, n)) = f.artificial_stress {
+                let rs = rt[a] + rt[b];
+                if rs.iter().any(|c| *c != 0.0) {
+                    let fab = (kernel.w(r, rows.h) / w_dp).powi(n);
+                    sum += rs * gw * (share * m_b * fab);
                 }
             }
-            *acc = sum;
-        });
+            if let Some(hg) = f.hourglass
+                && r > 0.0
+            {
+                let e = v_ab - (f.vel_grad[a] + f.vel_grad[b]) * x_ab * 0.5;
+                let nu = hg.coefficient * 0.5 * (f.wave_speed[a] + f.wave_speed[b]) * rows.h;
+                let rho = 0.5 * (rows.density[a] + rows.density[b]);
+                sum -= e * (share * m_b / rho * 2.0 * nu * gw.norm() / r);
+            }
+        }
+        *acc = sum;
+    });
 }

@@ -6,7 +6,10 @@
 //! - rows (patch test): Σ_q gₚq = 0 and Σ_q (x_q − xₚ) ⊗ gₚq = I, so a linear
 //!   velocity gives its exact, uniform strain rate;
 //! - columns (no ghost force): Σₚ Vₚ gₚq = 0 for every interior particle q, the
-//!   discrete divergence theorem, so a uniform stress exerts no force.
+//!   discrete divergence theorem, so a uniform stress exerts no force. Near a
+//!   free surface the sum is the boundary term; the target for every column is
+//!   the column sum of pure MPM on the same particles, which is zero inside
+//!   and balances a surface traction exactly at the surface.
 //!
 //! Pure SPH (corrected gradient) and pure MPM satisfy both away from the band;
 //! the sharp coupled operator breaks the column condition where the two meet.
@@ -77,6 +80,11 @@ pub struct BandInput<'a, const D: usize> {
     pub reach: f64,
     /// Particle spacing (volume scale and length unit of the solve).
     pub spacing: f64,
+    /// Target column sums Σₚ Vₚ gₚq: those of the pure-MPM operator on the same
+    /// particles, zero inside the body and the boundary term at a free surface.
+    pub column_target: &'a [Vector<D>],
+    /// Rows to make linear-exact (the others keep their moments).
+    pub exact_rows: &'a [bool],
 }
 
 /// Compute the correction. `rows(p)` must return the entries (q, gₚq) of row
@@ -89,49 +97,15 @@ pub fn solve<const D: usize>(
     let all = vec![true; n];
     let mut nl = NeighborList::default();
     nl.build(inp.x, &all, &all, inp.reach);
-    let band: Vec<bool> = (0..n)
-        .map(|p| {
-            nl.of(p)
-                .iter()
-                .any(|&q| inp.scheme[q as usize] != inp.scheme[p])
-        })
-        .collect();
+    let band: Vec<bool> = (0..n).map(|p| nl.of(p).iter().any(|&q| inp.scheme[q as usize] != inp.scheme[p])).collect();
     if !band.iter().any(|&b| b) {
         return BandCorrection::default();
     }
-    let probe_set: Vec<bool> = (0..n)
-        .map(|q| band[q] || nl.of(q).iter().any(|&p| band[p as usize]))
-        .collect();
-    // Columns near a free surface have a legitimate non-zero sum (the boundary
-    // term of the divergence theorem) and are left unconstrained. A Shepard sum
-    // over the operator's reach tells them apart.
-    let interior: Vec<bool> = (0..n)
-        .map(|q| {
-            let w = |r: f64| {
-                let s = r / inp.reach;
-                if s >= 1.0 {
-                    0.0
-                } else {
-                    (1.0 - s).powi(4) * (1.0 + 4.0 * s)
-                }
-            };
-            let own = w(0.0) * inp.volume[q];
-            let sum: f64 = own
-                + nl.of(q)
-                    .iter()
-                    .map(|&p| w((inp.x[q] - inp.x[p as usize]).norm()) * inp.volume[p as usize])
-                    .sum::<f64>();
-            // Normalise by the same sum over a full ball (a lattice estimate).
-            let full = ball_integral::<D>(inp.reach);
-            sum / full > 0.98
-        })
-        .collect();
+    let probe_set: Vec<bool> = (0..n).map(|q| band[q] || nl.of(q).iter().any(|&p| band[p as usize])).collect();
     let h = inp.reach;
     let vref = inp.spacing.powi(D as i32);
     // Rows are needed for every particle whose row reaches a probed column.
-    let needed: Vec<bool> = (0..n)
-        .map(|p| probe_set[p] || nl.of(p).iter().any(|&q| probe_set[q as usize]))
-        .collect();
+    let needed: Vec<bool> = (0..n).map(|p| probe_set[p] || nl.of(p).iter().any(|&q| probe_set[q as usize])).collect();
     let mut entries: BTreeMap<(u32, u32), Vector<D>> = BTreeMap::new();
     let mut col_sum: BTreeMap<u32, Vector<D>> = BTreeMap::new();
     let mut trans = vec![Vector::<D>::zeros(); n];
@@ -152,13 +126,6 @@ pub fn solve<const D: usize>(
             }
         }
     }
-    // Interior columns must sum to zero; the others keep their nominal sum
-    // (the boundary term), so the correction may not change them.
-    for (q, cs) in col_sum.iter_mut() {
-        if !interior[*q as usize] {
-            *cs = Vector::zeros();
-        }
-    }
     let keys: Vec<(u32, u32)> = entries.keys().copied().collect();
     let mut rows: Vec<u32> = keys.iter().map(|k| k.0).collect();
     rows.dedup();
@@ -171,12 +138,12 @@ pub fn solve<const D: usize>(
     let nr = rows.len() * (D + D * D);
     let m = nr + cols.len() * D;
     let mut rhs = vec![0.0; m];
-    // Rows and columns near a free surface are not linear-exact or balanced in
-    // the nominal operator either (one-sided stencils, boundary terms); the
-    // correction must leave them as they are rather than "fix" them.
+    // Rows: SPH rows are made linear-exact (their corrected gradient already
+    // is, up to round-off); grid rows keep their moments, which are those of
+    // pure MPM (one-sided at a free surface, exact inside).
     for (i, &p) in rows.iter().enumerate() {
         let p = p as usize;
-        if !interior[p] {
+        if !inp.exact_rows[p] {
             continue;
         }
         let base = i * (D + D * D);
@@ -194,20 +161,15 @@ pub fn solve<const D: usize>(
     }
     for (k, &q) in cols.iter().enumerate() {
         for j in 0..D {
-            rhs[nr + k * D + j] =
-                -col_sum.get(&q).copied().unwrap_or_else(Vector::zeros)[j] * h / vref;
+            let nominal = col_sum.get(&q).copied().unwrap_or_else(Vector::zeros);
+            rhs[nr + k * D + j] = (inp.column_target[q as usize][j] - nominal[j]) * h / vref;
         }
     }
     let coef: Vec<(usize, Vector<D>, f64, Option<usize>)> = keys
         .iter()
         .map(|&(p, q)| {
             let (pu, qu) = (p as usize, q as usize);
-            (
-                row_index[&p],
-                (inp.x[qu] - inp.x[pu]) / h,
-                inp.volume[pu] / vref,
-                col_index.get(&q).copied(),
-            )
+            (row_index[&p], (inp.x[qu] - inp.x[pu]) / h, inp.volume[pu] / vref, col_index.get(&q).copied())
         })
         .collect();
     // A: entries → constraints; Aᵀ: constraints → entries.
@@ -248,68 +210,58 @@ pub fn solve<const D: usize>(
     if let Ok(path) = std::env::var("MPMSPH_DUMP_BAND") {
         let mut s = format!("{m} {} {nr}\n", keys.len());
         for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
-            s += &format!(
-                "E {e} {} {} {ri} {} {vol} {}\n",
-                keys[e].0,
-                keys[e].1,
-                dx[0],
-                ci.map_or(-1, |c| c as i64)
-            );
+            s += &format!("E {e} {} {} {ri} {} {vol} {}\n", keys[e].0, keys[e].1, dx[0], ci.map_or(-1, |c| c as i64));
         }
         for r in &rhs {
             s += &format!("R {r}\n");
         }
         let _ = std::fs::write(path, s);
     }
-    // Conjugate gradients on (A Aᵀ) λ = r; δ = Aᵀ λ is the least-norm correction.
+    // CGLS: conjugate gradients on the normal equations AᵀA δ = Aᵀr, started
+    // from zero. For consistent constraints it converges to the least-norm δ
+    // that satisfies them all; for inconsistent ones (a band crowded by free
+    // surfaces) to the least-squares compromise, and never diverges.
     let ne = keys.len();
-    let mut lam = vec![0.0; m];
+    let mut u = vec![Vector::<D>::zeros(); ne];
     let mut r = rhs.clone();
-    let mut pdir = r.clone();
-    let mut tmp_u = vec![Vector::<D>::zeros(); ne];
-    let mut ap = vec![0.0; m];
-    let mut rr: f64 = r.iter().map(|x| x * x).sum();
-    let r0 = rr.sqrt().max(f64::MIN_POSITIVE);
+    let mut sdir = vec![Vector::<D>::zeros(); ne];
+    apply_at(&r, &mut sdir);
+    let mut pdir = sdir.clone();
+    let norm2 = |v: &[Vector<D>]| v.iter().map(|x| x.norm_squared()).sum::<f64>();
+    let mut gamma = norm2(&sdir);
+    let g0 = gamma.sqrt().max(f64::MIN_POSITIVE);
+    let mut q = vec![0.0; m];
     let mut iterations = 0;
-    // The normal matrix is singular where constraints are redundant (they are
-    // consistent): CG converges, but iterating past convergence amplifies
-    // round-off, so it stops at a relative residual of 1e-13.
-    for it in 0..(20 * m).max(100) {
-        if rr.sqrt() <= 1e-13 * r0 {
+    for it in 0..(20 * m).max(200) {
+        if gamma.sqrt() <= 1e-14 * g0 {
             break;
         }
-        apply_at(&pdir, &mut tmp_u);
-        apply_a(&tmp_u, &mut ap);
-        let pap: f64 = pdir.iter().zip(&ap).map(|(a, b)| a * b).sum();
-        if pap <= 0.0 {
+        apply_a(&pdir, &mut q);
+        let qq: f64 = q.iter().map(|x| x * x).sum();
+        if qq <= 0.0 {
             break;
         }
-        let step = rr / pap;
-        for i in 0..m {
-            lam[i] += step * pdir[i];
-            r[i] -= step * ap[i];
+        let alpha = gamma / qq;
+        for e in 0..ne {
+            u[e] += pdir[e] * alpha;
         }
-        let rr_new: f64 = r.iter().map(|x| x * x).sum();
         for i in 0..m {
-            pdir[i] = r[i] + (rr_new / rr) * pdir[i];
+            r[i] -= alpha * q[i];
         }
-        rr = rr_new;
+        apply_at(&r, &mut sdir);
+        let gamma_new = norm2(&sdir);
+        let beta = gamma_new / gamma;
+        for e in 0..ne {
+            pdir[e] = sdir[e] + pdir[e] * beta;
+        }
+        gamma = gamma_new;
         iterations = it + 1;
     }
-    let mut u = vec![Vector::<D>::zeros(); ne];
-    apply_at(&lam, &mut u);
     let mut check = vec![0.0; m];
     apply_a(&u, &mut check);
-    let residual_after = check
-        .iter()
-        .zip(&rhs)
-        .fold(0.0f64, |a, (c, r)| a.max((c - r).abs()));
-    let mut by_row: Vec<(u32, u32, Vector<D>)> = keys
-        .iter()
-        .zip(&u)
-        .filter(|(_, u)| u.amax() > 0.0)
-        .map(|(&(p, q), u)| (p, q, u / h))
-        .collect();
+    let residual_after = check.iter().zip(&rhs).fold(0.0f64, |a, (c, r)| a.max((c - r).abs()));
+    let mut by_row: Vec<(u32, u32, Vector<D>)> =
+        keys.iter().zip(&u).filter(|(_, u)| u.amax() > 0.0).map(|(&(p, q), u)| (p, q, u / h)).collect();
     by_row.sort_by_key(|e| (e.0, e.1));
     let mut by_col = by_row.clone();
     by_col.sort_by_key(|e| (e.1, e.0));
@@ -324,16 +276,5 @@ pub fn solve<const D: usize>(
         },
         by_row,
         by_col,
-    }
-}
-
-/// ∫ (1 − r/R)⁴(1 + 4r/R) dV over the ball of radius R in D dimensions.
-fn ball_integral<const D: usize>(r: f64) -> f64 {
-    // Radial integrals of (1 − s)⁴(1 + 4s) sᴰ⁻¹ on [0, 1]: 1/3, 1/14, 1/42.
-    use std::f64::consts::PI;
-    match D {
-        1 => 2.0 * r / 3.0,
-        2 => 2.0 * PI * r * r / 14.0,
-        _ => 4.0 * PI * r.powi(3) / 42.0,
     }
 }

@@ -6,36 +6,48 @@
 use crate::math::{Matrix, Vector};
 
 /// A time factor that rises smoothly from 0 to 1 over `duration` (half-cosine),
-/// then holds at 1. A zero duration is a step at t = 0.
+/// holds at 1, and, if `release` is finite, falls back to 0 the same way from
+/// t = `release` on (a pulse). A zero duration is a step.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ramp {
-    /// Rise time (s).
+    /// Rise (and fall) time (s).
     pub duration: f64,
+    /// Time at which the fall starts (s); infinite for a ramp that holds.
+    pub release: f64,
 }
 
 impl Ramp {
-    /// A ramp of the given rise time.
+    /// A ramp of the given rise time that then holds.
     pub fn over(duration: f64) -> Self {
-        Self { duration }
+        Self { duration, release: f64::INFINITY }
+    }
+    /// A pulse: rise over `duration`, hold for `hold`, fall over `duration`.
+    pub fn pulse(duration: f64, hold: f64) -> Self {
+        Self { duration, release: duration + hold }
+    }
+    fn rise(&self, t: f64) -> (f64, f64) {
+        if t >= self.duration {
+            (1.0, 0.0)
+        } else if t <= 0.0 {
+            (0.0, 0.0)
+        } else {
+            let w = std::f64::consts::PI / self.duration;
+            (0.5 * (1.0 - (w * t).cos()), 0.5 * w * (w * t).sin())
+        }
     }
     /// Factor at time t, in [0, 1].
     pub fn value(&self, t: f64) -> f64 {
-        if t >= self.duration {
-            1.0
-        } else if t <= 0.0 {
-            0.0
-        } else {
-            0.5 * (1.0 - (std::f64::consts::PI * t / self.duration).cos())
-        }
+        if t > self.release { 1.0 - self.rise(t - self.release).0 } else { self.rise(t).0 }
     }
     /// Time derivative of the factor.
     pub fn rate(&self, t: f64) -> f64 {
-        if t >= self.duration || t <= 0.0 {
-            0.0
-        } else {
-            let w = std::f64::consts::PI / self.duration;
-            0.5 * w * (w * t).sin()
-        }
+        if t > self.release { -self.rise(t - self.release).1 } else { self.rise(t).1 }
+    }
+    /// ∫₀ᵗ factor dt, for a ramp that has finished (t past the fall of a pulse):
+    /// the displacement per unit velocity of a prescribed-velocity pulse.
+    pub fn integral(&self) -> f64 {
+        // Each half-cosine edge contributes half its duration.
+        if self.release.is_finite() { self.release } else { f64::INFINITY }
     }
 }
 

@@ -112,11 +112,7 @@ impl Coupling for Blended {
         true
     }
     fn adjoint(&self) -> Option<AdjointForm> {
-        Some(AdjointForm {
-            blend_cells: 1.0,
-            corrected_gradient: false,
-            band_correction: false,
-        })
+        Some(AdjointForm { blend_cells: 1.0, corrected_gradient: false, band_correction: false })
     }
 }
 
@@ -139,11 +135,7 @@ impl Coupling for Consistent {
         true
     }
     fn adjoint(&self) -> Option<AdjointForm> {
-        Some(AdjointForm {
-            blend_cells: 0.0,
-            corrected_gradient: true,
-            band_correction: true,
-        })
+        Some(AdjointForm { blend_cells: 0.0, corrected_gradient: true, band_correction: true })
     }
 }
 

@@ -68,9 +68,6 @@ pub enum Error {
 impl Error {
     /// Shorthand for [`Error::InvalidParameter`].
     pub fn invalid(path: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::InvalidParameter {
-            path: path.into(),
-            reason: reason.into(),
-        }
+        Error::InvalidParameter { path: path.into(), reason: reason.into() }
     }
 }

@@ -22,31 +22,21 @@ impl<const D: usize> Grid<D> {
     /// A grid whose nodes cover the box `[lo, hi]` (rounded outwards to whole cells).
     pub fn covering(lo: Vector<D>, hi: Vector<D>, dx: f64) -> Result<Self, Error> {
         if !(dx > 0.0 && dx.is_finite()) {
-            return Err(Error::invalid(
-                "grid.dx",
-                format!("must be positive and finite, got {dx}"),
-            ));
+            return Err(Error::invalid("grid.dx", format!("must be positive and finite, got {dx}")));
         }
         let mut dims = [0usize; D];
         for d in 0..D {
             if !(hi[d] > lo[d]) {
                 return Err(Error::invalid(
                     "grid.extent",
-                    format!(
-                        "upper bound {} must exceed lower bound {} on axis {d}",
-                        hi[d], lo[d]
-                    ),
+                    format!("upper bound {} must exceed lower bound {} on axis {d}", hi[d], lo[d]),
                 ));
             }
             // A tiny tolerance keeps a box that is an exact multiple of dx from gaining a cell.
             let cells = ((hi[d] - lo[d]) / dx - 1e-9).ceil().max(1.0) as usize;
             dims[d] = cells + 1;
         }
-        Ok(Self {
-            origin: lo,
-            dx,
-            dims,
-        })
+        Ok(Self { origin: lo, dx, dims })
     }
 
     /// Total number of nodes.

@@ -66,11 +66,12 @@ pub mod prelude {
     pub use crate::integrate::{Integrator, IntegratorKind, Leapfrog, PredictorCorrector, System};
     pub use crate::kernel::{CubicSpline, Kernel, WendlandC2};
     pub use crate::material::{Constitutive, LinearElastic};
-    pub use crate::math::{Matrix, Vector};
+    pub use crate::math::{Dim, Matrix, Vector};
     pub use crate::mpm::NodeVelocity;
     pub use crate::particles::{Aabb, Ball, Scheme, Shape, lattice};
     pub use crate::shape::{Gimp, Linear, ShapeFn};
     pub use crate::sim::{Simulation, SimulationBuilder};
-    pub use crate::sph::ArtificialViscosity;
+    pub use crate::sph::{ArtificialStress, ArtificialViscosity};
     pub use crate::state::{Rates, State};
+    pub use nalgebra::Const;
 }

@@ -127,10 +127,7 @@ mod tests {
         assert_eq!((stencil_len::<1>(), sym_len::<1>()), (3, 1));
         assert_eq!((stencil_len::<2>(), sym_len::<2>()), (9, 3));
         assert_eq!((stencil_len::<3>(), sym_len::<3>()), (27, 6));
-        let names: Vec<String> = sym_components(&Matrix::<3>::identity())
-            .into_iter()
-            .map(|(n, _)| n)
-            .collect();
+        let names: Vec<String> = sym_components(&Matrix::<3>::identity()).into_iter().map(|(n, _)| n).collect();
         assert_eq!(names, ["xx", "yy", "zz", "yz", "xz", "xy"]);
     }
 
@@ -140,11 +137,7 @@ mod tests {
         let (l, q) = <Const<3> as Dim<3>>::sym_eigen(&m);
         let back = q * Matrix::<3>::from_diagonal(&l) * q.transpose();
         assert_relative_eq!(back, m, epsilon = 1e-13);
-        assert_relative_eq!(
-            <Const<3> as Dim<3>>::det(&m),
-            m.determinant(),
-            epsilon = 1e-14
-        );
+        assert_relative_eq!(<Const<3> as Dim<3>>::det(&m), m.determinant(), epsilon = 1e-14);
     }
 
     #[test]

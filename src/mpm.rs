@@ -164,32 +164,14 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
 /// cut-off is zero and no nodal force, hence no momentum, is ever dropped; a
 /// positive cut-off drops the force of lighter nodes.
 pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
-    let GridState {
-        mass,
-        momentum,
-        force,
-        velocity,
-        accel,
-        active,
-    } = grid;
-    velocity
-        .par_iter_mut()
-        .zip(accel.par_iter_mut())
-        .enumerate()
-        .with_min_len(crate::PAR_MIN_LEN)
-        .for_each(|(n, (v, a))| {
+    let GridState { mass, momentum, force, velocity, accel, active } = grid;
+    velocity.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+        |(n, (v, a))| {
             let m = mass[n];
-            *v = if active[n] && m > 0.0 {
-                momentum[n] / m
-            } else {
-                Vector::zeros()
-            };
-            *a = if active[n] && m > mass_cutoff && m > 0.0 {
-                force[n] / m
-            } else {
-                Vector::zeros()
-            };
-        });
+            *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
+            *a = if active[n] && m > mass_cutoff && m > 0.0 { force[n] / m } else { Vector::zeros() };
+        },
+    );
     for bc in bcs {
         for &n in &bc.nodes {
             velocity[n][bc.axis] = bc.value;
@@ -209,12 +191,7 @@ pub struct G2pOutput<'a, const D: usize> {
 }
 
 /// Grid-to-particle (eqs 3.8–3.10) for the receiving particles.
-pub fn g2p<const D: usize>(
-    grid: &GridState<D>,
-    stencils: &[Stencil<D>],
-    receive: &[bool],
-    out: G2pOutput<'_, D>,
-) {
+pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive: &[bool], out: G2pOutput<'_, D>) {
     out.accel
         .par_iter_mut()
         .zip(out.dx.par_iter_mut().zip(out.vel_grad.par_iter_mut()))

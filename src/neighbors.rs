@@ -30,13 +30,7 @@ impl NeighborList {
     /// Rebuild: for every particle `a` with `query[a]`, list every other particle
     /// `b` with `candidate[b]` and |x_a − x_b| < radius. Non-query particles get
     /// empty rows.
-    pub fn build<const D: usize>(
-        &mut self,
-        x: &[Vector<D>],
-        query: &[bool],
-        candidate: &[bool],
-        radius: f64,
-    ) {
+    pub fn build<const D: usize>(&mut self, x: &[Vector<D>], query: &[bool], candidate: &[bool], radius: f64) {
         let n = x.len();
         self.start.clear();
         self.index.clear();
@@ -52,14 +46,32 @@ impl NeighborList {
                 hi[d] = hi[d].max(p[d]);
             }
         }
+        // Cells are at least one search radius wide. A body blown apart (or a
+        // non-finite position, which the step then reports) would ask for a
+        // huge cell table, so cells widen until the table has at most 8n + 64
+        // entries: the search stays correct, only slower.
+        let limit = (8 * n + 64) as f64;
+        let mut cell = radius;
+        loop {
+            let total: f64 = (0..D).map(|d| ((hi[d] - lo[d]) / cell).floor() + 1.0).product();
+            if total.is_finite() && total <= limit {
+                break;
+            }
+            cell = if total.is_finite() { cell * 2.0 } else { f64::MAX };
+            if cell == f64::MAX {
+                break;
+            }
+        }
         let mut dims = [1usize; D];
         for d in 0..D {
-            dims[d] = ((hi[d] - lo[d]) / radius).floor() as usize + 1;
+            let k = ((hi[d] - lo[d]) / cell).floor();
+            dims[d] = if k.is_finite() { k as usize + 1 } else { 1 };
         }
         let cell_coord = |p: &Vector<D>| {
             let mut c = [0usize; D];
             for d in 0..D {
-                c[d] = (((p[d] - lo[d]) / radius).floor() as usize).min(dims[d] - 1);
+                // `as usize` maps NaN and negatives to 0.
+                c[d] = (((p[d] - lo[d]) / cell).floor() as usize).min(dims[d] - 1);
             }
             c
         };
@@ -112,10 +124,7 @@ impl NeighborList {
                 }
                 let cell = linear(nc);
                 for &b in &order[cell_start[cell]..cell_start[cell + 1]] {
-                    if b as usize != a
-                        && candidate[b as usize]
-                        && (x[a] - x[b as usize]).norm_squared() < r2
-                    {
+                    if b as usize != a && candidate[b as usize] && (x[a] - x[b as usize]).norm_squared() < r2 {
                         f(b);
                     }
                 }
@@ -146,18 +155,15 @@ impl NeighborList {
             rows.push(row);
             rest = tail;
         }
-        rows.into_par_iter()
-            .enumerate()
-            .with_min_len(crate::PAR_MIN_LEN)
-            .for_each(|(a, row)| {
-                if query[a] {
-                    let mut k = 0;
-                    visit(a, &mut |b| {
-                        row[k] = b;
-                        k += 1;
-                    });
-                }
-            });
+        rows.into_par_iter().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, row)| {
+            if query[a] {
+                let mut k = 0;
+                visit(a, &mut |b| {
+                    row[k] = b;
+                    k += 1;
+                });
+            }
+        });
     }
 }
 
@@ -169,14 +175,10 @@ mod tests {
     fn matches_all_pairs_search() {
         let mut seed = 7u64;
         let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        let x: Vec<Vector<2>> = (0..500)
-            .map(|_| Vector::<2>::new(rnd(), 0.5 * rnd()))
-            .collect();
+        let x: Vec<Vector<2>> = (0..500).map(|_| Vector::<2>::new(rnd(), 0.5 * rnd())).collect();
         let query: Vec<bool> = (0..500).map(|i| i % 3 != 0).collect();
         let mut nl = NeighborList::default();
         let cand: Vec<bool> = (0..500).map(|i| i % 5 != 1).collect();
@@ -186,9 +188,7 @@ mod tests {
             got.sort();
             let want: Vec<u32> = if query[a] {
                 (0..x.len() as u32)
-                    .filter(|&b| {
-                        b as usize != a && cand[b as usize] && (x[a] - x[b as usize]).norm() < 0.07
-                    })
+                    .filter(|&b| b as usize != a && cand[b as usize] && (x[a] - x[b as usize]).norm() < 0.07)
                     .collect()
             } else {
                 vec![]

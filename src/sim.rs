@@ -17,13 +17,14 @@ use crate::grid::Grid;
 use crate::integrate::{Integrator, IntegratorKind, System};
 use crate::kernel::Kernel;
 use crate::material::{Body, Constitutive, MaterialBatch, strain_rate};
-use crate::math::{Matrix, Vector, ddot};
+use crate::math::{Dim, Matrix, Vector, ddot};
 use crate::mpm::{self, G2pOutput, GridState, NodeVelocity, P2gInput};
 use crate::neighbors::NeighborList;
 use crate::particles::{Particles, Scheme};
 use crate::shape::{ShapeFn, Stencil};
-use crate::sph::{self, ArtificialViscosity, NoPairTerm, SphInput, SphOutput};
+use crate::sph::{self, ArtificialStress, ArtificialStressTerm, ArtificialViscosity, NoPairTerm, SphInput, SphOutput};
 use crate::state::{Rates, State};
+use nalgebra::Const;
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -83,6 +84,7 @@ struct Workspace<const D: usize> {
     acc_grid: Vec<Vector<D>>,
     v_grid: Vec<Vector<D>>,
     band: Option<BandCorrection<D>>,
+    r_stress: Vec<Matrix<D>>,
 }
 
 /// Everything about a simulation except its time-varying state.
@@ -105,6 +107,10 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub damping: Option<f64>,
     /// Hourglass control of SPH pairs (adjoint couplings only); `None` for none.
     pub hourglass: Option<Hourglass>,
+    /// Artificial stress against the SPH tensile instability; `None` for none.
+    pub artificial_stress: Option<ArtificialStress>,
+    /// Symmetric eigen-decomposition for this dimension (from [`Dim`]).
+    sym_eigen: fn(&Matrix<D>) -> (Vector<D>, Matrix<D>),
     /// Uniform body acceleration (m/s²).
     pub gravity: Option<Vector<D>>,
     /// Prescribed nodal velocities.
@@ -141,27 +147,27 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     pub fn stable_dt(&self, state: &State<D>) -> (f64, String) {
         let mut c = vec![0.0; state.len()];
         self.wave_speeds(&state.density, &mut c);
-        let speed = c
-            .iter()
-            .zip(&state.v)
-            .map(|(c, v)| c + v.norm())
-            .fold(0.0, f64::max);
+        let speed = c.iter().zip(&state.v).map(|(c, v)| c + v.norm()).fold(0.0, f64::max);
         let len = self.spacing.min(self.grid.dx);
         (
             len / speed,
-            format!(
-                "length {len} m (min of particle spacing and cell), speed max(c + |v|) = {speed:.6e} m/s"
-            ),
+            format!("length {len} m (min of particle spacing and cell), speed max(c + |v|) = {speed:.6e} m/s"),
         )
+    }
+
+    /// von Mises equivalent stress of every particle (with each material's
+    /// out-of-plane stress in 2-D).
+    pub fn von_mises(&self, state: &State<D>) -> Vec<f64> {
+        let mut szz = vec![0.0; state.len()];
+        for b in &self.bodies {
+            b.material.out_of_plane_stress(&state.stress[b.range.clone()], &mut szz[b.range.clone()]);
+        }
+        state.stress.iter().zip(&szz).map(|(s, z)| crate::math::von_mises(s, *z)).collect()
     }
 
     /// Energy and momentum of a state.
     pub fn diagnostics(&self, state: &State<D>) -> Diagnostics<D> {
-        let mut d = Diagnostics {
-            kinetic: 0.0,
-            internal: 0.0,
-            momentum: Vector::zeros(),
-        };
+        let mut d = Diagnostics { kinetic: 0.0, internal: 0.0, momentum: Vector::zeros() };
         for p in 0..state.len() {
             let m = self.particles.mass[p];
             d.kinetic += 0.5 * m * state.v[p].norm_squared();
@@ -178,14 +184,32 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
     }
 
+    /// W(Δp, h): the kernel at the initial spacing, the scale of artificial stress.
+    fn w_dp(&self) -> f64 {
+        self.kernel.w(self.spacing, self.grid.dx)
+    }
+
+    /// Artificial-stress tensors Rₐ of the particles with an SPH share.
+    fn artificial_stress_tensors(&mut self, state: &State<D>, share: impl Fn(usize) -> bool) {
+        if let Some(a) = self.artificial_stress {
+            let eigen = self.sym_eigen;
+            for p in 0..state.len() {
+                self.ws.r_stress[p] =
+                    if share(p) { a.tensor(&state.stress[p], state.density[p], eigen) } else { Matrix::zeros() };
+            }
+        }
+    }
+
     fn sph_pass(&mut self, state: &State<D>, out: &mut Rates<D>) {
+        let sph = self.ws.sph.clone();
+        self.artificial_stress_tensors(state, |p| sph[p]);
+        let w_dp = self.w_dp();
         let ws = &mut self.ws;
         let sees = self.coupling.sph_sees_points();
         for p in 0..state.len() {
             ws.candidate[p] = sees || ws.sph[p];
         }
-        ws.neighbors
-            .build(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
+        ws.neighbors.build(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
         let inp = SphInput {
             x: &state.x,
             v: &state.v,
@@ -197,14 +221,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             neighbors: &ws.neighbors,
             h: self.grid.dx,
         };
-        let o = SphOutput {
-            accel: &mut out.v,
-            drho: &mut out.density,
-            vel_grad: &mut ws.vel_grad,
-        };
-        match &self.viscosity {
-            Some(av) => sph::rates(&self.kernel, av, &inp, o),
-            None => sph::rates(&self.kernel, &NoPairTerm, &inp, o),
+        let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
+        // The pair terms a scene names are compiled into the loop; the others are absent.
+        let k = self.kernel;
+        match (&self.viscosity, self.artificial_stress) {
+            (None, None) => sph::rates(&k, &NoPairTerm, &inp, o),
+            (Some(av), None) => sph::rates(&k, av, &inp, o),
+            (None, Some(a)) => {
+                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp, exponent: a.exponent };
+                sph::rates(&k, &t, &inp, o)
+            }
+            (Some(av), Some(a)) => {
+                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp, exponent: a.exponent };
+                sph::rates(&k, &(*av, t), &inp, o)
+            }
         }
         for p in 0..state.len() {
             if ws.sph[p] {
@@ -276,11 +306,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.grid,
             &ws.stencils,
             &ws.mpm,
-            G2pOutput {
-                accel: &mut out.v,
-                dx: &mut out.x,
-                vel_grad: &mut ws.vel_grad,
-            },
+            G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad },
         );
         for p in 0..state.len() {
             if ws.mpm[p] {
@@ -341,20 +367,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &mut ws.stencils,
         );
         if let Some(p) = outside {
-            return Err(Error::ParticleOutsideGrid {
-                step: 0,
-                particle: p,
-                position: x[p].iter().copied().collect(),
-            });
+            return Err(Error::ParticleOutsideGrid { step: 0, particle: p, position: x[p].iter().copied().collect() });
         }
         mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.grid_row);
         for p in 0..x.len() {
             ws.scatter[p] = mpm::touches_active(&ws.grid, &ws.stencils[p]);
-            ws.grid_share[p] = if ws.scatter[p] {
-                1.0 - ws.alpha[p]
-            } else {
-                0.0
-            };
+            ws.grid_share[p] = if ws.scatter[p] { 1.0 - ws.alpha[p] } else { 0.0 };
         }
         Ok(())
     }
@@ -385,13 +403,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 neighbors: &ws.neighbors,
                 h,
             };
-            adjoint::gradients(
-                &self.kernel,
-                &rows,
-                form.corrected_gradient,
-                &mut ws.l_sph,
-                &mut ws.m_inv,
-            );
+            adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
         }
         self.adjoint_stencils(x)?;
         let ws = &mut self.ws;
@@ -436,41 +448,22 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.grid,
             &ws.stencils,
             &ws.scatter,
-            G2pOutput {
-                accel: &mut ws.acc_grid,
-                dx: &mut ws.v_grid,
-                vel_grad: &mut ws.l_grid,
-            },
+            G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid },
         );
         for p in 0..n {
             let a = ws.alpha[p];
-            ws.vel_grad[p] = ws.l_sph[p] * a
-                + if a < 1.0 {
-                    ws.l_grid[p] * (1.0 - a)
-                } else {
-                    Matrix::zeros()
-                };
+            ws.vel_grad[p] = ws.l_sph[p] * a + if a < 1.0 { ws.l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
         }
         Ok(())
     }
 
     /// Rates for an adjoint coupling: one strain-rate operator for every
     /// particle and forces that are its exact adjoint.
-    fn adjoint_pass(
-        &mut self,
-        state: &State<D>,
-        t: f64,
-        out: &mut Rates<D>,
-        form: AdjointForm,
-    ) -> Result<(), Error> {
+    fn adjoint_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, form: AdjointForm) -> Result<(), Error> {
         let n = state.len();
         if self.ws.alpha.len() != n {
-            self.ws.alpha = adjoint::blend_weights(
-                &state.x,
-                &self.particles.scheme,
-                form.blend_cells * self.grid.dx,
-                self.spacing,
-            );
+            self.ws.alpha =
+                adjoint::blend_weights(&state.x, &self.particles.scheme, form.blend_cells * self.grid.dx, self.spacing);
             for p in 0..n {
                 self.ws.grid_row[p] = self.ws.alpha[p] < 1.0;
             }
@@ -486,12 +479,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         for p in 0..n {
             let a = ws.alpha[p];
             let rho = state.density[p];
-            ws.p_stress[p] = if a > 0.0 {
-                state.stress[p] * ws.m_inv[p].transpose() * (a / (rho * rho))
-            } else {
-                Matrix::zeros()
-            };
+            ws.p_stress[p] =
+                if a > 0.0 { state.stress[p] * ws.m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
         }
+        let alpha = ws.alpha.clone();
+        self.artificial_stress_tensors(state, |p| alpha[p] > 0.0);
+        let w_dp = self.w_dp();
+        let ws = &mut self.ws;
         let rows = SphRows {
             x: &state.x,
             v: &state.v,
@@ -502,6 +496,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             h: self.grid.dx,
         };
         let fin = ForceInput {
+            artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], w_dp, a.exponent)),
             p: &ws.p_stress,
             vel_grad: &ws.vel_grad,
             wave_speed: &ws.wave,
@@ -514,11 +509,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 out.v[p] += ws.acc_grid[p];
             }
             let a = ws.alpha[p];
-            out.x[p] = if ws.scatter[p] && a < 1.0 {
-                state.v[p] * a + ws.v_grid[p] * (1.0 - a)
-            } else {
-                state.v[p]
-            };
+            out.x[p] = if ws.scatter[p] && a < 1.0 { state.v[p] * a + ws.v_grid[p] * (1.0 - a) } else { state.v[p] };
             out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
         }
         if let Some(band) = &ws.band {
@@ -535,11 +526,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// the explicit entries of the nominal operator: SPH rows
     /// gₚq = α Mₚ⁻ᵀ ∇ₚWₚq m_q/ρₚ (and −Σ on the diagonal), grid rows
     /// gₚq = (1 − α) Σᵢ ∇Sᵢₚ m_q Sᵢq / Mᵢ over nodes without velocity conditions.
-    fn band_correction(
-        &mut self,
-        state: &State<D>,
-        form: AdjointForm,
-    ) -> Result<BandCorrection<D>, Error> {
+    fn band_correction(&mut self, state: &State<D>, form: AdjointForm) -> Result<BandCorrection<D>, Error> {
         let n = state.len();
         let zeros_v = vec![Vector::<D>::zeros(); n];
         let zeros_s = vec![Matrix::<D>::zeros(); n];
@@ -577,16 +564,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let h = self.grid.dx;
         let mass = &self.particles.mass;
         let rows = |p: usize| -> Vec<(u32, Vector<D>)> {
-            let mut row: std::collections::BTreeMap<u32, Vector<D>> =
-                std::collections::BTreeMap::new();
+            let mut row: std::collections::BTreeMap<u32, Vector<D>> = std::collections::BTreeMap::new();
             let a = ws.alpha[p];
             if a > 0.0 {
                 let mt = ws.m_inv[p].transpose();
                 for &b in ws.neighbors.of(p) {
                     let bu = b as usize;
-                    let g = mt
-                        * self.kernel.grad_w(&(state.x[p] - state.x[bu]), h)
-                        * (a * mass[bu] / state.density[p]);
+                    let g = mt * self.kernel.grad_w(&(state.x[p] - state.x[bu]), h) * (a * mass[bu] / state.density[p]);
                     *row.entry(b).or_insert_with(Vector::zeros) += g;
                     *row.entry(p as u32).or_insert_with(Vector::zeros) -= g;
                 }
@@ -598,21 +582,71 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                         continue;
                     }
                     for &(q, s) in &list[start[i]..start[i + 1]] {
-                        *row.entry(q).or_insert_with(Vector::zeros) +=
-                            gip * ((1.0 - a) * mass[q as usize] * s / mi);
+                        *row.entry(q).or_insert_with(Vector::zeros) += gip * ((1.0 - a) * mass[q as usize] * s / mi);
                     }
                 }
             }
             row.into_iter().collect()
         };
-        let lp = self
-            .particles
-            .half_size
-            .iter()
-            .map(|l| l.amax())
-            .fold(0.0, f64::max);
+        let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
         let volume: Vec<f64> = (0..n).map(|p| mass[p] / state.density[p]).collect();
+        // Column targets: pure MPM on all particles, Σᵢ bᵢ m_q Sᵢq / Mᵢ with
+        // bᵢ = Σₚ Vₚ ∇Sᵢₚ (zero at interior nodes, the boundary term outside).
+        let mut full_mass = vec![0.0; nn];
+        let mut b = vec![Vector::<D>::zeros(); nn];
+        for p in 0..n {
+            for (i, w, g) in ws.stencils[p].iter() {
+                full_mass[i] += mass[p] * w;
+                b[i] += g * volume[p];
+            }
+        }
+        // SPH columns target the column sums of pure SPH on all particles
+        // (rows with the same gradient correction), MPM columns those of pure
+        // MPM: zero inside either, each scheme's own boundary term at a surface.
+        let mut sph_target = vec![Vector::<D>::zeros(); n];
+        for p in 0..n {
+            let mut moment = Matrix::<D>::zeros();
+            let grads: Vec<(usize, Vector<D>)> = ws
+                .neighbors
+                .of(p)
+                .iter()
+                .map(|&q| {
+                    let q = q as usize;
+                    (q, self.kernel.grad_w(&(state.x[p] - state.x[q]), h) * (mass[q] / state.density[p]))
+                })
+                .collect();
+            for (q, g) in &grads {
+                moment += (state.x[*q] - state.x[p]) * g.transpose();
+            }
+            let mt = if form.corrected_gradient {
+                moment.try_inverse().map(|m| m.transpose()).unwrap_or_else(Matrix::identity)
+            } else {
+                Matrix::identity()
+            };
+            for (q, g) in &grads {
+                let g = mt * g * volume[p];
+                sph_target[*q] += g;
+                sph_target[p] -= g;
+            }
+        }
+        let column_target: Vec<Vector<D>> = (0..n)
+            .map(|q| {
+                if ws.alpha[q] > 0.0 {
+                    return sph_target[q];
+                }
+                let mut t = Vector::<D>::zeros();
+                for (i, w, _) in ws.stencils[q].iter() {
+                    if full_mass[i] > 0.0 {
+                        t += b[i] * (mass[q] * w / full_mass[i]);
+                    }
+                }
+                t
+            })
+            .collect();
+        let exact_rows: Vec<bool> = ws.alpha.iter().map(|&a| a > 0.0).collect();
         let inp = BandInput {
+            column_target: &column_target,
+            exact_rows: &exact_rows,
             x: &state.x,
             volume: &volume,
             scheme: &self.particles.scheme,
@@ -636,18 +670,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.wave = vec![0.0; n];
         ws.volume = vec![0.0; n];
         ws.vel_grad = vec![Matrix::zeros(); n];
-        ws.sph = self
-            .particles
-            .scheme
-            .iter()
-            .map(|&s| s == Scheme::Sph)
-            .collect();
-        ws.mpm = self
-            .particles
-            .scheme
-            .iter()
-            .map(|&s| s == Scheme::Mpm)
-            .collect();
+        ws.sph = self.particles.scheme.iter().map(|&s| s == Scheme::Sph).collect();
+        ws.mpm = self.particles.scheme.iter().map(|&s| s == Scheme::Mpm).collect();
         ws.candidate = vec![true; n];
         ws.all = vec![true; n];
         ws.scatter = vec![false; n];
@@ -662,6 +686,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.v_grid = vec![Vector::zeros(); n];
         ws.alpha.clear();
         ws.band = None;
+        ws.r_stress = vec![Matrix::zeros(); n];
     }
 
     /// The grid state of the last rate evaluation (nodal mass, velocity, ...).
@@ -702,11 +727,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
             .for_each(|(e, l)| *e = strain_rate(l));
         for b in &self.bodies {
             let r = b.range.clone();
-            b.material.stress_rates(
-                &state.stress[r.clone()],
-                &ws.vel_grad[r.clone()],
-                &mut out.stress[r],
-            );
+            b.material.stress_rates(&state.stress[r.clone()], &ws.vel_grad[r.clone()], &mut out.stress[r]);
         }
         for p in 0..n {
             out.work[p] = ws.volume[p] * ddot(&state.stress[p], &out.strain[p]);
@@ -790,10 +811,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// Set the time step from a Courant number: Δt = C·ℓ/max(c + |v|).
     pub fn set_courant(&mut self, courant: f64) -> Result<f64, Error> {
         if !(courant > 0.0 && courant <= MAX_COURANT) {
-            return Err(Error::invalid(
-                "courant",
-                format!("must lie in (0, {MAX_COURANT}], got {courant}"),
-            ));
+            return Err(Error::invalid("courant", format!("must lie in (0, {MAX_COURANT}], got {courant}")));
         }
         let (limit, _) = self.model.stable_dt(&self.state);
         self.dt = courant * limit;
@@ -804,10 +822,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         let (limit, why) = self.model.stable_dt(&self.state);
         let limit = MAX_COURANT * limit;
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(Error::invalid(
-                "dt",
-                format!("must be positive and finite, got {dt}"),
-            ));
+            return Err(Error::invalid("dt", format!("must be positive and finite, got {dt}")));
         }
         if dt > limit {
             return Err(Error::TimeStepTooLarge { dt, limit, why });
@@ -823,29 +838,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// particle and field named; the state is left as it was before the step.
     pub fn advance(&mut self) -> Result<(), Error> {
         let before = self.state.clone();
-        let res = self
-            .integrator
-            .step(&mut self.model, &mut self.state, self.time, self.dt);
+        let res = self.integrator.step(&mut self.model, &mut self.state, self.time, self.dt);
         let res = res.and_then(|_| match self.state.first_non_finite() {
-            Some((particle, field)) => Err(Error::NonFinite {
-                step: self.step + 1,
-                time: self.time + self.dt,
-                particle,
-                field,
-            }),
+            Some((particle, field)) => {
+                Err(Error::NonFinite { step: self.step + 1, time: self.time + self.dt, particle, field })
+            }
             None => Ok(()),
         });
         if let Err(e) = res {
             self.state = before;
             self.integrator.invalidate();
             return Err(match e {
-                Error::ParticleOutsideGrid {
-                    particle, position, ..
-                } => Error::ParticleOutsideGrid {
-                    step: self.step + 1,
-                    particle,
-                    position,
-                },
+                Error::ParticleOutsideGrid { particle, position, .. } => {
+                    Error::ParticleOutsideGrid { step: self.step + 1, particle, position }
+                }
                 e => e,
             });
         }
@@ -883,6 +889,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     viscosity: Option<ArtificialViscosity>,
     damping: Option<f64>,
     hourglass: Option<Hourglass>,
+    artificial_stress: Option<ArtificialStress>,
     gravity: Option<Vector<D>>,
     node_bcs: Vec<NodeVelocity>,
     bcs: ParticleBcs<D>,
@@ -905,6 +912,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             viscosity: None,
             damping: None,
             hourglass: None,
+            artificial_stress: None,
             gravity: None,
             node_bcs: Vec::new(),
             bcs: ParticleBcs::default(),
@@ -925,22 +933,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         scheme_at: impl Fn(&Vector<D>) -> Scheme,
     ) -> Result<Range<usize>, Error> {
         if positions.is_empty() {
-            return Err(Error::invalid(
-                "body.positions",
-                "a body needs at least one particle",
-            ));
+            return Err(Error::invalid("body.positions", "a body needs at least one particle"));
         }
         if !(spacing > 0.0 && spacing.is_finite()) {
-            return Err(Error::invalid(
-                "body.spacing",
-                format!("must be positive, got {spacing}"),
-            ));
+            return Err(Error::invalid("body.spacing", format!("must be positive, got {spacing}")));
         }
         if !(density > 0.0 && density.is_finite()) {
-            return Err(Error::invalid(
-                "body.density",
-                format!("must be positive, got {density}"),
-            ));
+            return Err(Error::invalid("body.density", format!("must be positive, got {density}")));
         }
         let start = self.x.len();
         let vol = spacing.powi(D as i32);
@@ -953,10 +952,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             self.particles.body.push(self.bodies.len());
         }
         let range = start..self.x.len();
-        self.bodies.push(BodySlot {
-            range: range.clone(),
-            material: Box::new(Body::new(material, positions.len())),
-        });
+        self.bodies.push(BodySlot { range: range.clone(), material: Box::new(Body::new(material, positions.len())) });
         self.spacing = self.spacing.min(spacing);
         Ok(range)
     }
@@ -968,9 +964,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
 
     /// Indices of the grid nodes that satisfy a predicate on position.
     pub fn nodes_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
-        (0..self.grid.num_nodes())
-            .filter(|&n| pred(&self.grid.node_position(n)))
-            .collect()
+        (0..self.grid.num_nodes()).filter(|&n| pred(&self.grid.node_position(n))).collect()
     }
 
     /// Use another coupling strategy.
@@ -991,6 +985,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
     /// Mass-proportional damping dv/dt −= c v (off unless asked for).
     pub fn damping(mut self, c: f64) -> Self {
         self.damping = Some(c);
+        self
+    }
+    /// Monaghan–Gray artificial stress against the tensile instability (off unless asked for).
+    pub fn artificial_stress(mut self, a: ArtificialStress) -> Self {
+        self.artificial_stress = Some(a);
         self
     }
     /// Hourglass control of SPH pairs (needs an adjoint coupling).
@@ -1014,21 +1013,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
     }
 
     /// Finish with an integrator and a Courant number.
-    pub fn build(
-        self,
-        integrator: IntegratorKind,
-        courant: f64,
-    ) -> Result<Simulation<D, K, S>, Error> {
+    pub fn build(self, integrator: IntegratorKind, courant: f64) -> Result<Simulation<D, K, S>, Error>
+    where
+        Const<D>: Dim<D>,
+    {
         if self.x.is_empty() {
             return Err(Error::invalid("bodies", "the simulation has no particles"));
         }
         let n = self.x.len();
         let check = |list: &[usize], what: &str| -> Result<(), Error> {
             match list.iter().find(|&&p| p >= n) {
-                Some(p) => Err(Error::invalid(
-                    what,
-                    format!("particle index {p} out of range (n = {n})"),
-                )),
+                Some(p) => Err(Error::invalid(what, format!("particle index {p} out of range (n = {n})"))),
                 None => Ok(()),
             }
         };
@@ -1036,10 +1031,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             check(&t.particles, "traction.particles")?;
             let nonzero = t.normal.iter().filter(|c| **c != 0.0).count();
             if nonzero != 1 || (t.normal.norm() - 1.0).abs() > 1e-12 {
-                return Err(Error::invalid(
-                    "traction.normal",
-                    "must be a unit vector along a coordinate axis",
-                ));
+                return Err(Error::invalid("traction.normal", "must be a unit vector along a coordinate axis"));
             }
         }
         for l in &self.bcs.layer_stress {
@@ -1051,19 +1043,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         let nn = self.grid.num_nodes();
         for b in &self.node_bcs {
             if b.axis >= D || b.nodes.iter().any(|&i| i >= nn) {
-                return Err(Error::invalid(
-                    "node_velocity",
-                    "axis or node index out of range",
-                ));
+                return Err(Error::invalid("node_velocity", "axis or node index out of range"));
             }
         }
         if let Some(c) = self.damping
             && !(c >= 0.0 && c.is_finite())
         {
-            return Err(Error::invalid(
-                "damping",
-                format!("must be non-negative, got {c}"),
-            ));
+            return Err(Error::invalid("damping", format!("must be non-negative, got {c}")));
         }
         if self.hourglass.is_some() && self.coupling.adjoint().is_none() {
             return Err(Error::invalid(
@@ -1087,6 +1073,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             viscosity: self.viscosity,
             damping: self.damping,
             hourglass: self.hourglass,
+            artificial_stress: self.artificial_stress,
+            sym_eigen: <Const<D> as Dim<D>>::sym_eigen,
             gravity: self.gravity,
             node_bcs: self.node_bcs,
             bcs: self.bcs,
@@ -1098,12 +1086,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         for p in 0..n {
             if model.particles.scheme[p] == Scheme::Mpm {
                 let mut st = Stencil::default();
-                if !model.shape.stencil(
-                    &model.grid,
-                    &state.x[p],
-                    &model.particles.half_size[p],
-                    &mut st,
-                ) {
+                if !model.shape.stencil(&model.grid, &state.x[p], &model.particles.half_size[p], &mut st) {
                     return Err(Error::ParticleOutsideGrid {
                         step: 0,
                         particle: p,
@@ -1112,14 +1095,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 }
             }
         }
-        let mut sim = Simulation {
-            model,
-            state,
-            integrator: integrator.build(),
-            time: 0.0,
-            step: 0,
-            dt: 0.0,
-        };
+        let mut sim = Simulation { model, state, integrator: integrator.build(), time: 0.0, step: 0, dt: 0.0 };
         sim.set_courant(courant)?;
         Ok(sim)
     }

@@ -38,6 +38,10 @@ pub struct Pair<const D: usize> {
     pub c_b: f64,
     /// Support radius h.
     pub h: f64,
+    /// Index of a.
+    pub a: usize,
+    /// Index of b.
+    pub b: usize,
 }
 
 /// An extra acceleration contributed by each pair inside the SPH neighbour loop.
@@ -76,11 +80,7 @@ pub struct ArtificialViscosity {
 
 impl Default for ArtificialViscosity {
     fn default() -> Self {
-        Self {
-            alpha: 1.0,
-            beta: 1.0,
-            eps: 0.01,
-        }
+        Self { alpha: 1.0, beta: 1.0, eps: 0.01 }
     }
 }
 
@@ -97,6 +97,85 @@ impl<const D: usize> PairTerm<D> for ArtificialViscosity {
         let rho = 0.5 * (p.rho_a + p.rho_b);
         let pi = (-self.alpha * c * mu + self.beta * mu * mu) / rho;
         p.grad_w * (-p.m_b * pi)
+    }
+}
+
+/// Two pair terms applied together.
+impl<const D: usize, A: PairTerm<D>, B: PairTerm<D>> PairTerm<D> for (A, B) {
+    #[inline]
+    fn accel(&self, p: &Pair<D>) -> Vector<D> {
+        self.0.accel(p) + self.1.accel(p)
+    }
+}
+
+/// Monaghan–Gray artificial stress against the SPH tensile instability
+/// (Monaghan 2000; Gray, Monaghan & Swift 2001; physics reference §10.1).
+///
+/// Each particle's stress is rotated to principal axes; every principal
+/// tension σ̄ > 0 gives R̄ = −ε σ̄/ρ² (compression gives nothing), rotated back
+/// to Rₐ. The pair adds m_b fⁿ (Rₐ + R_b)·∇ₐWₐb with f = W(r)/W(Δp), Δp the
+/// initial spacing: a short-range repulsion between particles in tension that
+/// stops them pairing up. Momentum-conserving (antisymmetric in a, b).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ArtificialStress {
+    /// ε (0.3 for solids).
+    pub epsilon: f64,
+    /// Exponent n (4).
+    pub exponent: i32,
+}
+
+impl Default for ArtificialStress {
+    fn default() -> Self {
+        Self { epsilon: 0.3, exponent: 4 }
+    }
+}
+
+impl ArtificialStress {
+    /// Rₐ of one particle, given the symmetric eigen-decomposition.
+    pub fn tensor<const D: usize>(
+        &self,
+        stress: &Matrix<D>,
+        density: f64,
+        eigen: fn(&Matrix<D>) -> (Vector<D>, Matrix<D>),
+    ) -> Matrix<D> {
+        let (l, q) = eigen(stress);
+        let mut rbar = Vector::<D>::zeros();
+        let mut any = false;
+        for i in 0..D {
+            if l[i] > 0.0 {
+                rbar[i] = -self.epsilon * l[i] / (density * density);
+                any = true;
+            }
+        }
+        if !any {
+            return Matrix::zeros();
+        }
+        q * Matrix::from_diagonal(&rbar) * q.transpose()
+    }
+}
+
+/// The artificial-stress pair term with its per-particle tensors.
+pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
+    /// Rₐ of every particle.
+    pub r: &'a [Matrix<D>],
+    /// The kernel, for W(r).
+    pub kernel: K,
+    /// W(Δp, h).
+    pub w_dp: f64,
+    /// Exponent n.
+    pub exponent: i32,
+}
+
+impl<const D: usize, K: Kernel<D>> PairTerm<D> for ArtificialStressTerm<'_, D, K> {
+    #[inline]
+    fn accel(&self, p: &Pair<D>) -> Vector<D> {
+        let ra = &self.r[p.a];
+        let rb = &self.r[p.b];
+        if ra.iter().all(|c| *c == 0.0) && rb.iter().all(|c| *c == 0.0) {
+            return Vector::zeros();
+        }
+        let f = (self.kernel.w(p.r, p.h) / self.w_dp).powi(self.exponent);
+        (ra + rb) * p.grad_w * (p.m_b * f)
     }
 }
 
@@ -176,6 +255,8 @@ pub fn rates<const D: usize, K: Kernel<D>, P: PairTerm<D>>(
                     c_a: inp.wave_speed[a],
                     c_b: inp.wave_speed[b],
                     h: inp.h,
+                    a,
+                    b,
                 };
                 f += pair_term.accel(&pair);
             }
@@ -216,11 +297,7 @@ mod tests {
             &CubicSpline,
             &ArtificialViscosity::default(),
             &inp,
-            SphOutput {
-                accel: &mut acc,
-                drho: &mut drho,
-                vel_grad: &mut l,
-            },
+            SphOutput { accel: &mut acc, drho: &mut drho, vel_grad: &mut l },
         );
         let power: f64 = (0..2).map(|i| 2.5 * acc[i].dot(&v[i])).sum();
         assert!(power < 0.0, "viscous power {power} must be negative");

@@ -78,25 +78,13 @@ impl<const D: usize> State<D> {
         for (o, (b, d)) in self.x.iter_mut().zip(base.x.iter().zip(&r.x)) {
             *o = b + d * a;
         }
-        for (o, (b, d)) in self
-            .density
-            .iter_mut()
-            .zip(base.density.iter().zip(&r.density))
-        {
+        for (o, (b, d)) in self.density.iter_mut().zip(base.density.iter().zip(&r.density)) {
             *o = b + d * a;
         }
-        for (o, (b, d)) in self
-            .stress
-            .iter_mut()
-            .zip(base.stress.iter().zip(&r.stress))
-        {
+        for (o, (b, d)) in self.stress.iter_mut().zip(base.stress.iter().zip(&r.stress)) {
             *o = b + d * a;
         }
-        for (o, (b, d)) in self
-            .strain
-            .iter_mut()
-            .zip(base.strain.iter().zip(&r.strain))
-        {
+        for (o, (b, d)) in self.strain.iter_mut().zip(base.strain.iter().zip(&r.strain)) {
             *o = b + d * a;
         }
         for (o, (b, d)) in self.work.iter_mut().zip(base.work.iter().zip(&r.work)) {
@@ -109,11 +97,7 @@ impl<const D: usize> State<D> {
         for (o, (p, q)) in self.x.iter_mut().zip(a.x.iter().zip(&b.x)) {
             *o = (p + q) * 0.5;
         }
-        for (o, (p, q)) in self
-            .density
-            .iter_mut()
-            .zip(a.density.iter().zip(&b.density))
-        {
+        for (o, (p, q)) in self.density.iter_mut().zip(a.density.iter().zip(&b.density)) {
             *o = 0.5 * (p + q);
         }
         for (o, (p, q)) in self.stress.iter_mut().zip(a.stress.iter().zip(&b.stress)) {

@@ -105,12 +105,8 @@ pub fn standard_coupling(method: Method) -> Box<dyn Coupling> {
 
 /// The variants the 1-D examples report: each pure method, and the coupled bar
 /// with the paper's coupling and with the default one.
-pub const VARIANTS: [(Method, Option<&str>); 4] = [
-    (Method::Sph, None),
-    (Method::Mpm, None),
-    (Method::Coupled, Some("paper")),
-    (Method::Coupled, Some("consistent")),
-];
+pub const VARIANTS: [(Method, Option<&str>); 4] =
+    [(Method::Sph, None), (Method::Mpm, None), (Method::Coupled, Some("paper")), (Method::Coupled, Some("consistent"))];
 
 /// Apply a variant's coupling to a freshly built simulation.
 pub fn apply_variant<S: ShapeFn<1>>(
@@ -125,19 +121,13 @@ pub fn apply_variant<S: ShapeFn<1>>(
     Ok(())
 }
 
-fn builder<S: ShapeFn<1>>(
-    method: Method,
-    shape: S,
-) -> Result<SimulationBuilder<1, CubicSpline, S>, Error> {
+fn builder<S: ShapeFn<1>>(method: Method, shape: S) -> Result<SimulationBuilder<1, CubicSpline, S>, Error> {
     // One cell of padding: a GIMP point in the end cell reaches L + l_p past its
     // nearest node, so the first outward motion would leave an unpadded grid.
     let grid = Grid::covering(Vector::repeat(-CELL), Vector::repeat(LENGTH + CELL), CELL)?;
-    let mut b =
-        SimulationBuilder::new(grid, CubicSpline, shape).coupling_boxed(standard_coupling(method));
+    let mut b = SimulationBuilder::new(grid, CubicSpline, shape).coupling_boxed(standard_coupling(method));
     let pts = lattice(Vector::repeat(0.0), Vector::repeat(LENGTH), SPACING);
-    b.body(&pts, SPACING, DENSITY, LinearElastic::bar(YOUNG)?, |x| {
-        method.scheme_at(x[0])
-    })?;
+    b.body(&pts, SPACING, DENSITY, LinearElastic::bar(YOUNG)?, |x| method.scheme_at(x[0]))?;
     Ok(b)
 }
 
@@ -153,34 +143,21 @@ pub fn reversibility<S: ShapeFn<1>>(
     courant: f64,
 ) -> Result<Simulation<1, CubicSpline, S>, Error> {
     let mut b = builder(method, shape)?;
-    let ends =
-        b.particles_where(|x| x[0] < 0.5 * SPACING + 1e-9 || x[0] > LENGTH - 0.5 * SPACING - 1e-9);
-    let held: Vec<usize> = ends
-        .iter()
-        .copied()
-        .filter(|&p| method.scheme_at(b_x(p)) == Scheme::Sph)
-        .collect();
+    let ends = b.particles_where(|x| x[0] < 0.5 * SPACING + 1e-9 || x[0] > LENGTH - 0.5 * SPACING - 1e-9);
+    let held: Vec<usize> = ends.iter().copied().filter(|&p| method.scheme_at(b_x(p)) == Scheme::Sph).collect();
     let end_nodes = b.nodes_where(|x| x[0].abs() < 1e-9 || (x[0] - LENGTH).abs() < 1e-9);
     b.bcs().velocity.push(ParticleVelocity {
         particles: held.clone(),
         velocity: Vector::zeros(),
         ramp: Ramp::over(0.0),
     });
-    let b = b.node_velocity(NodeVelocity {
-        nodes: end_nodes,
-        axis: 0,
-        value: 0.0,
-    });
+    let b = b.node_velocity(NodeVelocity { nodes: end_nodes, axis: 0, value: 0.0 });
     let mut sim = b.build(integrator, courant)?;
     let v0 = amplitude * wave_speed();
     let k = mode as f64 * std::f64::consts::PI;
     let st = sim.state_mut();
     for p in 0..st.len() {
-        st.v[p][0] = if held.contains(&p) {
-            0.0
-        } else {
-            v0 * (k * st.x[p][0]).sin()
-        };
+        st.v[p][0] = if held.contains(&p) { 0.0 } else { v0 * (k * st.x[p][0]).sin() };
     }
     sim.set_courant(courant)?;
     Ok(sim)
@@ -217,20 +194,11 @@ pub fn compression<S: ShapeFn<1>>(
     let left = b.particles_where(|x| x[0] < SPACING);
     let right = b.particles_where(|x| x[0] > LENGTH - SPACING);
     for (parts, n) in [(left, -1.0), (right, 1.0)] {
-        b.bcs().tractions.push(Traction {
-            particles: parts,
-            normal: Vector::repeat(n),
-            normal_stress: -LOAD,
-            ramp,
-        });
+        b.bcs().tractions.push(Traction { particles: parts, normal: Vector::repeat(n), normal_stress: -LOAD, ramp });
     }
     if loading == Loading::LayerStress {
         let layers = b.particles_where(|x| x[0] < 2.0 * SPACING || x[0] > LENGTH - 2.0 * SPACING);
-        b.bcs().layer_stress.push(LayerStress {
-            particles: layers,
-            stress: Matrix::repeat(-LOAD),
-            ramp,
-        });
+        b.bcs().layer_stress.push(LayerStress { particles: layers, stress: Matrix::repeat(-LOAD), ramp });
     }
     let b = b.damping(critical_damping());
     b.build(integrator, courant)
@@ -240,9 +208,7 @@ pub fn compression<S: ShapeFn<1>>(
 /// outermost layers at each end (the layers the paper's loading prescribes).
 pub fn interior(sim: &Simulation<1, CubicSpline, impl ShapeFn<1>>) -> Vec<usize> {
     let x = &sim.state().x;
-    (0..x.len())
-        .filter(|&p| x[p][0] > 2.0 * SPACING && x[p][0] < LENGTH - 2.0 * SPACING)
-        .collect()
+    (0..x.len()).filter(|&p| x[p][0] > 2.0 * SPACING && x[p][0] < LENGTH - 2.0 * SPACING).collect()
 }
 
 /// Result of a compression run.
@@ -271,13 +237,10 @@ pub fn run_compression(
     let st = sim.state();
     let strains: Vec<f64> = ids.iter().map(|&p| st.strain[p][(0, 0)]).collect();
     let mean = strains.iter().sum::<f64>() / strains.len() as f64;
-    let worst = strains.iter().copied().fold(STRAIN_ANALYTIC, |w, e| {
-        if (e - STRAIN_ANALYTIC).abs() > (w - STRAIN_ANALYTIC).abs() {
-            e
-        } else {
-            w
-        }
-    });
+    let worst = strains
+        .iter()
+        .copied()
+        .fold(STRAIN_ANALYTIC, |w, e| if (e - STRAIN_ANALYTIC).abs() > (w - STRAIN_ANALYTIC).abs() { e } else { w });
     let rel = |e: f64| ((e - STRAIN_ANALYTIC) / STRAIN_ANALYTIC).abs();
     Ok(CompressionResult {
         strain: mean,
@@ -328,12 +291,7 @@ pub fn run_reversal(
     }
     sim.run(steps, &mut observe)?;
     let v_end: Vec<f64> = sim.state().v.iter().map(|v| v[0]).collect();
-    let num: f64 = v_end
-        .iter()
-        .zip(&v0)
-        .map(|(a, b)| (a + b).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let num: f64 = v_end.iter().zip(&v0).map(|(a, b)| (a + b).powi(2)).sum::<f64>().sqrt();
     let den: f64 = v0.iter().map(|b| b * b).sum::<f64>().sqrt();
     let e_end = sim.diagnostics().energy();
     Ok(ReversibilityResult {

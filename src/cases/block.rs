@@ -48,13 +48,7 @@ impl BlockSpec {
     pub fn cells(cells: usize) -> Self {
         let cell = 0.1;
         let size = cells as f64 * cell;
-        Self {
-            size,
-            cell,
-            spacing: 0.5 * cell,
-            interface: 0.5 * size,
-            padding: 1.0,
-        }
+        Self { size, cell, spacing: 0.5 * cell, interface: 0.5 * size, padding: 1.0 }
     }
 }
 
@@ -81,11 +75,7 @@ pub fn builder_with<const D: usize, S: ShapeFn<D>>(
     scheme_at: impl Fn(&Vector<D>) -> Scheme,
 ) -> Result<SimulationBuilder<D, CubicSpline, S>, Error> {
     let pad = spec.padding * spec.cell;
-    let grid = Grid::covering(
-        Vector::repeat(-pad),
-        Vector::repeat(spec.size + pad),
-        spec.cell,
-    )?;
+    let grid = Grid::covering(Vector::repeat(-pad), Vector::repeat(spec.size + pad), spec.cell)?;
     let mut b = SimulationBuilder::new(grid, CubicSpline, shape);
     let pts = lattice(Vector::repeat(0.0), Vector::repeat(spec.size), spec.spacing);
     b.body(&pts, spec.spacing, DENSITY, copper::<D>(), scheme_at)?;
@@ -98,6 +88,9 @@ pub fn free<const D: usize, S: ShapeFn<D>>(
     method: Method,
     shape: S,
     integrator: IntegratorKind,
-) -> Result<Simulation<D, CubicSpline, S>, Error> {
+) -> Result<Simulation<D, CubicSpline, S>, Error>
+where
+    nalgebra::Const<D>: crate::math::Dim<D>,
+{
     builder(spec, method, shape)?.build(integrator, 0.1)
 }

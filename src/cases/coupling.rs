@@ -17,12 +17,9 @@ pub const COUPLINGS: [&str; 3] = ["paper", "blended", "consistent"];
 /// The default coupling of mpmsph.
 pub const DEFAULT: &str = "consistent";
 
-fn with(
-    mut sim: Simulation<1, CubicSpline, Gimp>,
-    name: &str,
-) -> Result<Simulation<1, CubicSpline, Gimp>, Error> {
-    let c: Box<dyn Coupling> = coupling::by_name(name)
-        .ok_or_else(|| Error::invalid("coupling", format!("unknown coupling `{name}`")))?;
+fn with(mut sim: Simulation<1, CubicSpline, Gimp>, name: &str) -> Result<Simulation<1, CubicSpline, Gimp>, Error> {
+    let c: Box<dyn Coupling> =
+        coupling::by_name(name).ok_or_else(|| Error::invalid("coupling", format!("unknown coupling `{name}`")))?;
     sim.set_coupling(c);
     Ok(sim)
 }
@@ -30,14 +27,7 @@ fn with(
 /// Largest |E(t) − E₀|/E₀ of the fixed-end coupled bar vibrating in sin(πx) at
 /// 10⁻⁴ c, leapfrog, at each of the step counts in `checkpoints` (ascending).
 pub fn energy_excursion(name: &str, courant: f64, checkpoints: &[u64]) -> Result<Vec<f64>, Error> {
-    let sim = bar::reversibility(
-        Method::Coupled,
-        Gimp,
-        IntegratorKind::Leapfrog,
-        1,
-        1e-4,
-        courant,
-    )?;
+    let sim = bar::reversibility(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 1, 1e-4, courant)?;
     let mut sim = with(sim, name)?;
     let e0 = sim.diagnostics().energy();
     let mut exc: f64 = 0.0;
@@ -56,14 +46,7 @@ pub fn energy_excursion(name: &str, courant: f64, checkpoints: &[u64]) -> Result
 
 /// Energy history (step, E/E₀) of the same run, sampled every `every` steps.
 pub fn energy_history(name: &str, steps: u64, every: u64) -> Result<Vec<(f64, f64)>, Error> {
-    let sim = bar::reversibility(
-        Method::Coupled,
-        Gimp,
-        IntegratorKind::Leapfrog,
-        1,
-        1e-4,
-        0.1,
-    )?;
+    let sim = bar::reversibility(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 1, 1e-4, 0.1)?;
     let mut sim = with(sim, name)?;
     let e0 = sim.diagnostics().energy();
     let mut h = vec![(0.0, 1.0)];
@@ -85,13 +68,7 @@ pub fn momentum_drift(name: &str, steps: u64) -> Result<f64, Error> {
         1e-4 * c * ((pi * x).cos() + (2.0 * pi * x).cos())
     })?;
     let mut sim = with(sim, name)?;
-    let scale: f64 = sim
-        .state()
-        .v
-        .iter()
-        .zip(&sim.model.particles.mass)
-        .map(|(v, m)| m * v.norm())
-        .sum();
+    let scale: f64 = sim.state().v.iter().zip(&sim.model.particles.mass).map(|(v, m)| m * v.norm()).sum();
     let p0 = sim.diagnostics().momentum;
     sim.run(steps, |_| {})?;
     Ok((sim.diagnostics().momentum - p0).norm() / scale)
@@ -100,24 +77,17 @@ pub fn momentum_drift(name: &str, steps: u64) -> Result<f64, Error> {
 /// (strain-rate patch error, largest interior force under uniform stress / σ₀A)
 /// of the free bar, interior meaning one operator reach (0.25 m) from the ends.
 pub fn statics(name: &str) -> Result<(f64, f64), Error> {
-    let sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |_| {
-        0.0
-    })?;
+    let sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |_| 0.0)?;
     let mut sim = with(sim, name)?;
     let x: Vec<Vector<1>> = sim.state().x.clone();
     let reach = 0.25;
-    let interior: Vec<usize> = (0..x.len())
-        .filter(|&p| x[p][0] > reach && x[p][0] < bar::LENGTH - reach)
-        .collect();
+    let interior: Vec<usize> = (0..x.len()).filter(|&p| x[p][0] > reach && x[p][0] < bar::LENGTH - reach).collect();
     let g = Matrix::<1>::new(3.0);
     for (v, x) in sim.state_mut().v.iter_mut().zip(&x) {
         *v = g * x + Vector::repeat(0.5);
     }
     let r = sim.rates()?;
-    let patch = interior
-        .iter()
-        .map(|&p| (r.strain[p] - sym(&g)).norm() / g.norm())
-        .fold(0.0, f64::max);
+    let patch = interior.iter().map(|&p| (r.strain[p] - sym(&g)).norm() / g.norm()).fold(0.0, f64::max);
     let sigma0 = bar::LOAD;
     let st = sim.state_mut();
     for p in 0..x.len() {
@@ -125,23 +95,13 @@ pub fn statics(name: &str) -> Result<(f64, f64), Error> {
         st.stress[p] = Matrix::repeat(-sigma0);
     }
     let r = sim.rates()?;
-    let ghost = interior
-        .iter()
-        .map(|&p| (r.v[p] * sim.model.particles.mass[p]).norm() / sigma0)
-        .fold(0.0, f64::max);
+    let ghost = interior.iter().map(|&p| (r.v[p] * sim.model.particles.mass[p]).norm() / sigma0).fold(0.0, f64::max);
     Ok((patch, ghost))
 }
 
 /// Worst interior particle's strain error in the damped compression bar.
 pub fn compression_worst(name: &str) -> Result<f64, Error> {
-    let sim = bar::compression(
-        Method::Coupled,
-        Gimp,
-        IntegratorKind::PredictorCorrector,
-        Loading::Traction,
-        5.0,
-        0.1,
-    )?;
+    let sim = bar::compression(Method::Coupled, Gimp, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1)?;
     let mut sim = with(sim, name)?;
     Ok(bar::run_compression(&mut sim, 40.0)?.rel_error_worst)
 }
@@ -150,14 +110,7 @@ pub fn compression_worst(name: &str) -> Result<f64, Error> {
 pub fn reversal_error(name: &str) -> Result<f64, Error> {
     let mut worst: f64 = 0.0;
     for mode in [10, 1] {
-        let sim = bar::reversibility(
-            Method::Coupled,
-            Gimp,
-            IntegratorKind::Leapfrog,
-            mode,
-            0.01,
-            0.1,
-        )?;
+        let sim = bar::reversibility(Method::Coupled, Gimp, IntegratorKind::Leapfrog, mode, 0.01, 0.1)?;
         let mut sim = with(sim, name)?;
         worst = worst.max(bar::run_reversal(&mut sim, 500)?.velocity_error_rel);
     }

@@ -2,5 +2,7 @@
 //! and the benches (so they cannot drift apart).
 
 pub mod bar;
+pub mod biaxial;
 pub mod block;
 pub mod coupling;
+pub mod plate_hole;

@@ -55,13 +55,7 @@ impl<const D: usize> Integrator<D> for Leapfrog<D> {
         "leapfrog"
     }
 
-    fn step(
-        &mut self,
-        sys: &mut dyn System<D>,
-        state: &mut State<D>,
-        t: f64,
-        dt: f64,
-    ) -> Result<(), Error> {
+    fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error> {
         let n = state.len();
         if self.r.x.len() != n {
             self.r = Rates::zeros(n);
@@ -90,31 +84,13 @@ impl<const D: usize> Integrator<D> for Leapfrog<D> {
             state.set_drift(&self.y0, dt, &self.r);
             if k > 0 {
                 let p = &self.prev;
-                let dx = state
-                    .x
-                    .iter()
-                    .zip(&p.x)
-                    .map(|(a, b)| (a - b).amax())
-                    .fold(0.0, f64::max);
-                let drho = state
-                    .density
-                    .iter()
-                    .zip(&p.density)
-                    .map(|(a, b)| ((a - b) / b).abs())
-                    .fold(0.0, f64::max);
+                let dx = state.x.iter().zip(&p.x).map(|(a, b)| (a - b).amax()).fold(0.0, f64::max);
+                let drho = state.density.iter().zip(&p.density).map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max);
                 let smax = state.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
-                let ds = state
-                    .stress
-                    .iter()
-                    .zip(&p.stress)
-                    .map(|(a, b)| (a - b).amax())
-                    .fold(0.0, f64::max);
+                let ds = state.stress.iter().zip(&p.stress).map(|(a, b)| (a - b).amax()).fold(0.0, f64::max);
                 // Stress is tested too: the stress work is integrated with the
                 // midpoint stress, which must itself have converged.
-                if dx <= self.tolerance * xmax
-                    && drho <= self.tolerance
-                    && ds <= self.tolerance * smax
-                {
+                if dx <= self.tolerance * xmax && drho <= self.tolerance && ds <= self.tolerance * smax {
                     break;
                 }
             }

@@ -24,13 +24,7 @@ pub trait Integrator<const D: usize>: Send {
     /// Name used in logs and result files.
     fn name(&self) -> &'static str;
     /// Advance `state` from `t` to `t + dt`.
-    fn step(
-        &mut self,
-        sys: &mut dyn System<D>,
-        state: &mut State<D>,
-        t: f64,
-        dt: f64,
-    ) -> Result<(), Error>;
+    fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error>;
     /// Forget anything cached from earlier steps (call after editing the state by hand).
     fn invalidate(&mut self) {}
     /// Rate evaluations used by the last step.

@@ -16,13 +16,7 @@ impl<const D: usize> Integrator<D> for PredictorCorrector<D> {
     fn name(&self) -> &'static str {
         "predictor-corrector"
     }
-    fn step(
-        &mut self,
-        sys: &mut dyn System<D>,
-        state: &mut State<D>,
-        t: f64,
-        dt: f64,
-    ) -> Result<(), Error> {
+    fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error> {
         self.y0.clone_from(state);
         if self.r.x.len() != state.len() {
             self.r = Rates::zeros(state.len());

@@ -32,11 +32,7 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
     #[inline]
     fn grad_w(&self, x_ab: &Vector<D>, h: f64) -> Vector<D> {
         let r = x_ab.norm();
-        if r > 0.0 {
-            x_ab * (self.dw_dr(r, h) / r)
-        } else {
-            Vector::zeros()
-        }
+        if r > 0.0 { x_ab * (self.dw_dr(r, h) / r) } else { Vector::zeros() }
     }
 }
 

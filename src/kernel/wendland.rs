@@ -25,11 +25,7 @@ impl<const D: usize> Kernel<D> for WendlandC2 {
         if q >= 1.0 {
             return 0.0;
         }
-        let f = if D == 1 {
-            (1.0 - q).powi(3) * (1.0 + 3.0 * q)
-        } else {
-            (1.0 - q).powi(4) * (1.0 + 4.0 * q)
-        };
+        let f = if D == 1 { (1.0 - q).powi(3) * (1.0 + 3.0 * q) } else { (1.0 - q).powi(4) * (1.0 + 4.0 * q) };
         norm_factor::<D>(SIGMA, h) * f
     }
     #[inline]
@@ -38,11 +34,7 @@ impl<const D: usize> Kernel<D> for WendlandC2 {
         if q >= 1.0 {
             return 0.0;
         }
-        let df = if D == 1 {
-            -12.0 * q * (1.0 - q).powi(2)
-        } else {
-            -20.0 * q * (1.0 - q).powi(3)
-        };
+        let df = if D == 1 { -12.0 * q * (1.0 - q).powi(2) } else { -20.0 * q * (1.0 - q).powi(3) };
         norm_factor::<D>(SIGMA, h) * df / h
     }
 }

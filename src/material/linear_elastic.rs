@@ -39,16 +39,10 @@ pub enum ElasticKind {
 
 fn check(young: f64, poisson: f64) -> Result<(), Error> {
     if !(young > 0.0 && young.is_finite()) {
-        return Err(Error::invalid(
-            "material.young",
-            format!("must be positive, got {young}"),
-        ));
+        return Err(Error::invalid("material.young", format!("must be positive, got {young}")));
     }
     if !(poisson > -1.0 && poisson < 0.5) {
-        return Err(Error::invalid(
-            "material.poisson",
-            format!("must lie in (-1, 0.5), got {poisson}"),
-        ));
+        return Err(Error::invalid("material.poisson", format!("must lie in (-1, 0.5), got {poisson}")));
     }
     Ok(())
 }
@@ -63,26 +57,14 @@ impl LinearElastic {
     /// 1-D bar: σ̇ = E ε̇.
     pub fn bar(young: f64) -> Result<Self, Error> {
         check(young, 0.0)?;
-        Ok(Self {
-            young,
-            poisson: 0.0,
-            lambda: 0.0,
-            mu: 0.5 * young,
-            kind: ElasticKind::Bar,
-        })
+        Ok(Self { young, poisson: 0.0, lambda: 0.0, mu: 0.5 * young, kind: ElasticKind::Bar })
     }
 
     /// 2-D plane strain.
     pub fn plane_strain(young: f64, poisson: f64) -> Result<Self, Error> {
         check(young, poisson)?;
         let (lambda, mu) = Self::lame(young, poisson);
-        Ok(Self {
-            young,
-            poisson,
-            lambda,
-            mu,
-            kind: ElasticKind::PlaneStrain,
-        })
+        Ok(Self { young, poisson, lambda, mu, kind: ElasticKind::PlaneStrain })
     }
 
     /// 2-D plane stress.
@@ -90,26 +72,14 @@ impl LinearElastic {
         check(young, poisson)?;
         let (lambda, mu) = Self::lame(young, poisson);
         let lambda = 2.0 * lambda * mu / (lambda + 2.0 * mu);
-        Ok(Self {
-            young,
-            poisson,
-            lambda,
-            mu,
-            kind: ElasticKind::PlaneStress,
-        })
+        Ok(Self { young, poisson, lambda, mu, kind: ElasticKind::PlaneStress })
     }
 
     /// 3-D solid.
     pub fn solid(young: f64, poisson: f64) -> Result<Self, Error> {
         check(young, poisson)?;
         let (lambda, mu) = Self::lame(young, poisson);
-        Ok(Self {
-            young,
-            poisson,
-            lambda,
-            mu,
-            kind: ElasticKind::Solid,
-        })
+        Ok(Self { young, poisson, lambda, mu, kind: ElasticKind::Solid })
     }
 
     /// Out-of-plane normal stress σ_zz implied by the idealisation, for 2-D von Mises.
@@ -135,6 +105,10 @@ impl<const D: usize> Constitutive<D> for LinearElastic {
     fn wave_speed(&self, density: f64) -> f64 {
         ((self.lambda + 2.0 * self.mu) / density).sqrt()
     }
+    #[inline]
+    fn out_of_plane_stress(&self, stress: &Matrix<D>, _: &()) -> f64 {
+        LinearElastic::out_of_plane_stress(self, stress)
+    }
 }
 
 #[cfg(test)]
@@ -146,16 +120,11 @@ mod tests {
     fn wave_speeds_match_the_idealisations() {
         let rho = 8960.0;
         let (e, nu) = (1.28e11, 0.3);
-        let c1 =
-            <LinearElastic as Constitutive<1>>::wave_speed(&LinearElastic::bar(e).unwrap(), rho);
+        let c1 = <LinearElastic as Constitutive<1>>::wave_speed(&LinearElastic::bar(e).unwrap(), rho);
         assert_relative_eq!(c1, (e / rho).sqrt(), max_relative = 1e-14);
         let ps = LinearElastic::plane_stress(e, nu).unwrap();
         let c2 = <LinearElastic as Constitutive<2>>::wave_speed(&ps, rho);
-        assert_relative_eq!(
-            c2,
-            (e / ((1.0 - nu * nu) * rho)).sqrt(),
-            max_relative = 1e-14
-        );
+        assert_relative_eq!(c2, (e / ((1.0 - nu * nu) * rho)).sqrt(), max_relative = 1e-14);
         let pe = LinearElastic::plane_strain(e, nu).unwrap();
         let c3 = <LinearElastic as Constitutive<2>>::wave_speed(&pe, rho);
         assert_relative_eq!(c3, 4385.3, max_relative = 1e-4);

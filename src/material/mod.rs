@@ -21,18 +21,19 @@ pub trait Constitutive<const D: usize>: Send + Sync + 'static {
     fn name(&self) -> &str;
     /// Cauchy stress rate σ̇ from the stress, the velocity gradient L (Lᵢⱼ = ∂vᵢ/∂xⱼ)
     /// and the history.
-    fn stress_rate(
-        &self,
-        stress: &Matrix<D>,
-        vel_grad: &Matrix<D>,
-        history: &Self::History,
-    ) -> Matrix<D>;
+    fn stress_rate(&self, stress: &Matrix<D>, vel_grad: &Matrix<D>, history: &Self::History) -> Matrix<D>;
     /// Speed of the fastest (dilatational) wave at this density, for the time step
     /// and for artificial viscosity (m/s).
     fn wave_speed(&self, density: f64) -> f64;
     /// Return mapping after a completed step; elastic models keep this default.
     #[inline]
     fn project(&self, _stress: &mut Matrix<D>, _history: &mut Self::History) {}
+    /// Normal stress out of the modelled plane (2-D plane strain), for von Mises;
+    /// zero by default (plane stress, 1-D, 3-D).
+    #[inline]
+    fn out_of_plane_stress(&self, _stress: &Matrix<D>, _history: &Self::History) -> f64 {
+        0.0
+    }
 }
 
 /// The object-safe face of one body's material: batch calls over that body's
@@ -46,6 +47,8 @@ pub trait MaterialBatch<const D: usize>: Send + Sync {
     fn wave_speed(&self, density: f64) -> f64;
     /// Return mapping after a step.
     fn project(&mut self, stress: &mut [Matrix<D>]);
+    /// Out-of-plane normal stress of the body's particles.
+    fn out_of_plane_stress(&self, stress: &[Matrix<D>], out: &mut [f64]);
 }
 
 /// A model plus the history of the particles it governs.
@@ -59,10 +62,7 @@ pub struct Body<M: Constitutive<D>, const D: usize> {
 impl<M: Constitutive<D>, const D: usize> Body<M, D> {
     /// A body of `n` particles with default history.
     pub fn new(model: M, n: usize) -> Self {
-        Self {
-            model,
-            history: vec![M::History::default(); n],
-        }
+        Self { model, history: vec![M::History::default(); n] }
     }
 }
 
@@ -72,11 +72,7 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
     }
     fn stress_rates(&self, stress: &[Matrix<D>], vel_grad: &[Matrix<D>], out: &mut [Matrix<D>]) {
         out.par_iter_mut()
-            .zip(
-                stress
-                    .par_iter()
-                    .zip(vel_grad.par_iter().zip(self.history.par_iter())),
-            )
+            .zip(stress.par_iter().zip(vel_grad.par_iter().zip(self.history.par_iter())))
             .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(o, (s, (l, h)))| *o = self.model.stress_rate(s, l, h));
     }
@@ -86,6 +82,11 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
     fn project(&mut self, stress: &mut [Matrix<D>]) {
         for (s, h) in stress.iter_mut().zip(self.history.iter_mut()) {
             self.model.project(s, h);
+        }
+    }
+    fn out_of_plane_stress(&self, stress: &[Matrix<D>], out: &mut [f64]) {
+        for ((o, s), h) in out.iter_mut().zip(stress).zip(&self.history) {
+            *o = self.model.out_of_plane_stress(s, h);
         }
     }
 }

@@ -37,13 +37,7 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     /// The nodes a particle at `xp` with half-sizes `lp` touches, with weights and
     /// gradients. Returns `false` if part of the support falls outside the grid
     /// (the nodes inside are still listed).
-    fn stencil(
-        &self,
-        grid: &Grid<D>,
-        xp: &Vector<D>,
-        lp: &Vector<D>,
-        out: &mut Stencil<D>,
-    ) -> bool {
+    fn stencil(&self, grid: &Grid<D>, xp: &Vector<D>, lp: &Vector<D>, out: &mut Stencil<D>) -> bool {
         let mut axis_node = [[0usize; MAX_PER_AXIS]; D];
         let mut axis_w = [[0.0; MAX_PER_AXIS]; D];
         let mut axis_dw = [[0.0; MAX_PER_AXIS]; D];
@@ -122,12 +116,7 @@ pub struct Stencil<const D: usize> {
 
 impl<const D: usize> Default for Stencil<D> {
     fn default() -> Self {
-        Self {
-            len: 0,
-            node: [0; MAX_STENCIL],
-            w: [0.0; MAX_STENCIL],
-            grad: [Vector::zeros(); MAX_STENCIL],
-        }
+        Self { len: 0, node: [0; MAX_STENCIL], w: [0.0; MAX_STENCIL], grad: [Vector::zeros(); MAX_STENCIL] }
     }
 }
 
@@ -142,11 +131,7 @@ impl<const D: usize> Stencil<D> {
 #[inline]
 pub(crate) fn hat(xi: f64, dx: f64) -> (f64, f64) {
     let a = xi.abs();
-    if a >= dx {
-        (0.0, 0.0)
-    } else {
-        (1.0 - a / dx, -xi.signum() / dx)
-    }
+    if a >= dx { (0.0, 0.0) } else { (1.0 - a / dx, -xi.signum() / dx) }
 }
 
 #[cfg(test)]
@@ -168,9 +153,7 @@ mod tests {
         for k in 0..400 {
             let mut xp = Vector::<D>::zeros();
             for d in 0..D {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
                 // The first points sit in the first and last cells.
                 xp[d] = match k % 4 {
@@ -231,19 +214,7 @@ mod tests {
         let g = grid::<2>();
         let mut st = Stencil::default();
         let lp = Vector::<2>::repeat(0.025);
-        assert!(!<Gimp as ShapeFn<2>>::stencil(
-            &Gimp,
-            &g,
-            &Vector::<2>::new(0.01, 0.5),
-            &lp,
-            &mut st
-        ));
-        assert!(<Gimp as ShapeFn<2>>::stencil(
-            &Gimp,
-            &g,
-            &Vector::<2>::new(0.025, 0.5),
-            &lp,
-            &mut st
-        ));
+        assert!(!<Gimp as ShapeFn<2>>::stencil(&Gimp, &g, &Vector::<2>::new(0.01, 0.5), &lp, &mut st));
+        assert!(<Gimp as ShapeFn<2>>::stencil(&Gimp, &g, &Vector::<2>::new(0.025, 0.5), &lp, &mut st));
     }
 }

@@ -7,15 +7,7 @@ use mpmsph::cases::bar::{self, Loading, Method};
 use mpmsph::prelude::*;
 
 fn compress(method: Method, coupling: Option<&str>, loading: Loading) -> bar::CompressionResult {
-    let mut sim = bar::compression(
-        method,
-        Gimp,
-        IntegratorKind::PredictorCorrector,
-        loading,
-        5.0,
-        0.1,
-    )
-    .unwrap();
+    let mut sim = bar::compression(method, Gimp, IntegratorKind::PredictorCorrector, loading, 5.0, 0.1).unwrap();
     bar::apply_variant(&mut sim, coupling).unwrap();
     let r = bar::run_compression(&mut sim, 40.0).unwrap();
     eprintln!(
@@ -32,12 +24,7 @@ fn compress(method: Method, coupling: Option<&str>, loading: Loading) -> bar::Co
 fn traction_gives_analytic_strain_for_every_method() {
     for (m, c) in bar::VARIANTS {
         let r = compress(m, c, Loading::Traction);
-        assert!(
-            r.rel_error_worst < 1e-3,
-            "{} {c:?}: worst interior particle {:.3e} off",
-            m.name(),
-            r.rel_error_worst
-        );
+        assert!(r.rel_error_worst < 1e-3, "{} {c:?}: worst interior particle {:.3e} off", m.name(), r.rel_error_worst);
     }
 }
 
@@ -45,26 +32,14 @@ fn traction_gives_analytic_strain_for_every_method() {
 fn paper_layer_loading_with_balancing_traction_is_also_exact() {
     for (m, c) in bar::VARIANTS {
         let r = compress(m, c, Loading::LayerStress);
-        assert!(
-            r.rel_error_worst < 1e-3,
-            "{} {c:?}: worst interior particle {:.3e} off",
-            m.name(),
-            r.rel_error_worst
-        );
+        assert!(r.rel_error_worst < 1e-3, "{} {c:?}: worst interior particle {:.3e} off", m.name(), r.rel_error_worst);
     }
 }
 
 #[test]
 fn linear_hat_mpm_bar_reaches_the_same_state() {
-    let mut sim = bar::compression(
-        Method::Mpm,
-        Linear,
-        IntegratorKind::PredictorCorrector,
-        Loading::Traction,
-        5.0,
-        0.1,
-    )
-    .unwrap();
+    let mut sim =
+        bar::compression(Method::Mpm, Linear, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1).unwrap();
     let r = bar::run_compression(&mut sim, 40.0).unwrap();
     assert!(r.rel_error_worst < 1e-3, "worst {:.3e}", r.rel_error_worst);
 }

@@ -11,9 +11,7 @@ use mpmsph::prelude::*;
 fn leapfrog_reverses_every_method_and_mode() {
     for (method, coupling) in bar::VARIANTS {
         for mode in [10, 1] {
-            let mut sim =
-                bar::reversibility(method, Gimp, IntegratorKind::Leapfrog, mode, 0.01, 0.1)
-                    .unwrap();
+            let mut sim = bar::reversibility(method, Gimp, IntegratorKind::Leapfrog, mode, 0.01, 0.1).unwrap();
             bar::apply_variant(&mut sim, coupling).unwrap();
             let r = bar::run_reversal(&mut sim, 500).unwrap();
             eprintln!(
@@ -22,33 +20,15 @@ fn leapfrog_reverses_every_method_and_mode() {
                 r.velocity_error_rel,
                 r.energy_drift_rel
             );
-            assert!(
-                r.velocity_error_rel < 1e-8,
-                "{} mode {mode}: {:e}",
-                method.name(),
-                r.velocity_error_rel
-            );
-            assert!(
-                r.energy_drift_rel < 1e-8,
-                "{} mode {mode}: {:e}",
-                method.name(),
-                r.energy_drift_rel
-            );
+            assert!(r.velocity_error_rel < 1e-8, "{} mode {mode}: {:e}", method.name(), r.velocity_error_rel);
+            assert!(r.energy_drift_rel < 1e-8, "{} mode {mode}: {:e}", method.name(), r.energy_drift_rel);
         }
     }
 }
 
 /// Velocity of the sin(πx) mode at a fixed physical time, for a Courant number.
 fn velocity_at(method: Method, coupling: Option<&str>, courant: f64, time: f64) -> Vec<f64> {
-    let mut sim = bar::reversibility(
-        method,
-        Gimp,
-        IntegratorKind::PredictorCorrector,
-        1,
-        1e-3,
-        courant,
-    )
-    .unwrap();
+    let mut sim = bar::reversibility(method, Gimp, IntegratorKind::PredictorCorrector, 1, 1e-3, courant).unwrap();
     bar::apply_variant(&mut sim, coupling).unwrap();
     let steps = (time / sim.dt()).round() as u64;
     // Land exactly on `time`: the step is adjusted down, never up.
@@ -64,12 +44,7 @@ fn predictor_corrector_is_second_order() {
         let reference = velocity_at(method, coupling, 0.0125, time);
         let err = |c: f64| {
             let v = velocity_at(method, coupling, c, time);
-            let num: f64 = v
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| (a - b).powi(2))
-                .sum::<f64>()
-                .sqrt();
+            let num: f64 = v.iter().zip(&reference).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
             num / reference.iter().map(|b| b * b).sum::<f64>().sqrt()
         };
         let (e1, e2) = (err(0.2), err(0.1));
@@ -78,11 +53,6 @@ fn predictor_corrector_is_second_order() {
             method.name(),
             e1 / e2
         );
-        assert!(
-            e1 / e2 >= 3.5,
-            "{}: ratio {:.2} below 3.5",
-            method.name(),
-            e1 / e2
-        );
+        assert!(e1 / e2 >= 3.5, "{}: ratio {:.2} below 3.5", method.name(), e1 / e2);
     }
 }

@@ -19,18 +19,8 @@ fn conservative_couplings_keep_energy_bounded_and_second_order() {
     for name in ["consistent", "blended"] {
         let exc = cc::energy_excursion(name, 0.1, &[10_000, 100_000]).unwrap();
         let half = cc::energy_excursion(name, 0.05, &[20_000]).unwrap()[0];
-        eprintln!(
-            "{name}: 1e4 {:.4e}, 1e5 {:.4e}, Courant ratio {:.2}",
-            exc[0],
-            exc[1],
-            exc[0] / half
-        );
-        assert!(
-            exc[1] <= 1.01 * exc[0],
-            "{name}: excursion grew from {:e} to {:e}",
-            exc[0],
-            exc[1]
-        );
+        eprintln!("{name}: 1e4 {:.4e}, 1e5 {:.4e}, Courant ratio {:.2}", exc[0], exc[1], exc[0] / half);
+        assert!(exc[1] <= 1.01 * exc[0], "{name}: excursion grew from {:e} to {:e}", exc[0], exc[1]);
         assert!(exc[0] / half >= 3.5, "{name}: ratio {:.2}", exc[0] / half);
     }
 }
@@ -39,20 +29,9 @@ fn conservative_couplings_keep_energy_bounded_and_second_order() {
 fn paper_coupling_energy_grows_independently_of_the_step() {
     let exc = cc::energy_excursion("paper", 0.1, &[10_000, 100_000]).unwrap();
     let half = cc::energy_excursion("paper", 0.05, &[20_000]).unwrap()[0];
-    eprintln!(
-        "paper: 1e4 {:.3e}, 1e5 {:.3e}, ratio {:.3}",
-        exc[0],
-        exc[1],
-        exc[0] / half
-    );
-    assert!(
-        exc[1] > 2.0 * exc[0],
-        "the paper coupling is expected not to conserve energy"
-    );
-    assert!(
-        (exc[0] / half - 1.0).abs() < 0.1,
-        "its drift is a property of the coupling, not of Δt"
-    );
+    eprintln!("paper: 1e4 {:.3e}, 1e5 {:.3e}, ratio {:.3}", exc[0], exc[1], exc[0] / half);
+    assert!(exc[1] > 2.0 * exc[0], "the paper coupling is expected not to conserve energy");
+    assert!((exc[0] / half - 1.0).abs() < 0.1, "its drift is a property of the coupling, not of Δt");
 }
 
 #[test]
@@ -81,8 +60,7 @@ fn every_coupling_reverses() {
 fn hourglass_control_removes_the_odd_even_mode_and_keeps_the_patch_test() {
     let mut energies = Vec::new();
     for hg in [None, Some(Hourglass { coefficient: 0.1 })] {
-        let mut sim =
-            bar::reversibility(Method::Sph, Gimp, IntegratorKind::Leapfrog, 1, 0.0, 0.1).unwrap();
+        let mut sim = bar::reversibility(Method::Sph, Gimp, IntegratorKind::Leapfrog, 1, 0.0, 0.1).unwrap();
         sim.set_coupling(Box::new(Consistent));
         sim.model.hourglass = hg;
         let n = sim.state().len();
@@ -99,28 +77,16 @@ fn hourglass_control_removes_the_odd_even_mode_and_keeps_the_patch_test() {
         sim.run(400, |_| {}).unwrap();
         energies.push(sim.diagnostics().energy() / e0);
     }
-    eprintln!(
-        "odd-even mode energy after 400 steps: without {:.4}, with {:.2e}",
-        energies[0], energies[1]
-    );
-    assert!(
-        (energies[0] - 1.0).abs() < 1e-3,
-        "without control the mode must keep its energy"
-    );
+    eprintln!("odd-even mode energy after 400 steps: without {:.4}, with {:.2e}", energies[0], energies[1]);
+    assert!((energies[0] - 1.0).abs() < 1e-3, "without control the mode must keep its energy");
     assert!(energies[1] < 0.02, "hourglass control must remove the mode");
 
     // Patch test with the control on: linear velocity, zero stress → no force.
-    let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |x| {
-        2.0 * x - 0.3
-    })
-    .unwrap();
+    let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |x| 2.0 * x - 0.3).unwrap();
     sim.model.hourglass = Some(Hourglass { coefficient: 0.1 });
     let r = sim.rates().unwrap();
     let worst = r.v.iter().map(|a| a.norm()).fold(0.0, f64::max);
-    assert!(
-        worst < 1e-9,
-        "hourglass force {worst:e} m/s² on a linear field"
-    );
+    assert!(worst < 1e-9, "hourglass force {worst:e} m/s² on a linear field");
     let (patch, ghost) = cc::statics("consistent").unwrap();
     assert!(patch < 1e-12 && ghost < 1e-10);
 }

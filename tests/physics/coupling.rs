@@ -18,16 +18,10 @@ use mpmsph::prelude::*;
 const SIGMA0: f64 = 1e6;
 
 /// (largest interior strain-rate error / |G|, largest interior force / σ₀A).
-fn consistency<const D: usize>(
-    sim: &mut Simulation<D, CubicSpline, Gimp>,
-    size: f64,
-) -> (f64, f64) {
+fn consistency<const D: usize>(sim: &mut Simulation<D, CubicSpline, Gimp>, size: f64) -> (f64, f64) {
     let reach = 2.0 * (0.1 + 0.025);
     let x: Vec<Vector<D>> = sim.state().x.clone();
-    let interior: Vec<bool> = x
-        .iter()
-        .map(|x| (0..D).all(|d| x[d] > reach && x[d] < size - reach))
-        .collect();
+    let interior: Vec<bool> = x.iter().map(|x| (0..D).all(|d| x[d] > reach && x[d] < size - reach)).collect();
     let mut g = Matrix::<D>::zeros();
     for i in 0..D {
         for j in 0..D {
@@ -39,10 +33,8 @@ fn consistency<const D: usize>(
     }
     let r = sim.rates().unwrap();
     let target = mpmsph::math::sym(&g);
-    let patch = (0..x.len())
-        .filter(|&p| interior[p])
-        .map(|p| (r.strain[p] - target).norm() / g.norm())
-        .fold(0.0, f64::max);
+    let patch =
+        (0..x.len()).filter(|&p| interior[p]).map(|p| (r.strain[p] - target).norm() / g.norm()).fold(0.0, f64::max);
     let st = sim.state_mut();
     for p in 0..x.len() {
         st.v[p] = Vector::zeros();
@@ -58,18 +50,14 @@ fn consistency<const D: usize>(
 }
 
 fn bar_1d(coupling: Box<dyn Coupling>) -> (f64, f64) {
-    let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |_| {
-        0.0
-    })
-    .unwrap();
+    let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |_| 0.0).unwrap();
     sim.set_coupling(coupling);
     consistency(&mut sim, bar::LENGTH)
 }
 
 fn straight_2d(coupling: Box<dyn Coupling>) -> (f64, f64) {
     let spec = BlockSpec::cells(10);
-    let mut sim =
-        block::free::<2, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
+    let mut sim = block::free::<2, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
     sim.set_coupling(coupling);
     consistency(&mut sim, spec.size)
 }
@@ -77,18 +65,8 @@ fn straight_2d(coupling: Box<dyn Coupling>) -> (f64, f64) {
 fn circular_2d(coupling: Box<dyn Coupling>) -> (f64, f64) {
     let spec = BlockSpec::cells(12);
     let c = Vector::<2>::repeat(0.5 * spec.size);
-    let b = block::builder_with(&spec, Gimp, |x| {
-        if (x - c).norm() < 0.3 {
-            Scheme::Sph
-        } else {
-            Scheme::Mpm
-        }
-    })
-    .unwrap();
-    let mut sim = b
-        .coupling(Consistent)
-        .build(IntegratorKind::Leapfrog, 0.1)
-        .unwrap();
+    let b = block::builder_with(&spec, Gimp, |x| if (x - c).norm() < 0.3 { Scheme::Sph } else { Scheme::Mpm }).unwrap();
+    let mut sim = b.coupling(Consistent).build(IntegratorKind::Leapfrog, 0.1).unwrap();
     sim.set_coupling(coupling);
     consistency(&mut sim, spec.size)
 }
@@ -124,43 +102,26 @@ fn consistent_coupling_passes_the_patch_test_2d_circular_band() {
 fn blended_coupling_has_ghost_forces_paper_coupling_has_none() {
     let (_, ghost) = bar_1d(Box::new(Blended));
     eprintln!("1-D blended ghost {ghost:.3e}");
-    assert!(
-        (ghost - 0.078125).abs() < 1e-6,
-        "blended ghost force {ghost}"
-    );
+    assert!((ghost - 0.078125).abs() < 1e-6, "blended ghost force {ghost}");
     let (patch, ghost) = bar_1d(Box::new(Paper));
-    assert!(
-        patch < 1e-12 && ghost < 1e-10,
-        "paper: patch {patch:e}, ghost {ghost:e}"
-    );
+    assert!(patch < 1e-12 && ghost < 1e-10, "paper: patch {patch:e}, ghost {ghost:e}");
 }
 
 #[test]
 fn consistent_compression_is_exact_at_every_interior_particle() {
-    let mut sim = bar::compression(
-        Method::Coupled,
-        Gimp,
-        IntegratorKind::PredictorCorrector,
-        Loading::Traction,
-        5.0,
-        0.1,
-    )
-    .unwrap();
+    let mut sim =
+        bar::compression(Method::Coupled, Gimp, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1)
+            .unwrap();
     sim.set_coupling(Box::new(Consistent));
     let r = bar::run_compression(&mut sim, 40.0).unwrap();
     eprintln!("consistent compression: worst {:.3e}", r.rel_error_worst);
-    assert!(
-        r.rel_error_worst < 1e-3,
-        "worst interior particle {:.3e}",
-        r.rel_error_worst
-    );
+    assert!(r.rel_error_worst < 1e-3, "worst interior particle {:.3e}", r.rel_error_worst);
 }
 
 #[test]
 fn consistent_coupling_passes_the_patch_test_3d_straight_band() {
     let spec = BlockSpec::cells(8);
-    let mut sim =
-        block::free::<3, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
+    let mut sim = block::free::<3, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
     sim.set_coupling(Box::new(Consistent));
     let (patch, ghost) = consistency(&mut sim, spec.size);
     eprintln!("3-D straight consistent: patch {patch:.2e}, ghost {ghost:.2e}");

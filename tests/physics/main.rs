@@ -3,6 +3,7 @@
 
 mod bar_compression;
 mod bar_reversibility;
+mod biaxial;
 mod conservation;
 mod coupling;
 mod patch;

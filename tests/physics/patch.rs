@@ -30,10 +30,12 @@ fn velocity_gradient<const D: usize>() -> Matrix<D> {
     g
 }
 
-fn patch<const D: usize, S: ShapeFn<D>>(shape: S, cells: usize) -> (f64, f64, f64) {
+fn patch<const D: usize, S: ShapeFn<D>>(shape: S, cells: usize) -> (f64, f64, f64)
+where
+    Const<D>: Dim<D>,
+{
     let spec = BlockSpec::cells(cells);
-    let mut sim =
-        block::free::<D, S>(&spec, Method::Coupled, shape, IntegratorKind::Leapfrog).unwrap();
+    let mut sim = block::free::<D, S>(&spec, Method::Coupled, shape, IntegratorKind::Leapfrog).unwrap();
     // The paper's coupling: the core test; `consistent` has its own (tests/physics/coupling.rs).
     sim.set_coupling(Box::new(Paper));
     let g = velocity_gradient::<D>();
@@ -63,24 +65,15 @@ fn patch<const D: usize, S: ShapeFn<D>>(shape: S, cells: usize) -> (f64, f64, f6
     (sph, mpm, band)
 }
 
-fn check<const D: usize>(cells: usize) {
-    for (name, (sph, mpm, band)) in [
-        ("linear", patch::<D, _>(Linear, cells)),
-        ("gimp", patch::<D, _>(Gimp, cells)),
-    ] {
+fn check<const D: usize>(cells: usize)
+where
+    Const<D>: Dim<D>,
+{
+    for (name, (sph, mpm, band)) in [("linear", patch::<D, _>(Linear, cells)), ("gimp", patch::<D, _>(Gimp, cells))] {
         eprintln!("D = {D}, {name}: SPH {sph:.3e}, MPM {mpm:.3e}, band {band:.3e}");
-        assert!(
-            mpm < 1e-12,
-            "D = {D} {name}: MPM strain-rate error {mpm:e} is not round-off"
-        );
-        assert!(
-            sph < SPH_LATTICE_ERROR[D - 1],
-            "D = {D} {name}: SPH error {sph:e}"
-        );
-        assert!(
-            band <= sph.max(mpm) * (1.0 + 1e-9) + 1e-12,
-            "D = {D} {name}: band {band:e} worse than both sides"
-        );
+        assert!(mpm < 1e-12, "D = {D} {name}: MPM strain-rate error {mpm:e} is not round-off");
+        assert!(sph < SPH_LATTICE_ERROR[D - 1], "D = {D} {name}: SPH error {sph:e}");
+        assert!(band <= sph.max(mpm) * (1.0 + 1e-9) + 1e-12, "D = {D} {name}: band {band:e} worse than both sides");
     }
 }
 

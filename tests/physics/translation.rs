@@ -7,16 +7,13 @@ use mpmsph::cases::bar::Method;
 use mpmsph::cases::block::{self, BlockSpec};
 use mpmsph::prelude::*;
 
-fn translate<const D: usize>() {
+fn translate<const D: usize>()
+where
+    Const<D>: Dim<D>,
+{
     let mut spec = BlockSpec::cells(6);
     spec.padding = 3.0;
-    let mut sim = block::free::<D, _>(
-        &spec,
-        Method::Coupled,
-        Gimp,
-        IntegratorKind::PredictorCorrector,
-    )
-    .unwrap();
+    let mut sim = block::free::<D, _>(&spec, Method::Coupled, Gimp, IntegratorKind::PredictorCorrector).unwrap();
     // The paper's coupling: the core test; `consistent` has its own (tests/physics/coupling.rs).
     sim.set_coupling(Box::new(Paper));
     let mut u = Vector::<D>::zeros();
@@ -34,15 +31,8 @@ fn translate<const D: usize>() {
     let st = sim.state();
     let smax = st.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
     let dv = st.v.iter().map(|v| (v - u).norm()).fold(0.0, f64::max);
-    eprintln!(
-        "D = {D}: {steps} steps, max |σ| / ρc|u| = {:.3e}, max |Δv|/|u| = {:.3e}",
-        smax / rho_c_u,
-        dv / u.norm()
-    );
-    assert!(
-        smax < 1e-12 * rho_c_u,
-        "stress {smax:e} Pa is not round-off"
-    );
+    eprintln!("D = {D}: {steps} steps, max |σ| / ρc|u| = {:.3e}, max |Δv|/|u| = {:.3e}", smax / rho_c_u, dv / u.norm());
+    assert!(smax < 1e-12 * rho_c_u, "stress {smax:e} Pa is not round-off");
     assert!(dv < 1e-12 * u.norm(), "velocity changed by {dv:e}");
 }
 

@@ -3,25 +3,22 @@
 //! Every file is written to a temporary name in the same folder and renamed
 //! into place, so an interrupted run never leaves a half-written file behind.
 
+pub mod map;
+pub mod vtk;
+
 use crate::error::Error;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| Error::Io { path: path.to_path_buf(), source }
 }
 
 /// The temporary name a file is written under before it is renamed into place;
 /// it keeps the extension (plot encoders pick the format from it).
-fn temp_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+pub(crate) fn temp_name(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".tmp-{}-{name}", std::process::id()))
 }
 
@@ -39,10 +36,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 
 /// Write a value as pretty JSON, atomically.
 pub fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), Error> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e),
-    })?;
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) })?;
     write_atomic(path, text.as_bytes())
 }
 
@@ -123,14 +118,14 @@ fn tick(v: f64, span: f64) -> String {
     }
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         // DejaVu Sans (free licence, assets/DejaVuSans.LICENSE): embedded so plots
         // need no system font library.
         let _ = plotters::style::register_font(
             "sans-serif",
             FontStyle::Normal,
-            include_bytes!("../assets/DejaVuSans.ttf"),
+            include_bytes!("../../assets/DejaVuSans.ttf"),
         );
     });
 }
@@ -138,28 +133,12 @@ fn register_font() {
 impl Plot {
     /// A plot with a title and axis labels.
     pub fn new(title: &str, x_label: &str, y_label: &str) -> Self {
-        Self {
-            title: title.into(),
-            x_label: x_label.into(),
-            y_label: y_label.into(),
-            ..Default::default()
-        }
+        Self { title: title.into(), x_label: x_label.into(), y_label: y_label.into(), ..Default::default() }
     }
 
     /// Add a series.
-    pub fn with(
-        mut self,
-        label: &str,
-        points: Vec<(f64, f64)>,
-        style: Style,
-        color: usize,
-    ) -> Self {
-        self.series.push(Series {
-            label: label.into(),
-            points,
-            style,
-            color,
-        });
+    pub fn with(mut self, label: &str, points: Vec<(f64, f64)>, style: Style, color: usize) -> Self {
+        self.series.push(Series { label: label.into(), points, style, color });
         self
     }
 
@@ -182,11 +161,7 @@ impl Plot {
             let w = (r.1 - r.0).abs().max(1e-12 * r.0.abs().max(1e-300));
             (r.0 - 0.05 * w, r.1 + 0.05 * w)
         };
-        let yr = if self.log_y {
-            (yr.0 / 2.0, yr.1 * 2.0)
-        } else {
-            pad(yr)
-        };
+        let yr = if self.log_y { (yr.0 / 2.0, yr.1 * 2.0) } else { pad(yr) };
         (pad(xr), yr)
     }
 
@@ -199,19 +174,13 @@ impl Plot {
             std::fs::create_dir_all(dir).map_err(io(dir))?;
         }
         let tmp = temp_name(path);
-        let err = |e: String| Error::Plot {
-            path: path.to_path_buf(),
-            reason: e,
-        };
+        let err = |e: String| Error::Plot { path: path.to_path_buf(), reason: e };
         {
             let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
             let ((x0, x1), (y0, y1)) = self.range();
             let mut b = ChartBuilder::on(&root);
-            b.caption(&self.title, ("sans-serif", 22))
-                .margin(12)
-                .x_label_area_size(45)
-                .y_label_area_size(100);
+            b.caption(&self.title, ("sans-serif", 22)).margin(12).x_label_area_size(45).y_label_area_size(100);
             macro_rules! body {
                 ($chart:expr) => {{
                     let mut chart = $chart;
@@ -226,11 +195,7 @@ impl Plot {
                         .map_err(|e| err(e.to_string()))?;
                     for s in &self.series {
                         let c = PALETTE[s.color % PALETTE.len()];
-                        let pts = s
-                            .points
-                            .iter()
-                            .copied()
-                            .filter(|(x, y)| x.is_finite() && y.is_finite());
+                        let pts = s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite());
                         let anno = match s.style {
                             Style::Line => chart
                                 .draw_series(LineSeries::new(pts, c.stroke_width(2)))
@@ -240,14 +205,12 @@ impl Plot {
                                 .map_err(|e| err(e.to_string()))?,
                             Style::Squares => chart
                                 .draw_series(pts.map(|(x, y)| {
-                                    EmptyElement::at((x, y))
-                                        + Rectangle::new([(-5, -5), (5, 5)], c.stroke_width(2))
+                                    EmptyElement::at((x, y)) + Rectangle::new([(-5, -5), (5, 5)], c.stroke_width(2))
                                 }))
                                 .map_err(|e| err(e.to_string()))?,
                         };
-                        anno.label(s.label.as_str()).legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                        });
+                        anno.label(s.label.as_str())
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3)));
                     }
                     chart
                         .configure_series_labels()
@@ -259,15 +222,9 @@ impl Plot {
                 }};
             }
             if self.log_y {
-                body!(
-                    b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-                        .map_err(|e| err(e.to_string()))?
-                );
+                body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| err(e.to_string()))?);
             } else {
-                body!(
-                    b.build_cartesian_2d(x0..x1, y0..y1)
-                        .map_err(|e| err(e.to_string()))?
-                );
+                body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| err(e.to_string()))?);
             }
             root.present().map_err(|e| err(e.to_string()))?;
         }

@@ -1,0 +1,313 @@
+//! Paper §6.2: a copper plate 0.1 m × 0.1 m with a central hole of radius
+//! 0.01 m (d/W = 0.2), plane stress, SPH in the central square
+//! [0.02, 0.08]² around the hole and MPM outside, pulled apart by its top and
+//! bottom two particle layers.
+//!
+//! The layers move at ±1 mm/s in a smooth pulse (ramped from rest, held,
+//! ramped back to rest) and are then held, while mass-proportional damping
+//! brings the plate to rest: a displacement-controlled quasi-static test, whose
+//! linear-elastic answer scales with the displacement, so ratios are exact.
+//!
+//! Reference: Howland's stress concentration σyy(edge)/S = 3.14 at d/W = 0.2
+//! (S the gross far-field stress), and the Kirsch profile along the midline
+//! σyy/S = 1 + a²/(2r²) + 3a⁴/(2r⁴) for the infinite plate.
+
+use crate::bc::{ParticleVelocity, Ramp};
+use crate::cases::bar::{DENSITY, YOUNG};
+use crate::cases::block::POISSON;
+use crate::coupling::Coupling;
+use crate::error::Error;
+use crate::grid::Grid;
+use crate::integrate::IntegratorKind;
+use crate::kernel::CubicSpline;
+use crate::material::LinearElastic;
+use crate::math::Vector;
+use crate::particles::{Scheme, lattice};
+use crate::shape::Gimp;
+use crate::sim::{Simulation, SimulationBuilder};
+use crate::sph::ArtificialStress;
+
+/// Howland's stress concentration factor at d/W = 0.2.
+#[allow(clippy::approx_constant)] // Howland's tabulated value, which happens to be close to π.
+pub const SCF_HOWLAND: f64 = 3.14;
+/// Pull velocity of each loaded edge (m/s).
+pub const PULL_VELOCITY: f64 = 1e-3;
+
+/// Kirsch's σyy/S on the midline at distance r from the centre.
+pub fn kirsch(a: f64, r: f64) -> f64 {
+    let q = (a / r).powi(2);
+    1.0 + 0.5 * q + 1.5 * q * q
+}
+
+/// Resolutions by particles per hole radius.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Resolution {
+    /// 10 particles per radius.
+    Coarse,
+    /// 20 particles per radius (the default).
+    Default,
+    /// 40 particles per radius.
+    Fine,
+}
+
+impl Resolution {
+    /// Particles along the hole radius.
+    pub fn per_radius(self) -> usize {
+        match self {
+            Resolution::Coarse => 10,
+            Resolution::Default => 20,
+            Resolution::Fine => 40,
+        }
+    }
+    /// Parse `coarse`, `default` or `fine`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "coarse" => Some(Resolution::Coarse),
+            "default" => Some(Resolution::Default),
+            "fine" => Some(Resolution::Fine),
+            _ => None,
+        }
+    }
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Resolution::Coarse => "coarse",
+            Resolution::Default => "default",
+            Resolution::Fine => "fine",
+        }
+    }
+}
+
+/// Geometry, resolution and loading.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct PlateSpec {
+    /// Plate width = height (m).
+    pub width: f64,
+    /// Hole radius (m).
+    pub radius: f64,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// Cell width = SPH support (m).
+    pub cell: f64,
+    /// SPH square [lo, hi]² (m).
+    pub sph_box: (f64, f64),
+    /// Rise (and fall) of the pull, in wave transits.
+    pub rise_transits: f64,
+    /// Hold of the pull, in wave transits.
+    pub hold_transits: f64,
+    /// Damping, in units of 1/transit.
+    pub damping: f64,
+}
+
+impl PlateSpec {
+    /// The paper's plate at a resolution.
+    pub fn paper(res: Resolution) -> Self {
+        let radius = 0.01;
+        let spacing = radius / res.per_radius() as f64;
+        Self {
+            width: 0.1,
+            radius,
+            spacing,
+            cell: 2.0 * spacing,
+            sph_box: (0.02, 0.08),
+            rise_transits: 2.0,
+            hold_transits: 1.0,
+            damping: 0.5,
+        }
+    }
+    /// Centre of the hole.
+    pub fn centre(&self) -> Vector<2> {
+        Vector::repeat(0.5 * self.width)
+    }
+}
+
+/// Plane-stress copper.
+pub fn material() -> LinearElastic {
+    LinearElastic::plane_stress(YOUNG, POISSON).expect("copper constants are valid")
+}
+
+/// Time for a dilatational wave to cross the plate (s).
+pub fn transit_time(spec: &PlateSpec) -> f64 {
+    let m = material();
+    spec.width / ((m.lambda + 2.0 * m.mu) / DENSITY).sqrt()
+}
+
+/// Build the plate.
+pub fn build(
+    spec: &PlateSpec,
+    coupling: Box<dyn Coupling>,
+    artificial_stress: Option<ArtificialStress>,
+    integrator: IntegratorKind,
+    courant: f64,
+) -> Result<Simulation<2, CubicSpline, Gimp>, Error> {
+    let pad = spec.cell;
+    let grid = Grid::covering(Vector::repeat(-pad), Vector::repeat(spec.width + pad), spec.cell)?;
+    let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp).coupling_boxed(coupling);
+    let c = spec.centre();
+    let pts: Vec<Vector<2>> = lattice(Vector::repeat(0.0), Vector::repeat(spec.width), spec.spacing)
+        .into_iter()
+        .filter(|x| (x - c).norm() >= spec.radius)
+        .collect();
+    let (lo, hi) = spec.sph_box;
+    b.body(&pts, spec.spacing, DENSITY, material(), |x| {
+        if x[0] > lo && x[0] < hi && x[1] > lo && x[1] < hi { Scheme::Sph } else { Scheme::Mpm }
+    })?;
+    let t = transit_time(spec);
+    let ramp = Ramp::pulse(spec.rise_transits * t, spec.hold_transits * t);
+    let w = spec.width;
+    let dp = spec.spacing;
+    let top = b.particles_where(|x| x[1] > w - 2.0 * dp);
+    let bottom = b.particles_where(|x| x[1] < 2.0 * dp);
+    b.bcs().velocity.push(ParticleVelocity { particles: top, velocity: Vector::<2>::new(0.0, PULL_VELOCITY), ramp });
+    b.bcs().velocity.push(ParticleVelocity {
+        particles: bottom,
+        velocity: Vector::<2>::new(0.0, -PULL_VELOCITY),
+        ramp,
+    });
+    let mut b = b.damping(spec.damping / t);
+    if let Some(a) = artificial_stress {
+        b = b.artificial_stress(a);
+    }
+    b.build(integrator, courant)
+}
+
+/// Figures of a plate run.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PlateResult {
+    /// Gross far-field stress S: mean σyy over the particle row nearest
+    /// y = W/4, a full section between the grips and the hole (Pa).
+    pub nominal_stress: f64,
+    /// σyy at the hole edge on the midline, extrapolated, over S.
+    pub scf: f64,
+    /// Howland's value.
+    pub scf_reference: f64,
+    /// |scf / 3.14 − 1|.
+    pub scf_error_rel: f64,
+    /// σyy/S of the midline particle nearest the edge (half a spacing in).
+    pub scf_nearest_particle: f64,
+    /// Larger of the two band-crossing ratios.
+    pub band_jump_ratio: f64,
+    /// Largest |σ/S − Kirsch| / Kirsch on the midline for r ≥ 1.5 a.
+    pub kirsch_midline_error_rel: f64,
+    /// Smallest nearest-neighbour distance among SPH particles over the initial spacing.
+    pub min_neighbor_distance_rel: f64,
+    /// Midline profile: (x, σyy/S, Kirsch).
+    #[serde(skip)]
+    pub midline: Vec<(f64, f64, f64)>,
+}
+
+/// Midline values: σyy averaged over the two particle rows straddling y = W/2,
+/// sorted by x, with the scheme of the pair.
+pub fn midline(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Vec<(f64, f64, Scheme)> {
+    let st = sim.state();
+    let yc = 0.5 * spec.width;
+    let mut rows: Vec<(i64, f64, Scheme)> = Vec::new();
+    for p in 0..st.len() {
+        // Rows straddle the midline by half a spacing (reference positions).
+        let y0 = st.x[p][1];
+        if (y0 - yc).abs() < 0.75 * spec.spacing {
+            let key = (st.x[p][0] / spec.spacing).floor() as i64;
+            rows.push((key, st.stress[p][(1, 1)], sim.model.particles.scheme[p]));
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    let mut out: Vec<(f64, f64, Scheme)> = Vec::new();
+    let mut k = 0;
+    while k < rows.len() {
+        let key = rows[k].0;
+        let mut sum = 0.0;
+        let mut cnt = 0.0;
+        let scheme = rows[k].2;
+        while k < rows.len() && rows[k].0 == key {
+            sum += rows[k].1;
+            cnt += 1.0;
+            k += 1;
+        }
+        out.push(((key as f64 + 0.5) * spec.spacing, sum / cnt, scheme));
+    }
+    out
+}
+
+/// Measure a finished run.
+pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> PlateResult {
+    let st = sim.state();
+    let a = spec.radius;
+    let xc = spec.centre()[0];
+    // Nominal stress from a section: by equilibrium its mean σyy is P/W for any
+    // full horizontal section, independent of how the grips transmit the load.
+    let ys = 0.25 * spec.width;
+    let row: Vec<f64> = (0..st.len())
+        .filter(|&p| (st.x[p][1] - ys).abs() < 0.5 * spec.spacing + 1e-12)
+        .map(|p| st.stress[p][(1, 1)])
+        .collect();
+    let s = row.iter().sum::<f64>() / row.len().max(1) as f64;
+    let line = midline(sim, spec);
+    let prof: Vec<(f64, f64, f64)> = line
+        .iter()
+        .filter(|(x, _, _)| (x - xc).abs() > a)
+        .map(|&(x, sy, _)| (x, sy / s, kirsch(a, (x - xc).abs())))
+        .collect();
+    // Edge value: least squares of σ/S = c₀ + c₁(a/r)² + c₂(a/r)⁴ (the Kirsch
+    // form) over both sides' points with a + Δp < r ≤ 1.6a, evaluated at r = a.
+    // The particle nearest the edge is left out of the fit: it sits on the
+    // hole's free surface, where the particle discretisations are one-sided
+    // (half a kernel, partly filled nodes) and its stress is biased low.
+    let near: Vec<(f64, f64)> = prof.iter().map(|&(x, v, _)| ((x - xc).abs(), v)).collect();
+    let pts: Vec<(f64, f64)> = near.iter().copied().filter(|(r, _)| *r > a + spec.spacing && *r <= 1.6 * a).collect();
+    let mut ata = nalgebra::Matrix3::<f64>::zeros();
+    let mut atb = nalgebra::Vector3::<f64>::zeros();
+    for &(r, v) in &pts {
+        let q = (a / r).powi(2);
+        let phi = nalgebra::Vector3::new(1.0, q, q * q);
+        ata += phi * phi.transpose();
+        atb += phi * v;
+    }
+    let c = ata.try_inverse().map(|m| m * atb).unwrap_or_else(nalgebra::Vector3::zeros);
+    let scf = c.sum();
+    let nearest = near.iter().fold((f64::INFINITY, 0.0), |b, &(r, v)| if r < b.0 { (r, v) } else { b }).1;
+    let kirsch_err = prof
+        .iter()
+        .filter(|(x, _, _)| (x - xc).abs() >= 1.5 * a)
+        .map(|(_, v, k)| ((v - k) / k).abs())
+        .fold(0.0, f64::max);
+    // Band crossings: |Δσ| between the two particles on either side of a
+    // scheme change, over the mean |Δσ| of the neighbouring pair on each side.
+    let mut jump: f64 = 0.0;
+    for k in 1..line.len().saturating_sub(2) {
+        if line[k].2 != line[k + 1].2 && k >= 1 && k + 2 < line.len() {
+            let d = |i: usize| (line[i + 1].1 - line[i].1).abs();
+            let mean = 0.5 * (d(k - 1) + d(k + 1));
+            jump = jump.max(d(k) / mean.max(f64::MIN_POSITIVE));
+        }
+    }
+    // Smallest SPH nearest-neighbour distance (tensile-instability pairing).
+    let sph: Vec<usize> = (0..st.len()).filter(|&p| sim.model.particles.scheme[p] == Scheme::Sph).collect();
+    let mut nl = crate::neighbors::NeighborList::default();
+    let q: Vec<bool> = (0..st.len()).map(|p| sim.model.particles.scheme[p] == Scheme::Sph).collect();
+    nl.build(&st.x, &q, &q, spec.cell);
+    let mut dmin = f64::INFINITY;
+    for &p in &sph {
+        for &b in nl.of(p) {
+            dmin = dmin.min((st.x[p] - st.x[b as usize]).norm());
+        }
+    }
+    PlateResult {
+        nominal_stress: s,
+        scf,
+        scf_reference: SCF_HOWLAND,
+        scf_error_rel: (scf / SCF_HOWLAND - 1.0).abs(),
+        scf_nearest_particle: nearest,
+        band_jump_ratio: jump,
+        kirsch_midline_error_rel: kirsch_err,
+        min_neighbor_distance_rel: dmin / spec.spacing,
+        midline: prof,
+    }
+}
+
+/// Run the pull and the relaxation (`transits` in all) and measure.
+pub fn run(sim: &mut Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec, transits: f64) -> Result<PlateResult, Error> {
+    let steps = (transits * transit_time(spec) / sim.dt()).ceil() as u64;
+    sim.run(steps, |_| {})?;
+    Ok(measure(sim, spec))
+}
