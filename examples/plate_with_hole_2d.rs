@@ -33,12 +33,14 @@ fn main() -> Result<(), Error> {
         Plot::new(&format!("Midline σyy / S, {} particles per radius", res.per_radius()), "x [m]", "σyy / S");
     let xc = spec.centre()[0];
     let a_r = spec.radius;
-    let kirsch: Vec<(f64, f64)> = (0..400)
-        .map(|k| k as f64 / 399.0 * spec.width)
-        .filter(|x| (x - xc).abs() > a_r)
-        .map(|x| (x, plate_hole::kirsch(a_r, (x - xc).abs())))
-        .collect();
-    profile = profile.with("Kirsch (infinite plate)", kirsch, Style::Line, 2);
+    for sign in [-1.0, 1.0] {
+        let kirsch: Vec<(f64, f64)> = (0..200)
+            .map(|k| xc + sign * (a_r + (0.5 * spec.width - a_r) * k as f64 / 199.0))
+            .map(|x| (x, plate_hole::kirsch(a_r, (x - xc).abs())))
+            .collect();
+        let label = if sign < 0.0 { "Kirsch (infinite plate)" } else { "Kirsch, right side" };
+        profile = profile.with(label, kirsch, Style::Line, 2);
+    }
     profile = profile.with(
         "Howland edge value 3.14",
         vec![(xc - a_r, plate_hole::SCF_HOWLAND), (xc + a_r, plate_hole::SCF_HOWLAND)],

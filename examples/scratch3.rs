@@ -29,6 +29,10 @@ fn main() {
         courant,
     )
     .unwrap();
+    if let Some(h) = args.get(8) {
+        let k: f64 = h.parse().unwrap();
+        sim.model.hourglass = Some(mpmsph::adjoint::Hourglass { coefficient: 0.0, stiffness: k });
+    }
     let r = plate_hole::run(&mut sim, &spec, transits).unwrap();
     println!("{} particles, {} steps, {:.1}s: {:?}", sim.state().len(), sim.step, t0.elapsed().as_secs_f64(), r);
     for (x, v, k) in r.midline.iter().step_by(1) {

@@ -106,16 +106,25 @@ pub fn gradients<const D: usize, K: Kernel<D>>(
     );
 }
 
-/// Viscous hourglass control for SPH pairs: penalises the part of the relative
-/// velocity that the particles' own velocity gradients do not explain,
-/// eₐb = vₐb − ½(Lₐ + L_b) xₐb, so it vanishes for every linear velocity field
-/// (the patch test is untouched) and acts on the odd–even mode that the
-/// nearest-neighbour SPH stencil at h = 2·spacing cannot see.
-/// dvₐ/dt −= Σ_b (m_b/ρ̄) 2ν eₐb |∇ₐWₐb| / rₐb with ν = `coefficient`·c̄·h.
+/// Hourglass control for SPH pairs: penalises the part of the relative motion
+/// that the particles' own gradients do not explain, so it vanishes for every
+/// linear field (the patch test is untouched) and acts only on the zero-energy
+/// modes (odd–even in 1-D, checkerboard in 2-D) that the nearest-neighbour SPH
+/// stencil at h = 2·spacing cannot see.
+///
+/// - viscous part, on eₐb = vₐb − ½(Lₐ + L_b) xₐb:
+///   dvₐ/dt −= Σ_b (m_b/ρ̄) 2ν eₐb |∇ₐWₐb| / rₐb with ν = `coefficient`·c̄·h;
+/// - elastic part, on the displacement error dₐb = uₐb − ½(Hₐ + H_b) xₐb with
+///   u = x − X and H its corrected SPH gradient:
+///   dvₐ/dt −= Σ_b (m_b/ρ̄) 2κ dₐb |∇ₐWₐb| / rₐb with κ = `stiffness`·c̄². It
+///   gives the spurious modes a stiffness, so they neither drift under load nor
+///   linger as slow, over-damped modes in a damped relaxation.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Hourglass {
     /// Dimensionless coefficient of ν = coefficient·c̄·h.
     pub coefficient: f64,
+    /// Dimensionless coefficient of κ = stiffness·c̄² (0 for none).
+    pub stiffness: f64,
 }
 
 /// Inputs of the force pass beyond [`SphRows`].
@@ -132,6 +141,8 @@ pub struct ForceInput<'a, const D: usize> {
     pub hourglass: Option<Hourglass>,
     /// Artificial stress (tensors Rₐ, W(Δp), exponent), if on.
     pub artificial_stress: Option<(&'a [Matrix<D>], f64, i32)>,
+    /// Displacements u = x − X and their SPH gradients H, for elastic hourglass control.
+    pub displacement: Option<(&'a [Vector<D>], &'a [Matrix<D>])>,
 }
 
 /// Pass 2: dvₐ/dt = Σ_b m_b (Pₐ + P_b) ∇ₐWₐb for every particle, plus the
@@ -184,9 +195,15 @@ pub fn forces<const D: usize, K: Kernel<D>>(
                 && r > 0.0
             {
                 let e = v_ab - (f.vel_grad[a] + f.vel_grad[b]) * x_ab * 0.5;
-                let nu = hg.coefficient * 0.5 * (f.wave_speed[a] + f.wave_speed[b]) * rows.h;
+                let c = 0.5 * (f.wave_speed[a] + f.wave_speed[b]);
+                let nu = hg.coefficient * c * rows.h;
                 let rho = 0.5 * (rows.density[a] + rows.density[b]);
-                sum -= e * (share * m_b / rho * 2.0 * nu * gw.norm() / r);
+                let w = share * m_b / rho * 2.0 * gw.norm() / r;
+                sum -= e * (w * nu);
+                if let Some((u, hgrad)) = f.displacement {
+                    let d = (u[a] - u[b]) - (hgrad[a] + hgrad[b]) * x_ab * 0.5;
+                    sum -= d * (w * hg.stiffness * c * c);
+                }
             }
         }
         *acc = sum;

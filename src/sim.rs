@@ -85,6 +85,9 @@ struct Workspace<const D: usize> {
     v_grid: Vec<Vector<D>>,
     band: Option<BandCorrection<D>>,
     r_stress: Vec<Matrix<D>>,
+    disp: Vec<Vector<D>>,
+    disp_grad: Vec<Matrix<D>>,
+    disp_minv: Vec<Matrix<D>>,
 }
 
 /// Everything about a simulation except its time-varying state.
@@ -111,6 +114,8 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub artificial_stress: Option<ArtificialStress>,
     /// Symmetric eigen-decomposition for this dimension (from [`Dim`]).
     sym_eigen: fn(&Matrix<D>) -> (Vector<D>, Matrix<D>),
+    /// Initial positions X, the reference of displacement-based terms.
+    pub reference: Vec<Vector<D>>,
     /// Uniform body acceleration (m/s²).
     pub gravity: Option<Vector<D>>,
     /// Prescribed nodal velocities.
@@ -485,6 +490,23 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let alpha = ws.alpha.clone();
         self.artificial_stress_tensors(state, |p| alpha[p] > 0.0);
         let w_dp = self.w_dp();
+        let elastic_hg = self.hourglass.is_some_and(|h| h.stiffness > 0.0);
+        if elastic_hg {
+            let ws = &mut self.ws;
+            for p in 0..n {
+                ws.disp[p] = state.x[p] - self.reference[p];
+            }
+            let rows = SphRows {
+                x: &state.x,
+                v: &ws.disp,
+                density: &state.density,
+                mass: &self.particles.mass,
+                alpha: &ws.alpha,
+                neighbors: &ws.neighbors,
+                h: self.grid.dx,
+            };
+            adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.disp_grad, &mut ws.disp_minv);
+        }
         let ws = &mut self.ws;
         let rows = SphRows {
             x: &state.x,
@@ -497,6 +519,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         };
         let fin = ForceInput {
             artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], w_dp, a.exponent)),
+            displacement: elastic_hg.then_some((&ws.disp[..], &ws.disp_grad[..])),
             p: &ws.p_stress,
             vel_grad: &ws.vel_grad,
             wave_speed: &ws.wave,
@@ -687,6 +710,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.alpha.clear();
         ws.band = None;
         ws.r_stress = vec![Matrix::zeros(); n];
+        ws.disp = vec![Vector::zeros(); n];
+        ws.disp_grad = vec![Matrix::zeros(); n];
+        ws.disp_minv = vec![Matrix::identity(); n];
     }
 
     /// The grid state of the last rate evaluation (nodal mass, velocity, ...).
@@ -1075,6 +1101,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             hourglass: self.hourglass,
             artificial_stress: self.artificial_stress,
             sym_eigen: <Const<D> as Dim<D>>::sym_eigen,
+            reference: state.x.clone(),
             gravity: self.gravity,
             node_bcs: self.node_bcs,
             bcs: self.bcs,

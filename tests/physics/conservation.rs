@@ -59,7 +59,7 @@ fn every_coupling_reverses() {
 #[test]
 fn hourglass_control_removes_the_odd_even_mode_and_keeps_the_patch_test() {
     let mut energies = Vec::new();
-    for hg in [None, Some(Hourglass { coefficient: 0.1 })] {
+    for hg in [None, Some(Hourglass { coefficient: 0.1, stiffness: 0.0 })] {
         let mut sim = bar::reversibility(Method::Sph, Gimp, IntegratorKind::Leapfrog, 1, 0.0, 0.1).unwrap();
         sim.set_coupling(Box::new(Consistent));
         sim.model.hourglass = hg;
@@ -83,7 +83,7 @@ fn hourglass_control_removes_the_odd_even_mode_and_keeps_the_patch_test() {
 
     // Patch test with the control on: linear velocity, zero stress → no force.
     let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |x| 2.0 * x - 0.3).unwrap();
-    sim.model.hourglass = Some(Hourglass { coefficient: 0.1 });
+    sim.model.hourglass = Some(Hourglass { coefficient: 0.1, stiffness: 0.0 });
     let r = sim.rates().unwrap();
     let worst = r.v.iter().map(|a| a.norm()).fold(0.0, f64::max);
     assert!(worst < 1e-9, "hourglass force {worst:e} m/s² on a linear field");
