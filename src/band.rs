@@ -207,16 +207,6 @@ pub fn solve<const D: usize>(
         }
     };
     let residual_before = rhs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    if let Ok(path) = std::env::var("MPMSPH_DUMP_BAND") {
-        let mut s = format!("{m} {} {nr}\n", keys.len());
-        for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
-            s += &format!("E {e} {} {} {ri} {} {vol} {}\n", keys[e].0, keys[e].1, dx[0], ci.map_or(-1, |c| c as i64));
-        }
-        for r in &rhs {
-            s += &format!("R {r}\n");
-        }
-        let _ = std::fs::write(path, s);
-    }
     // CGLS: conjugate gradients on the normal equations AᵀA δ = Aᵀr, started
     // from zero. For consistent constraints it converges to the least-norm δ
     // that satisfies them all; for inconsistent ones (a band crowded by free
