@@ -6,5 +6,6 @@ mod bar_reversibility;
 mod biaxial;
 mod conservation;
 mod coupling;
+mod errors;
 mod patch;
 mod translation;

@@ -1,0 +1,62 @@
+//! Bad input gets a clear error that names the problem, and a simulation that
+//! goes non-finite stops and says at which step, particle and field, leaving
+//! the last finite state in place.
+
+use mpmsph::cases::bar::{self, Method};
+use mpmsph::prelude::*;
+
+#[test]
+fn a_time_step_above_the_stability_limit_is_refused_with_the_limit() {
+    let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |_| 0.0).unwrap();
+    let ok = sim.dt();
+    match sim.set_dt(20.0 * ok) {
+        Err(Error::TimeStepTooLarge { dt, limit, why }) => {
+            assert!(dt > limit && (limit / ok - 10.0).abs() < 1e-9, "limit {limit} for Courant-0.1 step {ok}");
+            let msg = Error::TimeStepTooLarge { dt, limit, why }.to_string();
+            assert!(msg.contains("stability limit") && msg.contains("particle spacing"), "{msg}");
+        }
+        other => panic!("expected TimeStepTooLarge, got {other:?}"),
+    }
+    assert!(sim.set_courant(1.5).is_err());
+}
+
+#[test]
+fn a_non_finite_state_stops_the_run_naming_step_particle_and_field() {
+    let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::PredictorCorrector, 0.1, |_| 0.0).unwrap();
+    sim.run(3, |_| {}).unwrap();
+    let before = sim.state().clone();
+    sim.state_mut().v[7][0] = f64::NAN;
+    let kept = sim.state().clone();
+    match sim.advance() {
+        Err(e @ Error::NonFinite { .. }) => {
+            let Error::NonFinite { step, field, .. } = &e else { unreachable!() };
+            assert_eq!(*step, 4);
+            assert!(!field.is_empty());
+            assert!(e.to_string().contains("step 4"), "{e}");
+        }
+        other => panic!("expected NonFinite, got {other:?}"),
+    }
+    // The state is the one before the failed step, untouched by it.
+    assert_eq!(sim.step, 3);
+    assert_eq!(sim.state().x, kept.x);
+    assert_eq!(before.x, kept.x);
+}
+
+#[test]
+fn bad_parameters_and_material_points_off_the_grid_are_refused() {
+    assert!(matches!(LinearElastic::plane_strain(1e9, 0.5), Err(Error::InvalidParameter { .. })));
+    let grid = Grid::<1>::covering(Vector::repeat(0.0), Vector::repeat(1.0), 0.1).unwrap();
+    let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp);
+    let pts = lattice(Vector::repeat(0.0), Vector::repeat(1.0), 0.05);
+    b.body(&pts, 0.05, 8960.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Mpm).unwrap();
+    b.body(&[Vector::repeat(1.04)], 0.05, 8960.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Mpm).unwrap();
+    match b.build(IntegratorKind::Leapfrog, 0.1) {
+        Err(Error::ParticleOutsideGrid { particle, .. }) => assert_eq!(particle, 20),
+        Err(e) => panic!("expected ParticleOutsideGrid, got {e}"),
+        Ok(_) => panic!("expected ParticleOutsideGrid, got a simulation"),
+    }
+    let grid = Grid::<1>::covering(Vector::repeat(0.0), Vector::repeat(1.0), 0.1).unwrap();
+    let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp);
+    assert!(b.body(&[], 0.05, 8960.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Sph).is_err());
+    assert!(b.body(&[Vector::repeat(0.5)], 0.05, -1.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Sph).is_err());
+}
