@@ -6,6 +6,7 @@ mod bar_reversibility;
 mod biaxial;
 mod conservation;
 mod coupling;
+mod determinism;
 mod errors;
 mod patch;
 mod translation;
