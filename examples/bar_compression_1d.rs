@@ -5,10 +5,9 @@
 //!
 //! `cargo run --release --example bar_compression_1d [-- --out DIR]`
 
-use mpmsph::cases::bar::{self, Loading, Method};
-use mpmsph::output::{Plot, Style, write_csv, write_json};
+use mpmsph::cases::bar::{self, Loading};
+use mpmsph::output::{Plot, Style, out_dir, write_csv, write_json};
 use mpmsph::prelude::*;
-use std::path::PathBuf;
 use std::time::Instant;
 
 // ANCHOR: parameters
@@ -17,30 +16,15 @@ const RAMP_TRANSITS: f64 = 5.0; // load ramp, in wave transits of the bar
 const RUN_TRANSITS: f64 = 40.0; // ramp + hold, damped to rest
 // ANCHOR_END: parameters
 
-fn variant_label(method: Method, coupling: Option<&str>) -> String {
-    match coupling {
-        Some(c) => format!("{}-{c}", method.name()),
-        None => method.name().to_string(),
-    }
-}
-
-fn out_dir() -> PathBuf {
-    let args: Vec<String> = std::env::args().collect();
-    match args.iter().position(|a| a == "--out") {
-        Some(i) => PathBuf::from(args.get(i + 1).expect("--out needs a folder")),
-        None => PathBuf::from("out/bar_compression_1d"),
-    }
-}
-
 fn main() -> Result<(), Error> {
-    let out = out_dir();
+    let out = out_dir("out/bar_compression_1d");
     let mut results = Vec::new();
     println!(
         "{:<19} {:<20} {:<13} {:>14} {:>11} {:>11}",
         "method", "integrator", "loading", "strain", "rel err", "worst rel"
     );
     for (method, coupling) in bar::VARIANTS {
-        let label = variant_label(method, coupling);
+        let label = bar::variant_label(method, coupling);
         for integ in [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog] {
             for loading in [Loading::Traction, Loading::LayerStress] {
                 // ANCHOR: run

@@ -4,10 +4,9 @@
 //!
 //! `cargo run --release --example bar_reversibility_1d [-- --out DIR]`
 
-use mpmsph::cases::bar::{self, Method};
-use mpmsph::output::{Plot, Style, write_csv, write_json};
+use mpmsph::cases::bar;
+use mpmsph::output::{Plot, Style, out_dir, write_csv, write_json};
 use mpmsph::prelude::*;
-use std::path::PathBuf;
 use std::time::Instant;
 
 // ANCHOR: parameters
@@ -17,23 +16,8 @@ const AMPLITUDE: f64 = 0.01; // v₀ = 0.01 c
 const MODES: [u32; 2] = [10, 1];
 // ANCHOR_END: parameters
 
-fn variant_label(method: Method, coupling: Option<&str>) -> String {
-    match coupling {
-        Some(c) => format!("{}-{c}", method.name()),
-        None => method.name().to_string(),
-    }
-}
-
-fn out_dir() -> PathBuf {
-    let args: Vec<String> = std::env::args().collect();
-    match args.iter().position(|a| a == "--out") {
-        Some(i) => PathBuf::from(args.get(i + 1).expect("--out needs a folder")),
-        None => PathBuf::from("out/bar_reversibility_1d"),
-    }
-}
-
 fn main() -> Result<(), Error> {
-    let out = out_dir();
+    let out = out_dir("out/bar_reversibility_1d");
     let mut results = Vec::new();
     let mut energy_plot = Plot::new("Energy during forward run and reversal (sin πx)", "step", "E / E0");
     println!(
@@ -41,7 +25,7 @@ fn main() -> Result<(), Error> {
         "method", "integrator", "mode", "v error", "E drift", "E excursion"
     );
     for (mi, (method, coupling)) in bar::VARIANTS.into_iter().enumerate() {
-        let label = variant_label(method, coupling);
+        let label = bar::variant_label(method, coupling);
         for integ in [IntegratorKind::Leapfrog, IntegratorKind::PredictorCorrector] {
             for mode in MODES {
                 // ANCHOR: run

@@ -6,9 +6,8 @@
 //! `cargo run --release --example coupling_1d [-- --out DIR]`
 
 use mpmsph::cases::coupling::{self as cc, COUPLINGS, DEFAULT};
-use mpmsph::output::{Plot, Style, write_json};
+use mpmsph::output::{Plot, Style, out_dir, write_json};
 use mpmsph::prelude::*;
-use std::path::PathBuf;
 use std::time::Instant;
 
 // ANCHOR: parameters
@@ -17,16 +16,8 @@ const LONG: u64 = 100_000;
 const MOMENTUM_STEPS: u64 = 5_000;
 // ANCHOR_END: parameters
 
-fn out_dir() -> PathBuf {
-    let args: Vec<String> = std::env::args().collect();
-    match args.iter().position(|a| a == "--out") {
-        Some(i) => PathBuf::from(args.get(i + 1).expect("--out needs a folder")),
-        None => PathBuf::from("out/coupling_1d"),
-    }
-}
-
 fn main() -> Result<(), Error> {
-    let out = out_dir();
+    let out = out_dir("out/coupling_1d");
     let mut results = Vec::new();
     let mut plot = Plot::new("Coupled bar, sin(πx) at 1e-4 c, leapfrog, C = 0.1", "step", "|E/E0 - 1|");
     plot.log_y = true;

@@ -285,27 +285,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 grid_share: None,
             },
         );
-        // Tractions on material points act at the face point x_p + l_p n, with the
-        // hat along the normal and the shape function along the face.
-        let mut face = Stencil::<D>::default();
-        for tr in &self.bcs.tractions {
-            let axis = tr.axis();
-            let tv = tr.traction(t);
-            for &p in &tr.particles {
-                if !ws.mpm[p] {
-                    continue;
-                }
-                let lp = self.particles.half_size[p];
-                let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
-                let xs = state.x[p] + tr.normal * lp[axis];
-                let mut lp_face = lp;
-                lp_face[axis] = 0.0;
-                self.shape.stencil(&self.grid, &xs, &lp_face, &mut face);
-                for (n, w, _) in face.iter() {
-                    ws.grid.force[n] += tv * (area * w);
-                }
-            }
-        }
+        let mpm_share: Vec<f64> = ws.mpm.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
+        grid_tractions(
+            &self.shape,
+            &self.grid,
+            &self.particles,
+            &self.bcs,
+            &state.x,
+            t,
+            &mpm_share,
+            &mut ws.grid.force,
+        );
         mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
         mpm::g2p(
             &ws.grid,
@@ -428,26 +418,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 grid_share: Some(&ws.grid_share),
             },
         );
-        let mut face = Stencil::<D>::default();
-        for tr in &self.bcs.tractions {
-            let axis = tr.axis();
-            let tv = tr.traction(t);
-            for &p in &tr.particles {
-                let share = ws.grid_share[p];
-                if share <= 0.0 {
-                    continue;
-                }
-                let lp = self.particles.half_size[p];
-                let area = self.particles.rest_volume(p) / (2.0 * lp[axis]);
-                let xs = x[p] + tr.normal * lp[axis];
-                let mut lp_face = lp;
-                lp_face[axis] = 0.0;
-                self.shape.stencil(&self.grid, &xs, &lp_face, &mut face);
-                for (nd, w, _) in face.iter() {
-                    ws.grid.force[nd] += tv * (share * area * w);
-                }
-            }
-        }
+        grid_tractions(&self.shape, &self.grid, &self.particles, &self.bcs, x, t, &ws.grid_share, &mut ws.grid.force);
         mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
         mpm::g2p(
             &ws.grid,
@@ -790,6 +761,41 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
             let v = pv.velocity * pv.ramp.value(t);
             for &p in &pv.particles {
                 state.v[p] = v;
+            }
+        }
+    }
+}
+
+/// Tractions through the grid: each loaded particle's share of t·A acts at its
+/// face point x_p + l_p n, with the hat along the normal and the shape
+/// function along the face (a surface integral of the node functions).
+#[allow(clippy::too_many_arguments)]
+fn grid_tractions<const D: usize, S: ShapeFn<D>>(
+    shape: &S,
+    grid: &Grid<D>,
+    particles: &Particles<D>,
+    bcs: &ParticleBcs<D>,
+    x: &[Vector<D>],
+    t: f64,
+    share: &[f64],
+    force: &mut [Vector<D>],
+) {
+    let mut face = Stencil::<D>::default();
+    for tr in &bcs.tractions {
+        let axis = tr.axis();
+        let tv = tr.traction(t);
+        for &p in &tr.particles {
+            if share[p] <= 0.0 {
+                continue;
+            }
+            let lp = particles.half_size[p];
+            let area = particles.rest_volume(p) / (2.0 * lp[axis]);
+            let xs = x[p] + tr.normal * lp[axis];
+            let mut lp_face = lp;
+            lp_face[axis] = 0.0;
+            shape.stencil(grid, &xs, &lp_face, &mut face);
+            for (n, w, _) in face.iter() {
+                force[n] += tv * (share[p] * area * w);
             }
         }
     }

@@ -108,6 +108,14 @@ pub fn standard_coupling(method: Method) -> Box<dyn Coupling> {
 pub const VARIANTS: [(Method, Option<&str>); 4] =
     [(Method::Sph, None), (Method::Mpm, None), (Method::Coupled, Some("paper")), (Method::Coupled, Some("consistent"))];
 
+/// Label of a variant in tables and file names: `sph`, `mpm`, `coupled-paper`, ...
+pub fn variant_label(method: Method, coupling: Option<&str>) -> String {
+    match coupling {
+        Some(c) => format!("{}-{c}", method.name()),
+        None => method.name().to_string(),
+    }
+}
+
 /// Apply a variant's coupling to a freshly built simulation.
 pub fn apply_variant<S: ShapeFn<1>>(
     sim: &mut Simulation<1, CubicSpline, S>,

@@ -22,6 +22,15 @@ pub(crate) fn temp_name(path: &Path) -> PathBuf {
     path.with_file_name(format!(".tmp-{}-{name}", std::process::id()))
 }
 
+/// The output folder of an example: the argument after `--out`, or `default`.
+pub fn out_dir(default: &str) -> PathBuf {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().position(|a| a == "--out").and_then(|i| args.get(i + 1)) {
+        Some(dir) => PathBuf::from(dir),
+        None => PathBuf::from(default),
+    }
+}
+
 /// Write `bytes` to `path` atomically (temporary file, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     if let Some(dir) = path.parent()
