@@ -47,7 +47,7 @@ fn main() -> Result<(), Error> {
         Style::Squares,
         5,
     );
-    for (k, (coupling, art)) in [("consistent", true), ("consistent", false), ("paper", true)].into_iter().enumerate() {
+    for (k, (coupling, art)) in [("consistent", false), ("consistent", true), ("paper", true)].into_iter().enumerate() {
         let label = format!("{coupling}{}", if art { "+artificial-stress" } else { "" });
         let t0 = Instant::now();
         // ANCHOR: run
