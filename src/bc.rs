@@ -43,12 +43,6 @@ impl Ramp {
     pub fn rate(&self, t: f64) -> f64 {
         if t > self.release { -self.rise(t - self.release).1 } else { self.rise(t).1 }
     }
-    /// ∫₀ᵗ factor dt, for a ramp that has finished (t past the fall of a pulse):
-    /// the displacement per unit velocity of a prescribed-velocity pulse.
-    pub fn integral(&self) -> f64 {
-        // Each half-cosine edge contributes half its duration.
-        if self.release.is_finite() { self.release } else { f64::INFINITY }
-    }
 }
 
 /// A surface traction t = σₙ·n applied through the outer face of the listed

@@ -20,12 +20,19 @@ use crate::particles::Scheme;
 pub trait Coupling: Send + Sync {
     /// Name used in logs and result files.
     fn name(&self) -> &'static str;
-    /// Whether a particle of `scheme` contributes mass, momentum and internal
-    /// force to the grid, given whether its stencil touches a node that some
-    /// material point activates.
-    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool;
-    /// Whether SPH neighbour sums include material points.
-    fn sph_sees_points(&self) -> bool;
+    /// One-way couplings: whether a particle of `scheme` contributes mass,
+    /// momentum and internal force to the grid, given whether its stencil
+    /// touches a node that some material point activates. The default is the
+    /// paper's rule. (Adjoint couplings have their own fixed rule: every
+    /// particle touching an active node scatters and receives.)
+    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool {
+        scheme == Scheme::Mpm || touches_active_node
+    }
+    /// One-way couplings: whether SPH neighbour sums include material points
+    /// (default: yes, the paper's rule).
+    fn sph_sees_points(&self) -> bool {
+        true
+    }
     /// `Some` for an adjoint coupling: how its operator is built.
     fn adjoint(&self) -> Option<AdjointForm> {
         None
@@ -68,12 +75,6 @@ impl Coupling for Paper {
     fn name(&self) -> &'static str {
         "paper"
     }
-    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool {
-        scheme == Scheme::Mpm || touches_active_node
-    }
-    fn sph_sees_points(&self) -> bool {
-        true
-    }
 }
 
 /// No coupling: the regions ignore each other (each sees a free surface).
@@ -105,12 +106,6 @@ impl Coupling for Blended {
     fn name(&self) -> &'static str {
         "blended"
     }
-    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool {
-        scheme == Scheme::Mpm || touches_active_node
-    }
-    fn sph_sees_points(&self) -> bool {
-        true
-    }
     fn adjoint(&self) -> Option<AdjointForm> {
         Some(AdjointForm { blend_cells: 1.0, corrected_gradient: false, band_correction: false })
     }
@@ -127,12 +122,6 @@ pub struct Consistent;
 impl Coupling for Consistent {
     fn name(&self) -> &'static str {
         "consistent"
-    }
-    fn scatters(&self, scheme: Scheme, touches_active_node: bool) -> bool {
-        scheme == Scheme::Mpm || touches_active_node
-    }
-    fn sph_sees_points(&self) -> bool {
-        true
     }
     fn adjoint(&self) -> Option<AdjointForm> {
         Some(AdjointForm { blend_cells: 0.0, corrected_gradient: true, band_correction: true })

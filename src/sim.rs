@@ -194,20 +194,39 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.kernel.w(self.spacing, self.grid.dx)
     }
 
-    /// Artificial-stress tensors Rₐ of the particles with an SPH share.
-    fn artificial_stress_tensors(&mut self, state: &State<D>, share: impl Fn(usize) -> bool) {
+    /// Artificial-stress tensors Rₐ of the particles with an SPH share (α > 0).
+    fn artificial_stress_tensors(&mut self, state: &State<D>) {
         if let Some(a) = self.artificial_stress {
             let eigen = self.sym_eigen;
+            let ws = &mut self.ws;
             for p in 0..state.len() {
-                self.ws.r_stress[p] =
-                    if share(p) { a.tensor(&state.stress[p], state.density[p], eigen) } else { Matrix::zeros() };
+                ws.r_stress[p] = if ws.alpha[p] > 0.0 {
+                    a.tensor(&state.stress[p], state.density[p], eigen)
+                } else {
+                    Matrix::zeros()
+                };
             }
         }
     }
 
+    /// Each particle's SPH share α and grid share 1 − α, fixed from the first
+    /// evaluation: 1/0 by scheme for a one-way coupling, the blend of an
+    /// adjoint one. Every stage reads the shares instead of asking the coupling.
+    fn ensure_shares(&mut self, x: &[Vector<D>], form: Option<AdjointForm>) {
+        let n = x.len();
+        if self.ws.alpha.len() == n {
+            return;
+        }
+        let width = form.map_or(0.0, |f| f.blend_cells * self.grid.dx);
+        self.ws.alpha = adjoint::blend_weights(x, &self.particles.scheme, width, self.spacing);
+        for p in 0..n {
+            self.ws.grid_row[p] = self.ws.alpha[p] < 1.0;
+            self.ws.grid_share[p] = 1.0 - self.ws.alpha[p];
+        }
+    }
+
     fn sph_pass(&mut self, state: &State<D>, out: &mut Rates<D>) {
-        let sph = self.ws.sph.clone();
-        self.artificial_stress_tensors(state, |p| sph[p]);
+        self.artificial_stress_tensors(state);
         let w_dp = self.w_dp();
         let ws = &mut self.ws;
         let sees = self.coupling.sph_sees_points();
@@ -285,7 +304,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 grid_share: None,
             },
         );
-        let mpm_share: Vec<f64> = ws.mpm.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
         grid_tractions(
             &self.shape,
             &self.grid,
@@ -293,7 +311,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &self.bcs,
             &state.x,
             t,
-            &mpm_share,
+            &ws.grid_share,
             &mut ws.grid.force,
         );
         mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
@@ -311,18 +329,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         Ok(())
     }
 
-    /// Gravity and tractions acting directly on particles: on SPH particles in
-    /// a one-way coupling, on the SPH share α of each particle in an adjoint one.
+    /// Gravity and tractions acting directly on particles, on each particle's
+    /// SPH share α (1 for SPH and 0 for MPM particles in a one-way coupling).
     fn sph_external(&self, t: f64, state: &State<D>, out: &mut Rates<D>) {
-        let share = |p: usize| {
-            if self.coupling.adjoint().is_some() {
-                self.ws.alpha[p]
-            } else if self.ws.sph[p] {
-                1.0
-            } else {
-                0.0
-            }
-        };
+        let share = |p: usize| self.ws.alpha[p];
         if let Some(g) = self.gravity {
             for p in 0..state.len() {
                 out.v[p] += g * share(p);
@@ -437,13 +447,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// particle and forces that are its exact adjoint.
     fn adjoint_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, form: AdjointForm) -> Result<(), Error> {
         let n = state.len();
-        if self.ws.alpha.len() != n {
-            self.ws.alpha =
-                adjoint::blend_weights(&state.x, &self.particles.scheme, form.blend_cells * self.grid.dx, self.spacing);
-            for p in 0..n {
-                self.ws.grid_row[p] = self.ws.alpha[p] < 1.0;
-            }
-        }
         if form.band_correction && self.ws.band.is_none() {
             self.ws.band = Some(self.band_correction(state, form)?);
         }
@@ -458,8 +461,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             ws.p_stress[p] =
                 if a > 0.0 { state.stress[p] * ws.m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
         }
-        let alpha = ws.alpha.clone();
-        self.artificial_stress_tensors(state, |p| alpha[p] > 0.0);
+        self.artificial_stress_tensors(state);
         let w_dp = self.w_dp();
         let elastic_hg = self.hourglass.is_some_and(|h| h.stiffness > 0.0);
         if elastic_hg {
@@ -705,6 +707,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
             self.ws.volume[p] = self.particles.mass[p] / state.density[p];
         }
         let adjoint = self.coupling.adjoint();
+        self.ensure_shares(&state.x, adjoint);
         if let Some(form) = adjoint {
             self.adjoint_pass(state, t, out, form)?;
         } else {
@@ -806,6 +809,7 @@ pub struct Simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// The model.
     pub model: Model<D, K, S>,
     state: State<D>,
+    backup: State<D>,
     integrator: Box<dyn Integrator<D>>,
     /// Simulated time (s).
     pub time: f64,
@@ -869,7 +873,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// Advance one step. A non-finite field stops the run with the step,
     /// particle and field named; the state is left as it was before the step.
     pub fn advance(&mut self) -> Result<(), Error> {
-        let before = self.state.clone();
+        // Kept to restore on failure; a copy into a buffer that lives with the
+        // simulation, so no step allocates for it.
+        self.backup.clone_from(&self.state);
         let res = self.integrator.step(&mut self.model, &mut self.state, self.time, self.dt);
         let res = res.and_then(|_| match self.state.first_non_finite() {
             Some((particle, field)) => {
@@ -878,7 +884,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             None => Ok(()),
         });
         if let Err(e) = res {
-            self.state = before;
+            std::mem::swap(&mut self.state, &mut self.backup);
             self.integrator.invalidate();
             return Err(match e {
                 Error::ParticleOutsideGrid { particle, position, .. } => {
@@ -1128,7 +1134,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 }
             }
         }
-        let mut sim = Simulation { model, state, integrator: integrator.build(), time: 0.0, step: 0, dt: 0.0 };
+        let mut sim = Simulation {
+            model,
+            state,
+            backup: State::default(),
+            integrator: integrator.build(),
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+        };
         sim.set_courant(courant)?;
         Ok(sim)
     }

@@ -151,8 +151,8 @@ pub fn reversibility<S: ShapeFn<1>>(
     courant: f64,
 ) -> Result<Simulation<1, CubicSpline, S>, Error> {
     let mut b = builder(method, shape)?;
-    let ends = b.particles_where(|x| x[0] < 0.5 * SPACING + 1e-9 || x[0] > LENGTH - 0.5 * SPACING - 1e-9);
-    let held: Vec<usize> = ends.iter().copied().filter(|&p| method.scheme_at(b_x(p)) == Scheme::Sph).collect();
+    let end = |x: f64| !(0.5 * SPACING + 1e-9..=LENGTH - 0.5 * SPACING - 1e-9).contains(&x);
+    let held = b.particles_where(|x| end(x[0]) && method.scheme_at(x[0]) == Scheme::Sph);
     let end_nodes = b.nodes_where(|x| x[0].abs() < 1e-9 || (x[0] - LENGTH).abs() < 1e-9);
     b.bcs().velocity.push(ParticleVelocity {
         particles: held.clone(),
@@ -169,11 +169,6 @@ pub fn reversibility<S: ShapeFn<1>>(
     }
     sim.set_courant(courant)?;
     Ok(sim)
-}
-
-/// Position of particle `p` of the bar lattice (particles are numbered left to right).
-fn b_x(p: usize) -> f64 {
-    (p as f64 + 0.5) * SPACING
 }
 
 /// Time for a wave to cross the bar (s).
