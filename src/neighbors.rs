@@ -3,9 +3,18 @@
 //! Particles are binned by a stable counting sort, so each particle's neighbour
 //! list comes out in a fixed order (cell by cell, index by index) whatever the
 //! thread count: sums over it are bit-reproducible. Cost O(N).
+//!
+//! A Verlet list with a skin makes the binning rare: the cell search runs at
+//! radius (1 + [`SKIN`]) h and is kept until some particle has moved half the
+//! skin; in between, each evaluation only filters the kept candidate rows by
+//! the true radius (in their stable order), which costs a distance per listed
+//! pair. The lists that come out are exactly the pairs closer than the radius.
 
 use crate::math::Vector;
 use rayon::prelude::*;
+
+/// Skin of the Verlet candidate lists, as a fraction of the search radius.
+pub const SKIN: f64 = 0.15;
 
 /// Neighbour lists in compressed rows: the neighbours of query `q` are
 /// `index[start[q]..start[q + 1]]`.
@@ -18,6 +27,20 @@ pub struct NeighborList {
     cell_of: Vec<usize>,
     order: Vec<u32>,
     cell_start: Vec<usize>,
+    verlet: Verlet,
+}
+
+/// The candidate rows at the skinned radius and what they were built for.
+#[derive(Clone, Debug, Default)]
+struct Verlet {
+    start: Vec<usize>,
+    index: Vec<u32>,
+    /// Positions at the build, flattened (D per particle).
+    x_ref: Vec<f64>,
+    query: Vec<bool>,
+    candidate: Vec<bool>,
+    radius: f64,
+    builds: u64,
 }
 
 impl NeighborList {
@@ -27,15 +50,79 @@ impl NeighborList {
         &self.index[self.start[q]..self.start[q + 1]]
     }
 
-    /// Rebuild: for every particle `a` with `query[a]`, list every other particle
-    /// `b` with `candidate[b]` and |x_a − x_b| < radius. Non-query particles get
-    /// empty rows.
+    /// How many times the cell search has run (the rest were Verlet filters).
+    pub fn searches(&self) -> u64 {
+        self.verlet.builds
+    }
+
+    /// For every particle `a` with `query[a]`, list every other particle `b`
+    /// with `candidate[b]` and |x_a − x_b| < radius. Non-query particles get
+    /// empty rows. Rows are in a fixed order that depends on the positions at
+    /// the last cell search, never on the thread count.
     pub fn build<const D: usize>(&mut self, x: &[Vector<D>], query: &[bool], candidate: &[bool], radius: f64) {
+        let skin = SKIN * radius;
+        let v = &self.verlet;
+        let valid = v.radius == radius + skin
+            && v.x_ref.len() == D * x.len()
+            && v.query == query
+            && v.candidate == candidate
+            && {
+                // Two particles each moving less than skin/2 stay inside the candidate radius.
+                let lim = 0.25 * skin * skin;
+                x.par_iter()
+                    .with_min_len(crate::PAR_MIN_LEN)
+                    .enumerate()
+                    .all(|(p, xp)| (0..D).map(|d| (xp[d] - v.x_ref[D * p + d]).powi(2)).sum::<f64>() < lim)
+            };
+        if !valid {
+            self.search(x, query, candidate, radius + skin);
+            let v = &mut self.verlet;
+            v.x_ref.clear();
+            v.x_ref.extend(x.iter().flat_map(|p| p.iter().copied()));
+            v.query.clear();
+            v.query.extend_from_slice(query);
+            v.candidate.clear();
+            v.candidate.extend_from_slice(candidate);
+            v.radius = radius + skin;
+            v.builds += 1;
+        }
+        let v = &self.verlet;
         let n = x.len();
+        let r2 = radius * radius;
+        let row = |a: usize| {
+            v.index[v.start[a]..v.start[a + 1]].iter().filter(move |&&b| (x[a] - x[b as usize]).norm_squared() < r2)
+        };
+        let counts: Vec<usize> =
+            (0..n).into_par_iter().with_min_len(crate::PAR_MIN_LEN).map(|a| row(a).count()).collect();
         self.start.clear();
-        self.index.clear();
+        self.start.reserve(n + 1);
+        self.start.push(0);
+        for c in &counts {
+            let last = *self.start.last().expect("start is never empty");
+            self.start.push(last + c);
+        }
+        self.index.resize(self.start[n], 0);
+        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
+        let mut rest: &mut [u32] = &mut self.index;
+        for c in &counts {
+            let (r, tail) = rest.split_at_mut(*c);
+            rows.push(r);
+            rest = tail;
+        }
+        rows.into_par_iter().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, out)| {
+            for (o, &b) in out.iter_mut().zip(row(a)) {
+                *o = b;
+            }
+        });
+    }
+
+    /// The cell search at `radius` into the Verlet rows.
+    fn search<const D: usize>(&mut self, x: &[Vector<D>], query: &[bool], candidate: &[bool], radius: f64) {
+        let n = x.len();
+        self.verlet.start.clear();
+        self.verlet.index.clear();
         if n == 0 {
-            self.start.push(0);
+            self.verlet.start.push(0);
             return;
         }
         let mut lo = x[0];
@@ -141,15 +228,15 @@ impl NeighborList {
                 k
             })
             .collect();
-        self.start.reserve(n + 1);
-        self.start.push(0);
+        self.verlet.start.reserve(n + 1);
+        self.verlet.start.push(0);
         for c in &counts {
-            let last = *self.start.last().expect("start is never empty");
-            self.start.push(last + c);
+            let last = *self.verlet.start.last().expect("start is never empty");
+            self.verlet.start.push(last + c);
         }
-        self.index.resize(self.start[n], 0);
+        self.verlet.index.resize(self.verlet.start[n], 0);
         let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
-        let mut rest: &mut [u32] = &mut self.index;
+        let mut rest: &mut [u32] = &mut self.verlet.index;
         for c in &counts {
             let (row, tail) = rest.split_at_mut(*c);
             rows.push(row);
@@ -195,5 +282,41 @@ mod tests {
             };
             assert_eq!(got, want, "particle {a}");
         }
+    }
+
+    /// Kept candidate rows stay exact as particles move by less and by more
+    /// than half the skin, and when the flags change.
+    #[test]
+    fn verlet_rows_stay_exact_under_motion() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 400;
+        let radius = 0.08;
+        let mut x: Vec<Vector<2>> = (0..n).map(|_| Vector::<2>::new(rnd(), rnd())).collect();
+        let mut nl = NeighborList::default();
+        let all = vec![true; n];
+        for step in 0..12 {
+            let query: Vec<bool> = if step < 8 { all.clone() } else { (0..n).map(|i| i % 2 == 0).collect() };
+            nl.build(&x, &query, &all, radius);
+            for a in 0..n {
+                let mut got: Vec<u32> = nl.of(a).to_vec();
+                got.sort();
+                let want: Vec<u32> = if query[a] {
+                    (0..n as u32).filter(|&b| b as usize != a && (x[a] - x[b as usize]).norm() < radius).collect()
+                } else {
+                    vec![]
+                };
+                assert_eq!(got, want, "step {step}, particle {a}");
+            }
+            // Small moves most steps, a large one every fourth.
+            let amp = if step % 4 == 3 { 0.5 * radius } else { 0.02 * SKIN * radius };
+            for p in x.iter_mut() {
+                *p += Vector::<2>::new(rnd() - 0.5, rnd() - 0.5) * amp;
+            }
+        }
+        assert!(nl.searches() < 12, "the skin saved no search ({} searches)", nl.searches());
     }
 }
