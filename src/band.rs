@@ -19,6 +19,12 @@
 //! equations) in the initial configuration, and works for any dimension and
 //! interface shape. The result is a fixed sparse operator added to the nominal
 //! one at every evaluation, so forces stay its exact adjoint.
+//!
+//! With grid kinematics the correction reads the velocities particles move
+//! with, w = K v (a material point's grid velocity), so it cannot see MPM's
+//! null space either: rows are linear-exact in w, and the column conditions,
+//! which are about forces on particles, are imposed on the routed operator
+//! δg K (columns through Kᵀ).
 
 use crate::math::{Matrix, Vector};
 use crate::neighbors::NeighborList;
@@ -85,6 +91,11 @@ pub struct BandInput<'a, const D: usize> {
     pub column_target: &'a [Vector<D>],
     /// Rows to make linear-exact (the others keep their moments).
     pub exact_rows: &'a [bool],
+    /// The correction reads kinematic velocities w = K v instead of v (see
+    /// [`crate::coupling::AdjointForm::grid_kinematics`]): `Some(k)` gives row q
+    /// of K as (r, K_qr); `None` for K = I. Rows keep the linear-exactness in
+    /// terms of w; columns are constrained in terms of v, through Kᵀ.
+    pub kinematics: Option<&'a (dyn Fn(usize) -> Vec<(u32, f64)> + Sync)>,
 }
 
 /// Compute the correction. `rows(p)` must return the entries (q, gₚq) of row
@@ -101,16 +112,14 @@ pub fn solve<const D: usize>(
     if !band.iter().any(|&b| b) {
         return BandCorrection::default();
     }
-    let probe_set: Vec<bool> = (0..n).map(|q| band[q] || nl.of(q).iter().any(|&p| band[p as usize])).collect();
     let h = inp.reach;
     let vref = inp.spacing.powi(D as i32);
-    // Rows are needed for every particle whose row reaches a probed column.
-    let needed: Vec<bool> = (0..n).map(|p| probe_set[p] || nl.of(p).iter().any(|&q| probe_set[q as usize])).collect();
+    // Nominal row moments and column sums over every row, in terms of v.
     let mut entries: BTreeMap<(u32, u32), Vector<D>> = BTreeMap::new();
-    let mut col_sum: BTreeMap<u32, Vector<D>> = BTreeMap::new();
+    let mut col_sum = vec![Vector::<D>::zeros(); n];
     let mut trans = vec![Vector::<D>::zeros(); n];
     let mut moment = vec![Matrix::<D>::zeros(); n];
-    for p in (0..n).filter(|&p| needed[p]) {
+    for p in 0..n {
         for (q, g) in rows(p) {
             let qu = q as usize;
             if g.amax() * h <= 1e-13 {
@@ -118,9 +127,7 @@ pub fn solve<const D: usize>(
             }
             trans[p] += g;
             moment[p] += inp.x[qu] * g.transpose();
-            if probe_set[qu] {
-                *col_sum.entry(q).or_insert_with(Vector::zeros) += g * inp.volume[p];
-            }
+            col_sum[qu] += g * inp.volume[p];
             if band[p] || band[qu] {
                 entries.insert((p as u32, q), g);
             }
@@ -130,10 +137,31 @@ pub fn solve<const D: usize>(
     let mut rows: Vec<u32> = keys.iter().map(|k| k.0).collect();
     rows.dedup();
     let row_index: BTreeMap<u32, usize> = rows.iter().enumerate().map(|(i, &p)| (p, i)).collect();
-    let mut cols: Vec<u32> = keys.iter().map(|k| k.1).collect();
+    // Correction columns q (in terms of w) and the rows of K they read.
+    let mut kcols: Vec<u32> = keys.iter().map(|k| k.1).collect();
+    kcols.sort_unstable();
+    kcols.dedup();
+    let kcol_index: BTreeMap<u32, usize> = kcols.iter().enumerate().map(|(i, &q)| (q, i)).collect();
+    let krows: Vec<Vec<(u32, f64)>> = kcols
+        .iter()
+        .map(|&q| match inp.kinematics {
+            Some(k) => k(q as usize),
+            None => vec![(q, 1.0)],
+        })
+        .collect();
+    // Constrained columns r (in terms of v): every particle some K row reaches.
+    let mut cols: Vec<u32> = krows.iter().flat_map(|r| r.iter().map(|e| e.0)).collect();
     cols.sort_unstable();
     cols.dedup();
     let col_index: BTreeMap<u32, usize> = cols.iter().enumerate().map(|(i, &q)| (q, i)).collect();
+    let kmap: Vec<Vec<(usize, f64)>> =
+        krows.iter().map(|r| r.iter().map(|&(c, w)| (col_index[&c], w)).collect()).collect();
+    // Kinematic translation and position of each correction column:
+    // w of v = Gx + c is G x̄_q + c t_q.
+    let kin: Vec<(f64, Vector<D>)> = krows
+        .iter()
+        .map(|r| r.iter().fold((0.0, Vector::<D>::zeros()), |(t, x), &(c, w)| (t + w, x + inp.x[c as usize] * w)))
+        .collect();
     // Constraint vector layout: per row D (translation) + D² (moment), then per column D.
     let nr = rows.len() * (D + D * D);
     let m = nr + cols.len() * D;
@@ -161,49 +189,66 @@ pub fn solve<const D: usize>(
     }
     for (k, &q) in cols.iter().enumerate() {
         for j in 0..D {
-            let nominal = col_sum.get(&q).copied().unwrap_or_else(Vector::zeros);
-            rhs[nr + k * D + j] = (inp.column_target[q as usize][j] - nominal[j]) * h / vref;
+            rhs[nr + k * D + j] = (inp.column_target[q as usize][j] - col_sum[q as usize][j]) * h / vref;
         }
     }
-    let coef: Vec<(usize, Vector<D>, f64, Option<usize>)> = keys
+    // Per entry: row, translation weight t_q, scaled moment arm (x̄_q − x_p t_q)/h,
+    // scaled volume of the row particle, correction column.
+    let coef: Vec<(usize, f64, Vector<D>, f64, usize)> = keys
         .iter()
         .map(|&(p, q)| {
-            let (pu, qu) = (p as usize, q as usize);
-            (row_index[&p], (inp.x[qu] - inp.x[pu]) / h, inp.volume[pu] / vref, col_index.get(&q).copied())
+            let pu = p as usize;
+            let k = kcol_index[&q];
+            let (t, xq) = kin[k];
+            (row_index[&p], t, (xq - inp.x[pu] * t) / h, inp.volume[pu] / vref, k)
         })
         .collect();
+    let nk = kcols.len();
     // A: entries → constraints; Aᵀ: constraints → entries.
     let apply_a = |u: &[Vector<D>], out: &mut [f64]| {
         out.iter_mut().for_each(|o| *o = 0.0);
-        for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
+        let mut c = vec![Vector::<D>::zeros(); nk];
+        for (e, &(ri, t, dx, vol, k)) in coef.iter().enumerate() {
             let base = ri * (D + D * D);
             for j in 0..D {
-                out[base + j] += u[e][j];
+                out[base + j] += t * u[e][j];
                 for d in 0..D {
                     out[base + D + d * D + j] += dx[d] * u[e][j];
                 }
             }
-            if let Some(ci) = ci {
+            c[k] += u[e] * vol;
+        }
+        for (k, ck) in c.iter().enumerate() {
+            for &(ci, w) in &kmap[k] {
                 for j in 0..D {
-                    out[nr + ci * D + j] += vol * u[e][j];
+                    out[nr + ci * D + j] += w * ck[j];
                 }
             }
         }
     };
     let apply_at = |lam: &[f64], out: &mut [Vector<D>]| {
-        for (e, &(ri, dx, vol, ci)) in coef.iter().enumerate() {
+        let mu: Vec<Vector<D>> = kmap
+            .iter()
+            .map(|r| {
+                let mut m = Vector::<D>::zeros();
+                for &(ci, w) in r {
+                    for j in 0..D {
+                        m[j] += w * lam[nr + ci * D + j];
+                    }
+                }
+                m
+            })
+            .collect();
+        for (e, &(ri, t, dx, vol, k)) in coef.iter().enumerate() {
             let base = ri * (D + D * D);
             let mut u = Vector::<D>::zeros();
             for j in 0..D {
-                u[j] = lam[base + j];
+                u[j] = t * lam[base + j];
                 for d in 0..D {
                     u[j] += dx[d] * lam[base + D + d * D + j];
                 }
-                if let Some(ci) = ci {
-                    u[j] += vol * lam[nr + ci * D + j];
-                }
             }
-            out[e] = u;
+            out[e] = u + mu[k] * vol;
         }
     };
     let residual_before = rhs.iter().fold(0.0f64, |a, b| a.max(b.abs()));

@@ -54,6 +54,15 @@ pub struct AdjointForm {
     /// fields and obey the discrete divergence theorem Σₚ Vₚ Bₚq = 0 at every
     /// interior particle of the band.
     pub band_correction: bool,
+    /// SPH rows see every neighbour at the velocity it moves with, dx/dt =
+    /// α v + (1 − α) v̂ with v̂ = Σᵢ Sᵢ vᵢ the grid velocity at the point, instead
+    /// of its own velocity. A material point's own velocity carries components
+    /// the grid cannot see (MPM's null space: they strain nothing and move
+    /// nothing); read by SPH rows they give those components a stiffness only
+    /// the band has, a soft mode that lets the band drift under a stress
+    /// gradient. Seen through the grid, the null space stays null; the forces,
+    /// the adjoint, reach material points through the grid.
+    pub grid_kinematics: bool,
 }
 
 /// The coupling of Raymond, Jones & Williams (2016), as the paper describes it.
@@ -107,7 +116,12 @@ impl Coupling for Blended {
         "blended"
     }
     fn adjoint(&self) -> Option<AdjointForm> {
-        Some(AdjointForm { blend_cells: 1.0, corrected_gradient: false, band_correction: false })
+        Some(AdjointForm {
+            blend_cells: 1.0,
+            corrected_gradient: false,
+            band_correction: false,
+            grid_kinematics: false,
+        })
     }
 }
 
@@ -124,7 +138,7 @@ impl Coupling for Consistent {
         "consistent"
     }
     fn adjoint(&self) -> Option<AdjointForm> {
-        Some(AdjointForm { blend_cells: 0.0, corrected_gradient: true, band_correction: true })
+        Some(AdjointForm { blend_cells: 0.0, corrected_gradient: true, band_correction: true, grid_kinematics: true })
     }
 }
 

@@ -214,3 +214,49 @@ pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive
             *l = grad;
         });
 }
+
+/// Forces `force[p]` on scattering particles passed through the grid as the
+/// FLIP transfer passes the internal force: nodal fᵢ = Σₚ Sᵢₚ forceₚ, aᵢ = fᵢ/Mᵢ
+/// (the same cut-off and velocity conditions as [`solve`]), and every
+/// scattering particle receives Σᵢ Sᵢₚ aᵢ in `accel` (overwritten). This is the
+/// adjoint of reading a particle's grid velocity Σᵢ Sᵢₚ vᵢ. `node_force` is a
+/// work buffer. Sums run in particle order, so they do not depend on threads.
+#[allow(clippy::too_many_arguments)]
+pub fn route_through_grid<const D: usize>(
+    grid: &GridState<D>,
+    stencils: &[Stencil<D>],
+    scatter: &[bool],
+    force: &[Vector<D>],
+    mass_cutoff: f64,
+    bcs: &[NodeVelocity],
+    node_force: &mut Vec<Vector<D>>,
+    accel: &mut [Vector<D>],
+) {
+    node_force.clear();
+    node_force.resize(grid.mass.len(), Vector::zeros());
+    for p in 0..force.len() {
+        if scatter[p] {
+            for (n, w, _) in stencils[p].iter() {
+                node_force[n] += force[p] * w;
+            }
+        }
+    }
+    node_force.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, f)| {
+        let m = grid.mass[n];
+        *f = if grid.active[n] && m > mass_cutoff && m > 0.0 { *f / m } else { Vector::zeros() };
+    });
+    for bc in bcs {
+        for &n in &bc.nodes {
+            node_force[n][bc.axis] = 0.0;
+        }
+    }
+    let a: &[Vector<D>] = node_force;
+    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
+        *acc = Vector::zeros();
+        if scatter[p] {
+            for (n, w, _) in stencils[p].iter() {
+                *acc += a[n] * w;
+            }
+        }
+    });
+}

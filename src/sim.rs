@@ -83,6 +83,9 @@ struct Workspace<const D: usize> {
     vs: Vec<Matrix<D>>,
     acc_grid: Vec<Vector<D>>,
     v_grid: Vec<Vector<D>>,
+    w_kin: Vec<Vector<D>>,
+    acc_route: Vec<Vector<D>>,
+    node_buf: Vec<Vector<D>>,
     band: Option<BandCorrection<D>>,
     r_stress: Vec<Matrix<D>>,
     disp: Vec<Vector<D>>,
@@ -396,22 +399,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     ) -> Result<(), Error> {
         let n = x.len();
         let h = self.grid.dx;
-        {
-            let ws = &mut self.ws;
-            ws.neighbors.build(x, &ws.all, &ws.all, h);
-            let rows = SphRows {
-                x,
-                v,
-                density: rho,
-                mass: &self.particles.mass,
-                alpha: &ws.alpha,
-                neighbors: &ws.neighbors,
-                h,
-            };
-            adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
-        }
         self.adjoint_stencils(x)?;
         let ws = &mut self.ws;
+        ws.neighbors.build(x, &ws.all, &ws.all, h);
         for p in 0..n {
             ws.volume[p] = self.particles.mass[p] / rho[p];
         }
@@ -436,6 +426,22 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.scatter,
             G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid },
         );
+        // The velocity each particle moves with; SPH rows read it when the
+        // form asks for grid kinematics (see AdjointForm::grid_kinematics).
+        for p in 0..n {
+            let a = ws.alpha[p];
+            ws.w_kin[p] = if ws.scatter[p] && a < 1.0 { v[p] * a + ws.v_grid[p] * (1.0 - a) } else { v[p] };
+        }
+        let rows = SphRows {
+            x,
+            v: if form.grid_kinematics { &ws.w_kin } else { v },
+            density: rho,
+            mass: &self.particles.mass,
+            alpha: &ws.alpha,
+            neighbors: &ws.neighbors,
+            h,
+        };
+        adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
         for p in 0..n {
             let a = ws.alpha[p];
             ws.vel_grad[p] = ws.l_sph[p] * a + if a < 1.0 { ws.l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
@@ -453,7 +459,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.adjoint_core(&state.x, &state.v, &state.density, &state.stress, t, form)?;
         let ws = &mut self.ws;
         if let Some(band) = &ws.band {
-            band.add_velocity_gradient(&state.v, &mut ws.vel_grad);
+            band.add_velocity_gradient(if form.grid_kinematics { &ws.w_kin } else { &state.v }, &mut ws.vel_grad);
         }
         for p in 0..n {
             let a = ws.alpha[p];
@@ -483,7 +489,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let ws = &mut self.ws;
         let rows = SphRows {
             x: &state.x,
-            v: &state.v,
+            v: if form.grid_kinematics { &ws.w_kin } else { &state.v },
             density: &state.density,
             mass: &self.particles.mass,
             alpha: &ws.alpha,
@@ -500,19 +506,46 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             hourglass: self.hourglass,
         };
         adjoint::forces(&self.kernel, &rows, &fin, &mut out.v);
-        for p in 0..n {
-            if ws.scatter[p] {
-                out.v[p] += ws.acc_grid[p];
-            }
-            let a = ws.alpha[p];
-            out.x[p] = if ws.scatter[p] && a < 1.0 { state.v[p] * a + ws.v_grid[p] * (1.0 - a) } else { state.v[p] };
-            out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
-        }
         if let Some(band) = &ws.band {
             for p in 0..n {
                 ws.vs[p] = state.stress[p] * ws.volume[p];
             }
             band.add_forces(&ws.vs, &self.particles.mass, &mut out.v);
+        }
+        if form.grid_kinematics {
+            // The SPH rows read (1 − α) of a particle's velocity from the grid,
+            // so (1 − α) of the force they exert on it goes back through the grid.
+            for p in 0..n {
+                let a = ws.alpha[p];
+                ws.w_kin[p] = if ws.scatter[p] && a < 1.0 {
+                    let f = out.v[p] * ((1.0 - a) * self.particles.mass[p]);
+                    out.v[p] *= a;
+                    f
+                } else {
+                    Vector::zeros()
+                };
+            }
+            mpm::route_through_grid(
+                &ws.grid,
+                &ws.stencils,
+                &ws.scatter,
+                &ws.w_kin,
+                self.mass_cutoff,
+                &self.node_bcs,
+                &mut ws.node_buf,
+                &mut ws.acc_route,
+            );
+        }
+        for p in 0..n {
+            if ws.scatter[p] {
+                out.v[p] += ws.acc_grid[p];
+                if form.grid_kinematics {
+                    out.v[p] += ws.acc_route[p];
+                }
+            }
+            let a = ws.alpha[p];
+            out.x[p] = if ws.scatter[p] && a < 1.0 { state.v[p] * a + ws.v_grid[p] * (1.0 - a) } else { state.v[p] };
+            out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
         }
         self.sph_external(t, state, out);
         Ok(())
@@ -559,16 +592,44 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
         let h = self.grid.dx;
         let mass = &self.particles.mass;
+        // The velocity SPH rows (and the correction) read for particle q, as
+        // weights on the particle velocities: its own, or with grid kinematics
+        // α_q of it and (1 − α_q) of its grid velocity Σᵢ Sᵢq Σ_r m_r Sᵢr v_r / Mᵢ.
+        let kin_row = |q: usize| -> Vec<(u32, f64)> {
+            let aq = ws.alpha[q];
+            if !(form.grid_kinematics && ws.scatter[q] && aq < 1.0) {
+                return vec![(q as u32, 1.0)];
+            }
+            let mut k: std::collections::BTreeMap<u32, f64> = std::collections::BTreeMap::new();
+            if aq > 0.0 {
+                k.insert(q as u32, aq);
+            }
+            for (i, wq, _) in ws.stencils[q].iter() {
+                let mi = ws.grid.mass[i];
+                if bc_node[i] || mi <= 0.0 || !ws.grid.active[i] {
+                    continue;
+                }
+                for &(r, sr) in &list[start[i]..start[i + 1]] {
+                    *k.entry(r).or_insert(0.0) += (1.0 - aq) * wq * mass[r as usize] * sr / mi;
+                }
+            }
+            k.into_iter().collect()
+        };
         let rows = |p: usize| -> Vec<(u32, Vector<D>)> {
             let mut row: std::collections::BTreeMap<u32, Vector<D>> = std::collections::BTreeMap::new();
             let a = ws.alpha[p];
+            let seen = |q: usize, g: Vector<D>, row: &mut std::collections::BTreeMap<u32, Vector<D>>| {
+                for (r, k) in kin_row(q) {
+                    *row.entry(r).or_insert_with(Vector::zeros) += g * k;
+                }
+            };
             if a > 0.0 {
                 let mt = ws.m_inv[p].transpose();
                 for &b in ws.neighbors.of(p) {
                     let bu = b as usize;
                     let g = mt * self.kernel.grad_w(&(state.x[p] - state.x[bu]), h) * (a * mass[bu] / state.density[p]);
-                    *row.entry(b).or_insert_with(Vector::zeros) += g;
-                    *row.entry(p as u32).or_insert_with(Vector::zeros) -= g;
+                    seen(bu, g, &mut row);
+                    seen(p, -g, &mut row);
                 }
             }
             if a < 1.0 {
@@ -648,6 +709,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             scheme: &self.particles.scheme,
             reach: 2.0 * (self.grid.dx + lp),
             spacing: self.spacing,
+            kinematics: if form.grid_kinematics { Some(&kin_row) } else { None },
         };
         Ok(band::solve(&inp, rows))
     }
@@ -680,6 +742,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.vs = vec![Matrix::zeros(); n];
         ws.acc_grid = vec![Vector::zeros(); n];
         ws.v_grid = vec![Vector::zeros(); n];
+        ws.w_kin = vec![Vector::zeros(); n];
+        ws.acc_route = vec![Vector::zeros(); n];
         ws.alpha.clear();
         ws.band = None;
         ws.r_stress = vec![Matrix::zeros(); n];

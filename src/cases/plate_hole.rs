@@ -98,6 +98,8 @@ pub struct PlateSpec {
     pub hold_transits: f64,
     /// Damping, in units of 1/transit.
     pub damping: f64,
+    /// Pull velocity of each loaded edge (m/s); negative compresses.
+    pub pull: f64,
 }
 
 impl PlateSpec {
@@ -114,6 +116,7 @@ impl PlateSpec {
             rise_transits: 2.0,
             hold_transits: 1.0,
             damping: 0.5,
+            pull: PULL_VELOCITY,
         }
     }
     /// Centre of the hole.
@@ -159,12 +162,8 @@ pub fn build(
     let dp = spec.spacing;
     let top = b.particles_where(|x| x[1] > w - 2.0 * dp);
     let bottom = b.particles_where(|x| x[1] < 2.0 * dp);
-    b.bcs().velocity.push(ParticleVelocity { particles: top, velocity: Vector::<2>::new(0.0, PULL_VELOCITY), ramp });
-    b.bcs().velocity.push(ParticleVelocity {
-        particles: bottom,
-        velocity: Vector::<2>::new(0.0, -PULL_VELOCITY),
-        ramp,
-    });
+    b.bcs().velocity.push(ParticleVelocity { particles: top, velocity: Vector::<2>::new(0.0, spec.pull), ramp });
+    b.bcs().velocity.push(ParticleVelocity { particles: bottom, velocity: Vector::<2>::new(0.0, -spec.pull), ramp });
     let mut b = b.damping(spec.damping / t);
     if let Some(a) = artificial_stress {
         b = b.artificial_stress(a);

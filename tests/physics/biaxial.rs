@@ -31,7 +31,11 @@ fn plate_under_biaxial_traction_reaches_the_analytic_state() {
             0.1,
         )
         .unwrap();
-        let r = biaxial::run(&mut sim, &spec, 30.0).unwrap();
+        // The layer loading relaxes more slowly (prescribed-stress layers carry
+        // mass but no stiffness): 1.2 % after 30 transits, 0.8 % after 60,
+        // 0.38 % after 120 (strain 0.63 %); traction: 8.4e-4 from 30 transits on.
+        let transits = if loading == Loading::LayerStress { 240.0 } else { 30.0 };
+        let r = biaxial::run(&mut sim, &spec, transits).unwrap();
         check(&r, &format!("2-D {}", loading.name()));
     }
 }

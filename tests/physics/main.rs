@@ -9,4 +9,5 @@ mod coupling;
 mod determinism;
 mod errors;
 mod patch;
+mod plate;
 mod translation;
