@@ -9,7 +9,10 @@
 //! The adjoint of α times those rows is again a Gray–Monaghan sum, with the
 //! stress replaced by Pₐ = αₐ σₐ Mₐ⁻ᵀ / ρₐ²:
 //! dvₐ/dt = Σ_b m_b (Pₐ + P_b) ∇ₐWₐb. Material points (α = 0) have P = 0 and
-//! receive only the reactions of their SPH neighbours.
+//! receive only the reactions of their SPH neighbours. With grid kinematics
+//! the rows read neighbours at the velocity they move with, and the caller
+//! passes the (1 − α) share of each reaction back through the grid
+//! ([`crate::mpm::route_through_grid`]), which is the adjoint of that read.
 
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};

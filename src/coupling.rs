@@ -127,8 +127,8 @@ impl Coupling for Blended {
 
 /// Conservative and consistent: the sharp adjoint coupling (each particle's
 /// row from its own scheme, forces the exact adjoint) with corrected SPH
-/// gradients and the band correction, so that it conserves energy and momentum
-/// *and* passes the patch test (linear velocity → uniform strain rate, uniform
+/// gradients, grid kinematics and the band correction, so that it conserves
+/// energy and momentum *and* passes the patch test (linear velocity → uniform strain rate, uniform
 /// stress → no force on any interior particle).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Consistent;

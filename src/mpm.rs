@@ -165,16 +165,35 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
 /// positive cut-off drops the force of lighter nodes.
 pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
     let GridState { mass, momentum, force, velocity, accel, active } = grid;
-    velocity.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
-        |(n, (v, a))| {
-            let m = mass[n];
-            *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
-            *a = if active[n] && m > mass_cutoff && m > 0.0 { force[n] / m } else { Vector::zeros() };
-        },
-    );
+    velocity.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, v)| {
+        let m = mass[n];
+        *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
+    });
     for bc in bcs {
         for &n in &bc.nodes {
             velocity[n][bc.axis] = bc.value;
+        }
+    }
+    accelerations(mass, active, force, mass_cutoff, bcs, accel);
+}
+
+/// aᵢ = fᵢ/Mᵢ on active nodes above the cut-off, zero elsewhere and in every
+/// prescribed velocity component. One rule for the internal force and for
+/// forces routed through the grid, so that the two stay each other's adjoint.
+fn accelerations<const D: usize>(
+    mass: &[f64],
+    active: &[bool],
+    force: &[Vector<D>],
+    mass_cutoff: f64,
+    bcs: &[NodeVelocity],
+    accel: &mut [Vector<D>],
+) {
+    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, a)| {
+        let m = mass[n];
+        *a = if active[n] && m > mass_cutoff && m > 0.0 { force[n] / m } else { Vector::zeros() };
+    });
+    for bc in bcs {
+        for &n in &bc.nodes {
             accel[n][bc.axis] = 0.0;
         }
     }
@@ -219,8 +238,9 @@ pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive
 /// FLIP transfer passes the internal force: nodal fᵢ = Σₚ Sᵢₚ forceₚ, aᵢ = fᵢ/Mᵢ
 /// (the same cut-off and velocity conditions as [`solve`]), and every
 /// scattering particle receives Σᵢ Sᵢₚ aᵢ in `accel` (overwritten). This is the
-/// adjoint of reading a particle's grid velocity Σᵢ Sᵢₚ vᵢ. `node_force` is a
-/// work buffer. Sums run in particle order, so they do not depend on threads.
+/// adjoint of reading a particle's grid velocity Σᵢ Sᵢₚ vᵢ. `node_force` and
+/// `node_accel` are work buffers. Sums run in particle order, so they do not
+/// depend on threads.
 #[allow(clippy::too_many_arguments)]
 pub fn route_through_grid<const D: usize>(
     grid: &GridState<D>,
@@ -230,6 +250,7 @@ pub fn route_through_grid<const D: usize>(
     mass_cutoff: f64,
     bcs: &[NodeVelocity],
     node_force: &mut Vec<Vector<D>>,
+    node_accel: &mut Vec<Vector<D>>,
     accel: &mut [Vector<D>],
 ) {
     node_force.clear();
@@ -241,16 +262,9 @@ pub fn route_through_grid<const D: usize>(
             }
         }
     }
-    node_force.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, f)| {
-        let m = grid.mass[n];
-        *f = if grid.active[n] && m > mass_cutoff && m > 0.0 { *f / m } else { Vector::zeros() };
-    });
-    for bc in bcs {
-        for &n in &bc.nodes {
-            node_force[n][bc.axis] = 0.0;
-        }
-    }
-    let a: &[Vector<D>] = node_force;
+    node_accel.resize(grid.mass.len(), Vector::zeros());
+    accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, node_accel);
+    let a: &[Vector<D>] = node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         *acc = Vector::zeros();
         if scatter[p] {

@@ -92,28 +92,17 @@ impl NeighborList {
         let row = |a: usize| {
             v.index[v.start[a]..v.start[a + 1]].iter().filter(move |&&b| (x[a] - x[b as usize]).norm_squared() < r2)
         };
-        let counts: Vec<usize> =
-            (0..n).into_par_iter().with_min_len(crate::PAR_MIN_LEN).map(|a| row(a).count()).collect();
-        self.start.clear();
-        self.start.reserve(n + 1);
-        self.start.push(0);
-        for c in &counts {
-            let last = *self.start.last().expect("start is never empty");
-            self.start.push(last + c);
-        }
-        self.index.resize(self.start[n], 0);
-        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
-        let mut rest: &mut [u32] = &mut self.index;
-        for c in &counts {
-            let (r, tail) = rest.split_at_mut(*c);
-            rows.push(r);
-            rest = tail;
-        }
-        rows.into_par_iter().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, out)| {
-            for (o, &b) in out.iter_mut().zip(row(a)) {
-                *o = b;
-            }
-        });
+        fill_rows(
+            &mut self.start,
+            &mut self.index,
+            n,
+            |a| row(a).count(),
+            |a, out| {
+                for (o, &b) in out.iter_mut().zip(row(a)) {
+                    *o = b;
+                }
+            },
+        );
     }
 
     /// The cell search at `radius` into the Verlet rows.
@@ -217,32 +206,15 @@ impl NeighborList {
                 }
             }
         };
-        let counts: Vec<usize> = (0..n)
-            .into_par_iter()
-            .with_min_len(crate::PAR_MIN_LEN)
-            .map(|a| {
-                let mut k = 0;
-                if query[a] {
-                    visit(a, &mut |_| k += 1);
-                }
-                k
-            })
-            .collect();
-        self.verlet.start.reserve(n + 1);
-        self.verlet.start.push(0);
-        for c in &counts {
-            let last = *self.verlet.start.last().expect("start is never empty");
-            self.verlet.start.push(last + c);
-        }
-        self.verlet.index.resize(self.verlet.start[n], 0);
-        let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
-        let mut rest: &mut [u32] = &mut self.verlet.index;
-        for c in &counts {
-            let (row, tail) = rest.split_at_mut(*c);
-            rows.push(row);
-            rest = tail;
-        }
-        rows.into_par_iter().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, row)| {
+        let (start, index) = (&mut self.verlet.start, &mut self.verlet.index);
+        let count = |a: usize| {
+            let mut k = 0;
+            if query[a] {
+                visit(a, &mut |_| k += 1);
+            }
+            k
+        };
+        fill_rows(start, index, n, count, |a, row| {
             if query[a] {
                 let mut k = 0;
                 visit(a, &mut |b| {
@@ -252,6 +224,35 @@ impl NeighborList {
             }
         });
     }
+}
+
+/// Compressed rows: `count(a)` entries for row `a`, written by `fill(a, row)`;
+/// both run in parallel over rows, each row written by one call, so the result
+/// does not depend on the thread count.
+fn fill_rows(
+    start: &mut Vec<usize>,
+    index: &mut Vec<u32>,
+    n: usize,
+    count: impl Fn(usize) -> usize + Sync,
+    fill: impl Fn(usize, &mut [u32]) + Sync,
+) {
+    let counts: Vec<usize> = (0..n).into_par_iter().with_min_len(crate::PAR_MIN_LEN).map(&count).collect();
+    start.clear();
+    start.reserve(n + 1);
+    start.push(0);
+    for c in &counts {
+        let last = *start.last().expect("start is never empty");
+        start.push(last + c);
+    }
+    index.resize(start[n], 0);
+    let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
+    let mut rest: &mut [u32] = index;
+    for c in &counts {
+        let (row, tail) = rest.split_at_mut(*c);
+        rows.push(row);
+        rest = tail;
+    }
+    rows.into_par_iter().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, row)| fill(a, row));
 }
 
 #[cfg(test)]

@@ -83,9 +83,12 @@ struct Workspace<const D: usize> {
     vs: Vec<Matrix<D>>,
     acc_grid: Vec<Vector<D>>,
     v_grid: Vec<Vector<D>>,
+    /// The velocity each particle moves with (dx/dt).
     w_kin: Vec<Vector<D>>,
+    f_route: Vec<Vector<D>>,
     acc_route: Vec<Vector<D>>,
-    node_buf: Vec<Vector<D>>,
+    node_force: Vec<Vector<D>>,
+    node_accel: Vec<Vector<D>>,
     band: Option<BandCorrection<D>>,
     r_stress: Vec<Matrix<D>>,
     disp: Vec<Vector<D>>,
@@ -517,7 +520,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             // so (1 − α) of the force they exert on it goes back through the grid.
             for p in 0..n {
                 let a = ws.alpha[p];
-                ws.w_kin[p] = if ws.scatter[p] && a < 1.0 {
+                ws.f_route[p] = if ws.scatter[p] && a < 1.0 {
                     let f = out.v[p] * ((1.0 - a) * self.particles.mass[p]);
                     out.v[p] *= a;
                     f
@@ -529,10 +532,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 &ws.grid,
                 &ws.stencils,
                 &ws.scatter,
-                &ws.w_kin,
+                &ws.f_route,
                 self.mass_cutoff,
                 &self.node_bcs,
-                &mut ws.node_buf,
+                &mut ws.node_force,
+                &mut ws.node_accel,
                 &mut ws.acc_route,
             );
         }
@@ -543,8 +547,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                     out.v[p] += ws.acc_route[p];
                 }
             }
-            let a = ws.alpha[p];
-            out.x[p] = if ws.scatter[p] && a < 1.0 { state.v[p] * a + ws.v_grid[p] * (1.0 - a) } else { state.v[p] };
+            out.x[p] = ws.w_kin[p];
             out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
         }
         self.sph_external(t, state, out);
@@ -553,8 +556,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
 
     /// Solve for the band correction in the configuration of `state`, from
     /// the explicit entries of the nominal operator: SPH rows
-    /// gₚq = α Mₚ⁻ᵀ ∇ₚWₚq m_q/ρₚ (and −Σ on the diagonal), grid rows
-    /// gₚq = (1 − α) Σᵢ ∇Sᵢₚ m_q Sᵢq / Mᵢ over nodes without velocity conditions.
+    /// gₚq = α Mₚ⁻ᵀ ∇ₚWₚq m_q/ρₚ (and −Σ on the diagonal) applied to the
+    /// velocity each neighbour is read at (with grid kinematics, a material
+    /// point's grid velocity, itself a nodal average of particle velocities),
+    /// grid rows gₚq = (1 − α) Σᵢ ∇Sᵢₚ m_q Sᵢq / Mᵢ over free nodes.
     fn band_correction(&mut self, state: &State<D>, form: AdjointForm) -> Result<BandCorrection<D>, Error> {
         let n = state.len();
         let zeros_v = vec![Vector::<D>::zeros(); n];
@@ -592,6 +597,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
         let h = self.grid.dx;
         let mass = &self.particles.mass;
+        // A free node's velocity as weights on particle velocities,
+        // vᵢ = Σ_r (m_r Sᵢr / Mᵢ) v_r; `None` for a node whose velocity is
+        // prescribed or zero (as in mpm::solve).
+        let node_average = |i: usize| -> Option<(f64, &[(u32, f64)])> {
+            let mi = ws.grid.mass[i];
+            (!bc_node[i] && mi > 0.0 && ws.grid.active[i]).then(|| (1.0 / mi, &list[start[i]..start[i + 1]]))
+        };
         // The velocity SPH rows (and the correction) read for particle q, as
         // weights on the particle velocities: its own, or with grid kinematics
         // α_q of it and (1 − α_q) of its grid velocity Σᵢ Sᵢq Σ_r m_r Sᵢr v_r / Mᵢ.
@@ -605,12 +617,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 k.insert(q as u32, aq);
             }
             for (i, wq, _) in ws.stencils[q].iter() {
-                let mi = ws.grid.mass[i];
-                if bc_node[i] || mi <= 0.0 || !ws.grid.active[i] {
-                    continue;
-                }
-                for &(r, sr) in &list[start[i]..start[i + 1]] {
-                    *k.entry(r).or_insert(0.0) += (1.0 - aq) * wq * mass[r as usize] * sr / mi;
+                if let Some((inv_m, avg)) = node_average(i) {
+                    for &(r, sr) in avg {
+                        *k.entry(r).or_insert(0.0) += (1.0 - aq) * wq * mass[r as usize] * sr * inv_m;
+                    }
                 }
             }
             k.into_iter().collect()
@@ -625,21 +635,22 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             };
             if a > 0.0 {
                 let mt = ws.m_inv[p].transpose();
+                let mut diagonal = Vector::<D>::zeros();
                 for &b in ws.neighbors.of(p) {
                     let bu = b as usize;
                     let g = mt * self.kernel.grad_w(&(state.x[p] - state.x[bu]), h) * (a * mass[bu] / state.density[p]);
                     seen(bu, g, &mut row);
-                    seen(p, -g, &mut row);
+                    diagonal -= g;
                 }
+                seen(p, diagonal, &mut row);
             }
             if a < 1.0 {
                 for (i, _, gip) in ws.stencils[p].iter() {
-                    let mi = ws.grid.mass[i];
-                    if bc_node[i] || mi <= 0.0 {
-                        continue;
-                    }
-                    for &(q, s) in &list[start[i]..start[i + 1]] {
-                        *row.entry(q).or_insert_with(Vector::zeros) += gip * ((1.0 - a) * mass[q as usize] * s / mi);
+                    if let Some((inv_m, avg)) = node_average(i) {
+                        for &(q, s) in avg {
+                            *row.entry(q).or_insert_with(Vector::zeros) +=
+                                gip * ((1.0 - a) * mass[q as usize] * s * inv_m);
+                        }
                     }
                 }
             }
@@ -743,6 +754,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.acc_grid = vec![Vector::zeros(); n];
         ws.v_grid = vec![Vector::zeros(); n];
         ws.w_kin = vec![Vector::zeros(); n];
+        ws.f_route = vec![Vector::zeros(); n];
         ws.acc_route = vec![Vector::zeros(); n];
         ws.alpha.clear();
         ws.band = None;
