@@ -12,7 +12,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 // ANCHOR: parameters
-const RUN_TRANSITS: f64 = 30.0;
+const RUN_TRANSITS: f64 = 12.0;
 const COURANT: f64 = 0.2;
 // ANCHOR_END: parameters
 

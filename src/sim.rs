@@ -1046,6 +1046,35 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         material: M,
         scheme_at: impl Fn(&Vector<D>) -> Scheme,
     ) -> Result<Range<usize>, Error> {
+        let full = vec![1.0; positions.len()];
+        self.body_with_fractions(positions, &full, spacing, density, material, scheme_at)
+    }
+
+    /// Like [`Self::body`], with particle p carrying the fraction `fraction[p]`
+    /// of a full lattice cell's volume (and mass): a cell cut by a curved
+    /// surface keeps only its material part, so the body's volume is that of
+    /// the shape rather than of a staircase. GIMP half-sizes stay spacing/2.
+    pub fn body_with_fractions<M: Constitutive<D>>(
+        &mut self,
+        positions: &[Vector<D>],
+        fraction: &[f64],
+        spacing: f64,
+        density: f64,
+        material: M,
+        scheme_at: impl Fn(&Vector<D>) -> Scheme,
+    ) -> Result<Range<usize>, Error> {
+        if fraction.len() != positions.len() {
+            return Err(Error::invalid(
+                "body.fraction",
+                format!("{} fractions for {} particles", fraction.len(), positions.len()),
+            ));
+        }
+        if let Some(p) = fraction.iter().position(|f| !(*f > 0.0 && *f <= 1.0)) {
+            return Err(Error::invalid(
+                "body.fraction",
+                format!("particle {p}: must be in (0, 1], got {}", fraction[p]),
+            ));
+        }
         if positions.is_empty() {
             return Err(Error::invalid("body.positions", "a body needs at least one particle"));
         }
@@ -1057,9 +1086,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         }
         let start = self.x.len();
         let vol = spacing.powi(D as i32);
-        for x in positions {
+        for (x, f) in positions.iter().zip(fraction) {
             self.x.push(*x);
-            self.particles.mass.push(density * vol);
+            self.particles.mass.push(density * vol * f);
             self.particles.rest_density.push(density);
             self.particles.half_size.push(Vector::repeat(0.5 * spacing));
             self.particles.scheme.push(scheme_at(x));

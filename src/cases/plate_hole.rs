@@ -100,6 +100,10 @@ pub struct PlateSpec {
     pub damping: f64,
     /// Pull velocity of each loaded edge (m/s); negative compresses.
     pub pull: f64,
+    /// Cells cut by the hole keep their material part (volume fraction, at
+    /// its centroid) instead of the staircase of whole cells whose centres
+    /// lie outside the hole.
+    pub conforming: bool,
 }
 
 impl PlateSpec {
@@ -115,8 +119,9 @@ impl PlateSpec {
             sph_box: (0.02, 0.08),
             rise_transits: 2.0,
             hold_transits: 1.0,
-            damping: 0.5,
+            damping: 2.0,
             pull: PULL_VELOCITY,
+            conforming: true,
         }
     }
     /// Centre of the hole.
@@ -147,13 +152,9 @@ pub fn build(
     let pad = spec.cell;
     let grid = Grid::covering(Vector::repeat(-pad), Vector::repeat(spec.width + pad), spec.cell)?;
     let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp).coupling_boxed(coupling);
-    let c = spec.centre();
-    let pts: Vec<Vector<2>> = lattice(Vector::repeat(0.0), Vector::repeat(spec.width), spec.spacing)
-        .into_iter()
-        .filter(|x| (x - c).norm() >= spec.radius)
-        .collect();
+    let (pts, frac) = hole_particles(spec);
     let (lo, hi) = spec.sph_box;
-    b.body(&pts, spec.spacing, DENSITY, material(), |x| {
+    b.body_with_fractions(&pts, &frac, spec.spacing, DENSITY, material(), |x| {
         if x[0] > lo && x[0] < hi && x[1] > lo && x[1] < hi { Scheme::Sph } else { Scheme::Mpm }
     })?;
     let t = transit_time(spec);
@@ -169,6 +170,53 @@ pub fn build(
         b = b.artificial_stress(a);
     }
     b.build(integrator, courant)
+}
+
+/// Particle positions and volume fractions of the plate with its hole.
+///
+/// Conforming: each lattice cell keeps its material part, measured on a
+/// 16 × 16 sub-lattice, as one particle at that part's centroid; slivers
+/// under a tenth of a cell are dropped (their few per mille of the cut area
+/// are not worth a particle with a tenth of the mass of its neighbours).
+/// Otherwise whole cells whose centres lie outside the hole.
+pub fn hole_particles(spec: &PlateSpec) -> (Vec<Vector<2>>, Vec<f64>) {
+    let c = spec.centre();
+    let cells = lattice(Vector::repeat(0.0), Vector::repeat(spec.width), spec.spacing);
+    if !spec.conforming {
+        let pts: Vec<Vector<2>> = cells.into_iter().filter(|x| (x - c).norm() >= spec.radius).collect();
+        let f = vec![1.0; pts.len()];
+        return (pts, f);
+    }
+    const SUB: usize = 16;
+    let dp = spec.spacing;
+    let mut pts = Vec::with_capacity(cells.len());
+    let mut frac = Vec::with_capacity(cells.len());
+    for x in cells {
+        // Whole cells far from the hole need no sampling.
+        if (x - c).norm() > spec.radius + dp {
+            pts.push(x);
+            frac.push(1.0);
+            continue;
+        }
+        let mut n = 0usize;
+        let mut sum = Vector::<2>::zeros();
+        for i in 0..SUB {
+            for j in 0..SUB {
+                let s =
+                    x + Vector::<2>::new((i as f64 + 0.5) / SUB as f64 - 0.5, (j as f64 + 0.5) / SUB as f64 - 0.5) * dp;
+                if (s - c).norm() >= spec.radius {
+                    n += 1;
+                    sum += s;
+                }
+            }
+        }
+        let f = n as f64 / (SUB * SUB) as f64;
+        if f >= 0.1 {
+            pts.push(sum / n as f64);
+            frac.push(f);
+        }
+    }
+    (pts, frac)
 }
 
 /// Figures of a plate run.
@@ -271,12 +319,15 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
         .map(|(_, v, k)| ((v - k) / k).abs())
         .fold(0.0, f64::max);
     // Band crossings: |Δσ| between the two particles on either side of a
-    // scheme change, over the mean |Δσ| of the neighbouring pair on each side.
+    // scheme change, over the mean |Δσ| of the two particle pairs on each
+    // side. Two pairs, because with two material points per cell MPM's
+    // stress steps cell by cell: one pair alone may lie inside a cell, where
+    // the change is almost nil, and would turn any slope into a "jump".
     let mut jump: f64 = 0.0;
-    for k in 1..line.len().saturating_sub(2) {
-        if line[k].2 != line[k + 1].2 && k >= 1 && k + 2 < line.len() {
+    for k in 2..line.len().saturating_sub(3) {
+        if line[k].2 != line[k + 1].2 {
             let d = |i: usize| (line[i + 1].1 - line[i].1).abs();
-            let mean = 0.5 * (d(k - 1) + d(k + 1));
+            let mean = 0.25 * (d(k - 2) + d(k - 1) + d(k + 1) + d(k + 2));
             jump = jump.max(d(k) / mean.max(f64::MIN_POSITIVE));
         }
     }
