@@ -55,6 +55,18 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A scene file is malformed or names something impossible.
+    #[error("{file}:{line}:{column}: {message}")]
+    Scene {
+        /// The scene file.
+        file: String,
+        /// 1-based line (0 if unknown).
+        line: usize,
+        /// 1-based column (0 if unknown).
+        column: usize,
+        /// What is wrong and what is allowed.
+        message: String,
+    },
     /// Drawing a plot failed.
     #[error("plotting {path} failed: {reason}")]
     Plot {

@@ -52,6 +52,7 @@ pub mod mpm;
 pub mod neighbors;
 pub mod output;
 pub mod particles;
+pub mod scene;
 pub mod shape;
 pub mod sim;
 pub mod sph;

@@ -1,38 +1,145 @@
-//! The `mpmsph` command. Until the scene-file interface exists it runs the
-//! paper's 1-D compression bar with the default coupling and prints the
-//! interior strain against the analytic −σ/E; `--help` says where the
-//! validation examples are.
+//! The `mpmsph` command: run a scene file, check one, or (with no arguments)
+//! run the embedded default scene, the coupled plate with a hole.
 
-use mpmsph::cases::bar::{self, Loading, Method};
-use mpmsph::prelude::*;
+use clap::{Parser, Subcommand};
+use mpmsph::error::Error;
+use mpmsph::scene::{self, DEFAULT_SCENE, Runner, Scene};
+use std::path::{Path, PathBuf};
+
+#[derive(Parser)]
+#[command(
+    name = "mpmsph",
+    version,
+    about = "Coupled MPM-SPH for elastic solids. With no command: runs the embedded default scene (the coupled plate with a hole)."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Output folder of the default scene.
+    #[arg(long, global = true)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene file: progress bar, VTK time series, pictures, summary.json.
+    Run {
+        /// The scene (TOML).
+        scene: PathBuf,
+    },
+    /// Validate a scene file without running it, and print what would run.
+    Check {
+        /// The scene (TOML).
+        scene: PathBuf,
+    },
+    /// Print the embedded default scene (a starting point for your own).
+    DefaultScene,
+    /// List the validation cases and how to run them.
+    Cases,
+}
 
 fn main() {
-    if std::env::args().any(|a| a == "--help" || a == "-h") {
-        println!(
-            "mpmsph: coupled MPM-SPH for elastic solids.\n\
-             With no arguments: the 1-D copper bar under 1 MPa compression (coupled, default coupling).\n\
-             Validation runs: cargo run --release --example <bar_compression_1d | bar_reversibility_1d |\n\
-             coupling_1d | biaxial_compression | plate_with_hole_2d>"
-        );
-        return;
+    let cli = Cli::parse();
+    if let Err(e) = run(cli) {
+        eprintln!("mpmsph: {e}");
+        std::process::exit(1);
     }
-    let run = || -> Result<bar::CompressionResult, Error> {
-        let mut sim =
-            bar::compression(Method::Coupled, Gimp, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1)?;
-        bar::run_compression(&mut sim, 40.0)
-    };
-    match run() {
-        Ok(r) => println!(
-            "coupled bar, consistent coupling: interior strain {:.6e} (analytic {:.6e}), mean error {:.2e}, worst particle {:.2e}, {} steps",
-            r.strain,
-            bar::STRAIN_ANALYTIC,
-            r.rel_error,
-            r.rel_error_worst,
-            r.steps
-        ),
-        Err(e) => {
-            eprintln!("mpmsph: {e}");
-            std::process::exit(1);
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            return Err(Error::invalid("--threads", "must be at least 1"));
         }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .map_err(|e| Error::invalid("--threads", e.to_string()))?;
+    }
+    match cli.command {
+        None => {
+            let scene = Scene::from_toml(DEFAULT_SCENE, "<embedded default scene>")?;
+            run_scene(&scene, cli.out)
+        }
+        Some(Command::Run { scene }) => run_scene(&Scene::from_file(&scene)?, cli.out),
+        Some(Command::Check { scene }) => {
+            let s = Scene::from_file(&scene)?;
+            let r = s.build()?;
+            describe(&*r);
+            println!("{}: ok", scene.display());
+            Ok(())
+        }
+        Some(Command::DefaultScene) => {
+            print!("{DEFAULT_SCENE}");
+            Ok(())
+        }
+        Some(Command::Cases) => {
+            println!(
+                "Validation cases (each an example; `cargo run --release --example NAME`):\n\
+                 \x20 bar_compression_1d     1-D bar under 1 MPa, SPH / MPM / coupled, against -σ/E\n\
+                 \x20 bar_reversibility_1d   1-D bar run forward and back, against its initial state\n\
+                 \x20 coupling_1d            the three couplings: energy, momentum, ghost forces, patch test\n\
+                 \x20 biaxial_compression    2-D plate and 3-D cube under equal compression, against -1 MPa\n\
+                 \x20 plate_with_hole_2d     plate with a hole in tension, against Howland 3.14 and Kirsch"
+            );
+            Ok(())
+        }
+    }
+}
+
+fn describe(r: &dyn Runner) {
+    let s = r.scene();
+    let (sph, mpm) = r.scheme_counts();
+    let (limit, why) = r.stable_dt();
+    println!("scene `{}`, {}-D", s.name, s.dimension);
+    println!("  particles: {} ({sph} SPH, {mpm} MPM)", r.particle_count());
+    println!("  grid: {} nodes, cell {} m", r.grid_nodes(), s.grid.cell);
+    println!("  time step {:.4e} s (stability limit {limit:.4e} s: {why})", r.dt());
+    println!("  steps: {} to t = {:.4e} s", r.total_steps(), r.total_steps() as f64 * r.dt());
+    println!("  active: {}", r.active_effects().join(", "));
+}
+
+fn run_scene(scene: &Scene, out: Option<PathBuf>) -> Result<(), Error> {
+    let mut r = scene.build()?;
+    describe(&*r);
+    let out = out.unwrap_or_else(|| scene::execute::default_out(&*r));
+    let bar = indicatif::ProgressBar::new(r.total_steps());
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {msg}  {per_sec}  ETA {eta}")
+            .expect("valid progress template"),
+    );
+    let dt = r.dt();
+    let summary = scene::execute(&mut *r, &out, |step, _| {
+        bar.set_position(step);
+        bar.set_message(format!("t = {:.3e} s", step as f64 * dt));
+    });
+    bar.finish_and_clear();
+    let summary = summary?;
+    println!(
+        "done: {} steps in {:.1} s ({:.0} ns per particle-step); kinetic energy {:.3e} J, stress work {:.3e} J",
+        r.step(),
+        summary.wall_s,
+        1e9 / summary.particle_steps_per_s.max(1e-30),
+        summary.end.kinetic,
+        summary.end.internal
+    );
+    print_files(&out, &summary.files);
+    Ok(())
+}
+
+fn print_files(out: &Path, files: &[String]) {
+    println!("results in {}:", out.display());
+    let frames = files.iter().filter(|f| f.ends_with(".vtu")).count();
+    for f in files.iter().filter(|f| !f.ends_with(".vtu")) {
+        let what = match f.as_str() {
+            "particles.pvd" => format!("  (ParaView: open this; {frames} frames)"),
+            "von_mises.png" => "  (picture of the final von Mises stress)".into(),
+            "summary.json" => "  (figures of the run)".into(),
+            _ => String::new(),
+        };
+        println!("  {}{what}", out.join(f).display());
     }
 }

@@ -22,7 +22,8 @@ use crate::integrate::IntegratorKind;
 use crate::kernel::CubicSpline;
 use crate::material::LinearElastic;
 use crate::math::Vector;
-use crate::particles::{Scheme, lattice};
+use crate::particles::Scheme;
+use crate::scene::geometry::{self, ShapeSpec};
 use crate::shape::Gimp;
 use crate::sim::{Simulation, SimulationBuilder};
 use crate::sph::ArtificialStress;
@@ -172,51 +173,19 @@ pub fn build(
     b.build(integrator, courant)
 }
 
-/// Particle positions and volume fractions of the plate with its hole.
-///
-/// Conforming: each lattice cell keeps its material part, measured on a
-/// 16 × 16 sub-lattice, as one particle at that part's centroid; slivers
-/// under a tenth of a cell are dropped (their few per mille of the cut area
-/// are not worth a particle with a tenth of the mass of its neighbours).
-/// Otherwise whole cells whose centres lie outside the hole.
+/// The plate with its hole as a scene shape.
+pub fn shape(spec: &PlateSpec) -> ShapeSpec {
+    ShapeSpec::Difference {
+        base: Box::new(ShapeSpec::Box { lo: vec![0.0, 0.0], hi: vec![spec.width; 2] }),
+        minus: vec![ShapeSpec::Ball { centre: vec![0.5 * spec.width; 2], radius: spec.radius }],
+    }
+}
+
+/// Particle positions and volume fractions of the plate with its hole
+/// ([`geometry::fill`], conforming or not as the spec says).
 pub fn hole_particles(spec: &PlateSpec) -> (Vec<Vector<2>>, Vec<f64>) {
-    let c = spec.centre();
-    let cells = lattice(Vector::repeat(0.0), Vector::repeat(spec.width), spec.spacing);
-    if !spec.conforming {
-        let pts: Vec<Vector<2>> = cells.into_iter().filter(|x| (x - c).norm() >= spec.radius).collect();
-        let f = vec![1.0; pts.len()];
-        return (pts, f);
-    }
-    const SUB: usize = 16;
-    let dp = spec.spacing;
-    let mut pts = Vec::with_capacity(cells.len());
-    let mut frac = Vec::with_capacity(cells.len());
-    for x in cells {
-        // Whole cells far from the hole need no sampling.
-        if (x - c).norm() > spec.radius + dp {
-            pts.push(x);
-            frac.push(1.0);
-            continue;
-        }
-        let mut n = 0usize;
-        let mut sum = Vector::<2>::zeros();
-        for i in 0..SUB {
-            for j in 0..SUB {
-                let s =
-                    x + Vector::<2>::new((i as f64 + 0.5) / SUB as f64 - 0.5, (j as f64 + 0.5) / SUB as f64 - 0.5) * dp;
-                if (s - c).norm() >= spec.radius {
-                    n += 1;
-                    sum += s;
-                }
-            }
-        }
-        let f = n as f64 / (SUB * SUB) as f64;
-        if f >= 0.1 {
-            pts.push(sum / n as f64);
-            frac.push(f);
-        }
-    }
-    (pts, frac)
+    let solid = shape(spec).solid::<2>("plate").expect("the plate shape is valid");
+    geometry::fill(&solid, spec.spacing, spec.conforming).into_iter().unzip()
 }
 
 /// Figures of a plate run.

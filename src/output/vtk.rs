@@ -23,15 +23,41 @@ fn pad3<const D: usize>(x: &Vector<D>) -> [f64; 3] {
     p
 }
 
-fn legacy(vtk: Vtk, path: &Path) -> Result<(), Error> {
-    let mut text = String::new();
-    vtk.write_legacy_ascii(&mut text)
-        .map_err(|e| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(format!("{e:?}")) })?;
-    write_atomic(path, text.as_bytes())
+/// Save in the format the extension names: XML (`.vtu`, `.vti`, which a
+/// `.pvd` time series can list) or legacy ASCII (anything else).
+fn save(vtk: Vtk, path: &Path) -> Result<(), Error> {
+    let err = |e: vtkio::Error| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(format!("{e:?}")) };
+    let xml = matches!(path.extension().and_then(|e| e.to_str()), Some("vtu" | "vti"));
+    let bytes = if xml {
+        // XML files carry the XML format's version, not the legacy one.
+        let vtk = Vtk { version: Version { major: 1, minor: 0 }, ..vtk };
+        let mut buf = Vec::new();
+        vtk.write_xml(&mut buf).map_err(err)?;
+        buf
+    } else {
+        let mut text = String::new();
+        vtk.write_legacy_ascii(&mut text).map_err(err)?;
+        text.into_bytes()
+    };
+    write_atomic(path, &bytes)
+}
+
+/// Write a ParaView collection (`.pvd`) listing `frames` as (time, file
+/// name relative to the collection), so ParaView opens them as one time series.
+pub fn write_collection(path: &Path, frames: &[(f64, String)]) -> Result<(), Error> {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
+    );
+    for (t, file) in frames {
+        s += &format!("    <DataSet timestep=\"{t:.9e}\" group=\"\" part=\"0\" file=\"{file}\"/>\n");
+    }
+    s += "  </Collection>\n</VTKFile>\n";
+    write_atomic(path, s.as_bytes())
 }
 
 /// Write the particles with position, velocity, stress and strain tensors,
-/// von Mises stress, density and scheme (0 = SPH, 1 = MPM).
+/// von Mises stress, density and scheme (0 = SPH, 1 = MPM); XML if the path
+/// ends in `.vtu`, legacy ASCII otherwise.
 pub fn write_particles<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     path: &Path,
     sim: &Simulation<D, K, S>,
@@ -74,11 +100,11 @@ pub fn write_particles<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let vtk = Vtk {
         version: Version { major: 4, minor: 2 },
         title: format!("mpmsph particles, t = {:.6e} s", sim.time),
-        byte_order: ByteOrder::BigEndian,
+        byte_order: ByteOrder::LittleEndian,
         data: DataSet::inline(piece),
         file_path: None,
     };
-    legacy(vtk, path)
+    save(vtk, path)
 }
 
 /// Write the background grid as structured points with the nodal mass of the
@@ -102,7 +128,7 @@ pub fn write_grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let vtk = Vtk {
         version: Version { major: 4, minor: 2 },
         title: "mpmsph grid".into(),
-        byte_order: ByteOrder::BigEndian,
+        byte_order: ByteOrder::LittleEndian,
         data: DataSet::ImageData {
             extent: Extent::Dims(dims),
             origin: [o[0] as f32, o[1] as f32, o[2] as f32],
@@ -112,5 +138,5 @@ pub fn write_grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         },
         file_path: None,
     };
-    legacy(vtk, path)
+    save(vtk, path)
 }

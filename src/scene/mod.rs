@@ -1,0 +1,575 @@
+//! Scenes: a whole simulation described by one value, read from a TOML file
+//! or built in code, and run the same way.
+//!
+//! A [`Scene`] names everything a run computes: the dimension, the grid, the
+//! materials, the bodies and the regions of each scheme, the boundary
+//! conditions, the effects, the numerics, how long to run and what to write.
+//! What it does not name is not computed: an effect left out is not in any
+//! loop (see [`EffectsSpec`]).
+//!
+//! ```
+//! let scene = mpmsph::scene::Scene::from_toml(mpmsph::scene::DEFAULT_SCENE, "default.toml").unwrap();
+//! assert_eq!(scene.dimension, 2);
+//! let sim = scene.build().unwrap();
+//! assert!(sim.particle_count() > 1000);
+//! ```
+//!
+//! The file format is the serde form of these types, with unknown keys
+//! rejected; an error names the file, line and column, the field and what is
+//! allowed.
+
+pub mod execute;
+pub mod geometry;
+mod runner;
+
+pub use execute::{RunSummary, execute};
+pub use geometry::{ShapeSpec, Solid};
+pub use runner::{Runner, StepReport, simulation};
+
+use crate::error::Error;
+use crate::integrate::IntegratorKind;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The scene `mpmsph` runs when it is given none: the coupled plate with a
+/// hole at 5 particles per hole radius (a few seconds).
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
+
+/// A whole simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name used in logs and result files.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Dimension: 1, 2 or 3.
+    pub dimension: usize,
+    /// The background grid of MPM (its cell is also the SPH support radius).
+    pub grid: GridSpec,
+    /// Materials by name.
+    pub materials: BTreeMap<String, MaterialSpec>,
+    /// Bodies filled with particles.
+    pub bodies: Vec<BodySpec>,
+    /// Regions of each scheme; the first region containing a particle decides
+    /// its scheme, and particles in none get `default_scheme`.
+    #[serde(default)]
+    pub regions: Vec<RegionSpec>,
+    /// Scheme of particles outside every region.
+    #[serde(default = "default_scheme")]
+    pub default_scheme: SchemeName,
+    /// Surface tractions on particle layers.
+    #[serde(default)]
+    pub traction: Vec<TractionSpec>,
+    /// Stress prescribed on particle layers (the paper's loading).
+    #[serde(default)]
+    pub layer_stress: Vec<LayerStressSpec>,
+    /// Prescribed particle velocities.
+    #[serde(default)]
+    pub particle_velocity: Vec<ParticleVelocitySpec>,
+    /// Prescribed nodal velocity components.
+    #[serde(default)]
+    pub node_velocity: Vec<NodeVelocitySpec>,
+    /// Effects: each one named is computed, each one left out costs nothing.
+    #[serde(default)]
+    pub effects: EffectsSpec,
+    /// Kernel, shape function, integrator, coupling and time step.
+    #[serde(default)]
+    pub numerics: NumericsSpec,
+    /// How long to run.
+    pub run: RunSpec,
+    /// What to write.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+fn default_name() -> String {
+    "scene".into()
+}
+fn default_scheme() -> SchemeName {
+    SchemeName::Mpm
+}
+fn yes() -> bool {
+    true
+}
+
+/// The background grid: nodes covering [lo, hi] at spacing `cell`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Cell width (m); also the SPH kernel's support radius.
+    pub cell: f64,
+    /// Lower corner (m).
+    pub lo: Vec<f64>,
+    /// Upper corner (m).
+    pub hi: Vec<f64>,
+}
+
+/// A material: a constitutive model and a density.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialSpec {
+    /// Small-strain linear elasticity.
+    LinearElastic {
+        /// Young's modulus (Pa).
+        young: f64,
+        /// Poisson's ratio, in (−1, 0.5); ignored by the 1-D bar.
+        #[serde(default)]
+        poisson: f64,
+        /// Density (kg/m³).
+        density: f64,
+        /// `bar` (1-D), `plane_strain` or `plane_stress` (2-D), `solid` (3-D);
+        /// by default the one of the scene's dimension (plane strain in 2-D).
+        #[serde(default)]
+        idealisation: Option<Idealisation>,
+    },
+}
+
+/// How a linear-elastic material is idealised in D dimensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Idealisation {
+    /// 1-D bar under uniaxial stress.
+    Bar,
+    /// 2-D plane strain.
+    PlaneStrain,
+    /// 2-D plane stress.
+    PlaneStress,
+    /// 3-D solid.
+    Solid,
+}
+
+/// A body: a shape filled with particles of one material.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Name of a material in `materials`.
+    pub material: String,
+    /// The shape filled.
+    pub shape: ShapeSpec,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// Cells cut by a curved surface keep their material part (see
+    /// [`geometry::fill`]); `false` keeps whole cells whose centres are inside.
+    #[serde(default = "yes")]
+    pub conforming: bool,
+}
+
+/// Which scheme advances a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SchemeName {
+    /// Smoothed particle hydrodynamics.
+    Sph,
+    /// The material point method.
+    Mpm,
+}
+
+/// A region advanced by one scheme.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpec {
+    /// The scheme.
+    pub scheme: SchemeName,
+    /// Where (particles are assigned by their initial position).
+    pub shape: ShapeSpec,
+}
+
+/// A time factor: rises smoothly (half-cosine) from 0 to 1 over `rise`
+/// seconds, and, if `hold` is given, falls back to 0 after holding for `hold`
+/// seconds (a pulse). No `ramp` at all is a constant 1.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RampSpec {
+    /// Rise (and fall) time (s).
+    #[serde(default)]
+    pub rise: f64,
+    /// Hold time of a pulse (s).
+    #[serde(default)]
+    pub hold: Option<f64>,
+}
+
+/// A surface traction through the outer faces of the particles in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TractionSpec {
+    /// The loaded particles (the outermost layer), by initial position.
+    #[serde(rename = "where")]
+    pub select: ShapeSpec,
+    /// Outward unit normal along a coordinate axis.
+    pub normal: Vec<f64>,
+    /// Normal stress at full load (Pa), tension positive.
+    pub stress: f64,
+    /// Time factor.
+    #[serde(default)]
+    pub ramp: RampSpec,
+}
+
+/// Stress prescribed on the particles in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerStressSpec {
+    /// The particles, by initial position.
+    #[serde(rename = "where")]
+    pub select: ShapeSpec,
+    /// Stress at full load, D rows of D numbers (Pa).
+    pub stress: Vec<Vec<f64>>,
+    /// Time factor.
+    #[serde(default)]
+    pub ramp: RampSpec,
+}
+
+/// Velocity prescribed on the particles in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleVelocitySpec {
+    /// The particles, by initial position.
+    #[serde(rename = "where")]
+    pub select: ShapeSpec,
+    /// Velocity at full ramp (m/s).
+    pub velocity: Vec<f64>,
+    /// Time factor.
+    #[serde(default)]
+    pub ramp: RampSpec,
+}
+
+/// One velocity component prescribed on the grid nodes in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeVelocitySpec {
+    /// The nodes, by position.
+    #[serde(rename = "where")]
+    pub select: ShapeSpec,
+    /// Axis of the component (0-based).
+    pub axis: usize,
+    /// Its value (m/s).
+    #[serde(default)]
+    pub value: f64,
+}
+
+/// Effects a scene may name. Each one left out is not computed at all: the
+/// SPH loop is compiled without the pair terms not named, and a stage whose
+/// effect is absent is not run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsSpec {
+    /// Uniform body acceleration (m/s²), D numbers.
+    #[serde(default)]
+    pub gravity: Option<Vec<f64>>,
+    /// Monaghan artificial viscosity in the SPH momentum equation.
+    #[serde(default)]
+    pub artificial_viscosity: Option<crate::sph::ArtificialViscosity>,
+    /// Monaghan–Gray artificial stress against the SPH tensile instability.
+    #[serde(default)]
+    pub artificial_stress: Option<crate::sph::ArtificialStress>,
+    /// Mass-proportional damping dv/dt −= c v, c in 1/s.
+    #[serde(default)]
+    pub damping: Option<f64>,
+    /// Hourglass control of SPH pairs (adjoint couplings only).
+    #[serde(default)]
+    pub hourglass: Option<crate::adjoint::Hourglass>,
+}
+
+/// SPH kernels by name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelName {
+    /// [`crate::kernel::CubicSpline`] (support radius = cell).
+    #[default]
+    CubicSpline,
+    /// [`crate::kernel::WendlandC2`].
+    WendlandC2,
+}
+
+/// MPM shape functions by name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeFnName {
+    /// Linear hats.
+    Linear,
+    /// uGIMP.
+    #[default]
+    Gimp,
+}
+
+/// Numerics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsSpec {
+    /// SPH kernel.
+    #[serde(default)]
+    pub kernel: KernelName,
+    /// MPM shape function.
+    #[serde(default)]
+    pub shape_function: ShapeFnName,
+    /// Time integrator.
+    #[serde(default = "default_integrator")]
+    pub integrator: IntegratorKind,
+    /// Coupling: `consistent` (default), `paper`, `blended`, `uncoupled`.
+    #[serde(default = "default_coupling")]
+    pub coupling: String,
+    /// Courant number of the automatic time step (ignored if `dt` is given).
+    #[serde(default = "default_courant")]
+    pub courant: f64,
+    /// A fixed time step (s), refused if above the stability limit.
+    #[serde(default)]
+    pub dt: Option<f64>,
+}
+
+fn default_integrator() -> IntegratorKind {
+    IntegratorKind::PredictorCorrector
+}
+fn default_coupling() -> String {
+    "consistent".into()
+}
+fn default_courant() -> f64 {
+    0.2
+}
+
+impl Default for NumericsSpec {
+    fn default() -> Self {
+        Self {
+            kernel: KernelName::default(),
+            shape_function: ShapeFnName::default(),
+            integrator: default_integrator(),
+            coupling: default_coupling(),
+            courant: default_courant(),
+            dt: None,
+        }
+    }
+}
+
+/// How long to run: an end time or a step count (exactly one).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Simulated time to reach (s).
+    #[serde(default)]
+    pub end_time: Option<f64>,
+    /// Steps to take.
+    #[serde(default)]
+    pub steps: Option<u64>,
+}
+
+/// What a run writes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Write a VTK frame every this many steps (and the last one); none if absent.
+    #[serde(default)]
+    pub vtk_every: Option<u64>,
+    /// Write a PNG map of the final von Mises stress (2-D).
+    #[serde(default)]
+    pub von_mises_png: bool,
+}
+
+impl Scene {
+    /// Parse a scene from TOML text; `file` names it in errors, which give
+    /// the line and column of the offending key or value.
+    pub fn from_toml(text: &str, file: &str) -> Result<Self, Error> {
+        let scene: Scene = toml::from_str(text).map_err(|e| {
+            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+            Error::Scene { file: file.into(), line, column: col, message: e.message().to_string() }
+        })?;
+        scene.validate().map_err(|e| match e {
+            Error::InvalidParameter { path, reason } => {
+                let (line, column) = locate(text, &path);
+                Error::Scene { file: file.into(), line, column, message: format!("`{path}`: {reason}") }
+            }
+            other => other,
+        })?;
+        Ok(scene)
+    }
+
+    /// Read and parse a scene file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The scene as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scene always serialises")
+    }
+
+    /// Check everything that can be checked without building: ranges of
+    /// numbers, names, dimensions of lists. Errors name the field.
+    pub fn validate(&self) -> Result<(), Error> {
+        if !(1..=3).contains(&self.dimension) {
+            return Err(Error::invalid("dimension", format!("must be 1, 2 or 3, got {}", self.dimension)));
+        }
+        let d = self.dimension;
+        positive("grid.cell", self.grid.cell)?;
+        coords("grid.lo", &self.grid.lo, d)?;
+        coords("grid.hi", &self.grid.hi, d)?;
+        if self.materials.is_empty() {
+            return Err(Error::invalid("materials", "define at least one material"));
+        }
+        for (name, m) in &self.materials {
+            let MaterialSpec::LinearElastic { young, poisson, density, idealisation } = m;
+            let p = format!("materials.{name}");
+            positive(&format!("{p}.young"), *young)?;
+            positive(&format!("{p}.density"), *density)?;
+            if !(*poisson > -1.0 && *poisson < 0.5) {
+                return Err(Error::invalid(format!("{p}.poisson"), format!("must lie in (-1, 0.5), got {poisson}")));
+            }
+            let allowed: &[Idealisation] = match d {
+                1 => &[Idealisation::Bar],
+                2 => &[Idealisation::PlaneStrain, Idealisation::PlaneStress],
+                _ => &[Idealisation::Solid],
+            };
+            if let Some(i) = idealisation
+                && !allowed.contains(i)
+            {
+                return Err(Error::invalid(
+                    format!("{p}.idealisation"),
+                    format!("{i:?} is not a {d}-D idealisation (allowed: {allowed:?})"),
+                ));
+            }
+        }
+        if self.bodies.is_empty() {
+            return Err(Error::invalid("bodies", "define at least one body"));
+        }
+        for (i, b) in self.bodies.iter().enumerate() {
+            if !self.materials.contains_key(&b.material) {
+                let names: Vec<&String> = self.materials.keys().collect();
+                return Err(Error::invalid(
+                    format!("bodies[{i}].material"),
+                    format!("unknown material `{}` (defined: {names:?})", b.material),
+                ));
+            }
+            positive(&format!("bodies[{i}].spacing"), b.spacing)?;
+        }
+        if crate::coupling::by_name(&self.numerics.coupling).is_none() {
+            return Err(Error::invalid(
+                "numerics.coupling",
+                format!(
+                    "unknown coupling `{}` (allowed: consistent, paper, blended, uncoupled)",
+                    self.numerics.coupling
+                ),
+            ));
+        }
+        positive("numerics.courant", self.numerics.courant)?;
+        if let Some(dt) = self.numerics.dt {
+            positive("numerics.dt", dt)?;
+        }
+        for (i, t) in self.traction.iter().enumerate() {
+            coords(&format!("traction[{i}].normal"), &t.normal, d)?;
+            ramp(&format!("traction[{i}].ramp"), &t.ramp)?;
+        }
+        for (i, l) in self.layer_stress.iter().enumerate() {
+            if l.stress.len() != d || l.stress.iter().any(|r| r.len() != d) {
+                return Err(Error::invalid(
+                    format!("layer_stress[{i}].stress"),
+                    format!("must be {d} rows of {d} numbers"),
+                ));
+            }
+            ramp(&format!("layer_stress[{i}].ramp"), &l.ramp)?;
+        }
+        for (i, v) in self.particle_velocity.iter().enumerate() {
+            coords(&format!("particle_velocity[{i}].velocity"), &v.velocity, d)?;
+            ramp(&format!("particle_velocity[{i}].ramp"), &v.ramp)?;
+        }
+        for (i, n) in self.node_velocity.iter().enumerate() {
+            if n.axis >= d {
+                return Err(Error::invalid(
+                    format!("node_velocity[{i}].axis"),
+                    format!("must be below {d}, got {}", n.axis),
+                ));
+            }
+        }
+        if let Some(g) = &self.effects.gravity {
+            coords("effects.gravity", g, d)?;
+        }
+        if let Some(c) = self.effects.damping
+            && !(c >= 0.0 && c.is_finite())
+        {
+            return Err(Error::invalid("effects.damping", format!("must be non-negative, got {c}")));
+        }
+        match (self.run.end_time, self.run.steps) {
+            (Some(t), None) => positive("run.end_time", t)?,
+            (None, Some(0)) => return Err(Error::invalid("run.steps", "must be at least 1")),
+            (None, Some(_)) => {}
+            _ => return Err(Error::invalid("run", "give exactly one of `end_time` and `steps`")),
+        }
+        if self.output.vtk_every == Some(0) {
+            return Err(Error::invalid("output.vtk_every", "must be at least 1"));
+        }
+        Ok(())
+    }
+
+    /// Build the simulation the scene describes.
+    pub fn build(&self) -> Result<Box<dyn Runner>, Error> {
+        self.validate()?;
+        runner::build(self)
+    }
+}
+
+fn positive(path: &str, v: f64) -> Result<(), Error> {
+    if v > 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(path, format!("must be positive, got {v}"))) }
+}
+
+fn coords(path: &str, v: &[f64], d: usize) -> Result<(), Error> {
+    if v.len() != d {
+        return Err(Error::invalid(path, format!("needs {d} numbers (the scene's dimension), got {}", v.len())));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(Error::invalid(path, "every number must be finite"));
+    }
+    Ok(())
+}
+
+fn ramp(path: &str, r: &RampSpec) -> Result<(), Error> {
+    if !(r.rise >= 0.0 && r.rise.is_finite()) {
+        return Err(Error::invalid(format!("{path}.rise"), format!("must be non-negative, got {}", r.rise)));
+    }
+    if let Some(h) = r.hold
+        && !(h >= 0.0 && h.is_finite())
+    {
+        return Err(Error::invalid(format!("{path}.hold"), format!("must be non-negative, got {h}")));
+    }
+    Ok(())
+}
+
+/// 1-based line and column of a byte offset.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Where a validated field sits in the text: the span of the deepest part of
+/// its path that toml can find (a table, an array element, a key).
+fn locate(text: &str, path: &str) -> (usize, usize) {
+    use toml::de::{DeTable, DeValue};
+    let Ok(root) = DeTable::parse(text) else { return (0, 0) };
+    let mut span = None;
+    let mut table: Option<&DeTable<'_>> = Some(root.get_ref());
+    for part in path.split('.') {
+        let (key, index) = match part.find('[') {
+            Some(b) => (&part[..b], part[b + 1..part.len().saturating_sub(1)].parse::<usize>().ok()),
+            None => (part, None),
+        };
+        let Some(t) = table else { break };
+        let Some((k, v)) = t.iter().find(|(k, _)| k.get_ref().as_ref() == key) else { break };
+        span = Some(k.span());
+        let mut cur = v.get_ref();
+        if let Some(i) = index {
+            match cur {
+                DeValue::Array(a) if i < a.len() => {
+                    span = Some(a[i].span());
+                    cur = a[i].get_ref();
+                }
+                _ => break,
+            }
+        }
+        table = match cur {
+            DeValue::Table(t) => Some(t),
+            _ => None,
+        };
+    }
+    span.map_or((0, 0), |s| line_col(text, s.start))
+}
+
+#[cfg(test)]
+mod tests;

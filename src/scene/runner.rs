@@ -1,0 +1,356 @@
+//! From a [`Scene`] to a running simulation: the dimension, kernel and shape
+//! function are chosen at run time and fixed in the types from there on, so
+//! the time loop is the same monomorphised code a hand-written program gets.
+
+use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, SchemeName, ShapeFnName, geometry};
+use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
+use crate::error::Error;
+use crate::kernel::{CubicSpline, Kernel, WendlandC2};
+use crate::material::LinearElastic;
+use crate::math::{Dim, Matrix, Vector};
+use crate::mpm::NodeVelocity;
+use crate::particles::{Scheme, Shape};
+use crate::shape::{Gimp, Linear, ShapeFn};
+use crate::sim::{Simulation, SimulationBuilder};
+use nalgebra::Const;
+use std::path::Path;
+
+/// A scene's simulation, whatever its dimension, kernel and shape function.
+pub trait Runner {
+    /// The scene it was built from.
+    fn scene(&self) -> &Scene;
+    /// Particles in all.
+    fn particle_count(&self) -> usize;
+    /// Particles advanced by SPH and by MPM.
+    fn scheme_counts(&self) -> (usize, usize);
+    /// Grid nodes.
+    fn grid_nodes(&self) -> usize;
+    /// The time step (s).
+    fn dt(&self) -> f64;
+    /// The stability limit of the time step now (s), and what sets it.
+    fn stable_dt(&self) -> (f64, String);
+    /// Simulated time (s).
+    fn time(&self) -> f64;
+    /// Completed steps.
+    fn step(&self) -> u64;
+    /// Steps the scene's run asks for in all.
+    fn total_steps(&self) -> u64;
+    /// The effects that are computed (everything else is not).
+    fn active_effects(&self) -> Vec<String>;
+    /// Take `n` steps.
+    fn advance(&mut self, n: u64) -> Result<(), Error>;
+    /// Kinetic energy, stress work and momentum now.
+    fn report(&self) -> StepReport;
+    /// Write the particles as VTK (XML for `.vtu`).
+    fn write_vtk(&self, path: &Path) -> Result<(), Error>;
+    /// Draw the von Mises stress of the particles (2-D scenes only; `Ok(false)` otherwise).
+    fn draw_von_mises(&self, path: &Path) -> Result<bool, Error>;
+}
+
+/// Energies and momentum of a state.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct StepReport {
+    /// Completed steps.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Kinetic energy (J).
+    pub kinetic: f64,
+    /// Stress work (J).
+    pub internal: f64,
+    /// Momentum (kg m/s).
+    pub momentum: Vec<f64>,
+}
+
+struct SceneSim<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    scene: Scene,
+    sim: Simulation<D, K, S>,
+    total: u64,
+}
+
+pub(super) fn build(scene: &Scene) -> Result<Box<dyn Runner>, Error> {
+    match scene.dimension {
+        1 => with_dim::<1>(scene),
+        2 => with_dim::<2>(scene),
+        _ => with_dim::<3>(scene),
+    }
+}
+
+fn with_dim<const D: usize>(scene: &Scene) -> Result<Box<dyn Runner>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    match (scene.numerics.kernel, scene.numerics.shape_function) {
+        (KernelName::CubicSpline, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, CubicSpline, Gimp),
+        (KernelName::CubicSpline, ShapeFnName::Linear) => boxed::<D, _, _>(scene, CubicSpline, Linear),
+        (KernelName::WendlandC2, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, WendlandC2, Gimp),
+        (KernelName::WendlandC2, ShapeFnName::Linear) => boxed::<D, _, _>(scene, WendlandC2, Linear),
+    }
+}
+
+fn boxed<const D: usize, K: Kernel<D> + 'static, S: ShapeFn<D> + 'static>(
+    scene: &Scene,
+    kernel: K,
+    shape: S,
+) -> Result<Box<dyn Runner>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    let sim = simulation::<D, K, S>(scene, kernel, shape)?;
+    let total = match (scene.run.steps, scene.run.end_time) {
+        (Some(n), _) => n,
+        (None, Some(t)) => (t / sim.dt() - 1e-9).ceil().max(1.0) as u64,
+        (None, None) => unreachable!("validated: one of steps and end_time"),
+    };
+    Ok(Box::new(SceneSim { scene: scene.clone(), sim, total }))
+}
+
+fn ramp(r: &RampSpec) -> Ramp {
+    match r.hold {
+        Some(h) => Ramp::pulse(r.rise, h),
+        None => Ramp::over(r.rise),
+    }
+}
+
+/// The typed simulation of a scene, for programs that want to reach into it
+/// (the examples and tests measure through this).
+pub fn simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    kernel: K,
+    shape: S,
+) -> Result<Simulation<D, K, S>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    scene.validate()?;
+    let grid = crate::grid::Grid::covering(
+        geometry::vector::<D>(&scene.grid.lo, "grid.lo")?,
+        geometry::vector::<D>(&scene.grid.hi, "grid.hi")?,
+        scene.grid.cell,
+    )?;
+    let coupling = crate::coupling::by_name(&scene.numerics.coupling).expect("validated coupling name");
+    let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_boxed(coupling);
+    let regions: Vec<(Scheme, geometry::Solid<D>)> = scene
+        .regions
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let s = match r.scheme {
+                SchemeName::Sph => Scheme::Sph,
+                SchemeName::Mpm => Scheme::Mpm,
+            };
+            r.shape.solid::<D>(&format!("regions[{i}].shape")).map(|g| (s, g))
+        })
+        .collect::<Result<_, _>>()?;
+    let default_scheme = match scene.default_scheme {
+        SchemeName::Sph => Scheme::Sph,
+        SchemeName::Mpm => Scheme::Mpm,
+    };
+    let mut solids: Vec<geometry::Solid<D>> = Vec::new();
+    for (i, body) in scene.bodies.iter().enumerate() {
+        let solid = body.shape.solid::<D>(&format!("bodies[{i}].shape"))?;
+        let filled = geometry::fill(&solid, body.spacing, body.conforming);
+        if filled.is_empty() {
+            return Err(Error::invalid(
+                format!("bodies[{i}]"),
+                format!("no particles: the shape holds no lattice cell of spacing {}", body.spacing),
+            ));
+        }
+        if let Some((j, _)) = solids.iter().enumerate().find(|(_, s)| filled.iter().any(|(x, _)| s.contains(x))) {
+            return Err(Error::invalid(format!("bodies[{i}]"), format!("overlaps bodies[{j}]")));
+        }
+        let (pts, frac): (Vec<Vector<D>>, Vec<f64>) = filled.into_iter().unzip();
+        let MaterialSpec::LinearElastic { young, poisson, density, idealisation } = &scene.materials[&body.material];
+        let ideal = idealisation.unwrap_or(match D {
+            1 => Idealisation::Bar,
+            2 => Idealisation::PlaneStrain,
+            _ => Idealisation::Solid,
+        });
+        let mat = match ideal {
+            Idealisation::Bar => LinearElastic::bar(*young),
+            Idealisation::PlaneStrain => LinearElastic::plane_strain(*young, *poisson),
+            Idealisation::PlaneStress => LinearElastic::plane_stress(*young, *poisson),
+            Idealisation::Solid => LinearElastic::solid(*young, *poisson),
+        }?;
+        b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, |x| {
+            regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s)
+        })?;
+        solids.push(solid);
+    }
+    let select =
+        |b: &SimulationBuilder<D, K, S>, spec: &geometry::ShapeSpec, path: &str| -> Result<Vec<usize>, Error> {
+            let solid = spec.solid::<D>(&format!("{path}.where"))?;
+            let list = b.particles_where(|x| solid.contains(x));
+            if list.is_empty() {
+                return Err(Error::invalid(format!("{path}.where"), "selects no particles"));
+            }
+            Ok(list)
+        };
+    for (i, t) in scene.traction.iter().enumerate() {
+        let path = format!("traction[{i}]");
+        let particles = select(&b, &t.select, &path)?;
+        let normal = geometry::vector::<D>(&t.normal, &format!("{path}.normal"))?;
+        b.bcs().tractions.push(Traction { particles, normal, normal_stress: t.stress, ramp: ramp(&t.ramp) });
+    }
+    for (i, l) in scene.layer_stress.iter().enumerate() {
+        let path = format!("layer_stress[{i}]");
+        let particles = select(&b, &l.select, &path)?;
+        let stress = Matrix::<D>::from_fn(|r, c| l.stress[r][c]);
+        b.bcs().layer_stress.push(LayerStress { particles, stress, ramp: ramp(&l.ramp) });
+    }
+    for (i, v) in scene.particle_velocity.iter().enumerate() {
+        let path = format!("particle_velocity[{i}]");
+        let particles = select(&b, &v.select, &path)?;
+        let velocity = geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?;
+        b.bcs().velocity.push(ParticleVelocity { particles, velocity, ramp: ramp(&v.ramp) });
+    }
+    let mut b = b;
+    for (i, n) in scene.node_velocity.iter().enumerate() {
+        let path = format!("node_velocity[{i}].where");
+        let solid = n.select.solid::<D>(&path)?;
+        let nodes = b.nodes_where(|x| solid.contains(x));
+        if nodes.is_empty() {
+            return Err(Error::invalid(path, "selects no grid nodes"));
+        }
+        b = b.node_velocity(NodeVelocity { nodes, axis: n.axis, value: n.value });
+    }
+    let fx = &scene.effects;
+    if let Some(g) = &fx.gravity {
+        b = b.gravity(geometry::vector::<D>(g, "effects.gravity")?);
+    }
+    if let Some(av) = fx.artificial_viscosity {
+        b = b.viscosity(av);
+    }
+    if let Some(a) = fx.artificial_stress {
+        b = b.artificial_stress(a);
+    }
+    if let Some(c) = fx.damping {
+        b = b.damping(c);
+    }
+    if let Some(h) = fx.hourglass {
+        b = b.hourglass(h);
+    }
+    let mut sim = b.build(scene.numerics.integrator, scene.numerics.courant)?;
+    if let Some(dt) = scene.numerics.dt {
+        sim.set_dt(dt)?;
+    }
+    Ok(sim)
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Runner for SceneSim<D, K, S>
+where
+    Const<D>: Dim<D>,
+{
+    fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    fn particle_count(&self) -> usize {
+        self.sim.state().len()
+    }
+    fn scheme_counts(&self) -> (usize, usize) {
+        let p = &self.sim.model.particles;
+        (p.count(Scheme::Sph), p.count(Scheme::Mpm))
+    }
+    fn grid_nodes(&self) -> usize {
+        self.sim.model.grid.num_nodes()
+    }
+    fn dt(&self) -> f64 {
+        self.sim.dt()
+    }
+    fn stable_dt(&self) -> (f64, String) {
+        self.sim.model.stable_dt(self.sim.state())
+    }
+    fn time(&self) -> f64 {
+        self.sim.time
+    }
+    fn step(&self) -> u64 {
+        self.sim.step
+    }
+    fn total_steps(&self) -> u64 {
+        self.total
+    }
+    fn active_effects(&self) -> Vec<String> {
+        let m = &self.sim.model;
+        let mut v = Vec::new();
+        let (sph, mpm) = self.scheme_counts();
+        if sph > 0 {
+            v.push("sph".to_string());
+        }
+        if mpm > 0 || m.coupling.adjoint().is_some() && sph > 0 {
+            v.push(format!("mpm ({} shape)", self.scene.numerics.shape_function.name()));
+        }
+        if sph > 0 && mpm > 0 {
+            v.push(format!("coupling `{}`", m.coupling.name()));
+        }
+        if m.viscosity.is_some() {
+            v.push("artificial viscosity".into());
+        }
+        if m.artificial_stress.is_some() {
+            v.push("artificial stress".into());
+        }
+        if m.hourglass.is_some() {
+            v.push("hourglass control".into());
+        }
+        if m.damping.is_some() {
+            v.push("damping".into());
+        }
+        if m.gravity.is_some() {
+            v.push("gravity".into());
+        }
+        let bcs = &m.bcs;
+        for (n, what) in [
+            (bcs.tractions.len(), "traction"),
+            (bcs.layer_stress.len(), "layer stress"),
+            (bcs.velocity.len(), "particle velocity"),
+            (m.node_bcs.len(), "node velocity"),
+        ] {
+            if n > 0 {
+                v.push(format!("{what} ×{n}"));
+            }
+        }
+        v
+    }
+    fn advance(&mut self, n: u64) -> Result<(), Error> {
+        self.sim.run(n, |_| {})
+    }
+    fn report(&self) -> StepReport {
+        let d = self.sim.diagnostics();
+        StepReport {
+            step: self.sim.step,
+            time: self.sim.time,
+            kinetic: d.kinetic,
+            internal: d.internal,
+            momentum: d.momentum.iter().copied().collect(),
+        }
+    }
+    fn write_vtk(&self, path: &Path) -> Result<(), Error> {
+        crate::output::vtk::write_particles(path, &self.sim)
+    }
+    fn draw_von_mises(&self, path: &Path) -> Result<bool, Error> {
+        if D != 2 {
+            return Ok(false);
+        }
+        let st = self.sim.state();
+        let vm = self.sim.model.von_mises(st);
+        let pts: Vec<(f64, f64, f64, bool)> = (0..st.len())
+            .map(|p| (st.x[p][0], st.x[p][1], vm[p], self.sim.model.particles.scheme[p] == Scheme::Sph))
+            .collect();
+        crate::output::map::draw_particles(
+            path,
+            &format!("{}: von Mises (discs SPH, squares MPM)", self.scene.name),
+            "von Mises [Pa]",
+            &pts,
+        )?;
+        Ok(true)
+    }
+}
+
+impl ShapeFnName {
+    /// Name as written in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShapeFnName::Linear => "linear",
+            ShapeFnName::Gimp => "gimp",
+        }
+    }
+}

@@ -1,0 +1,81 @@
+//! Scene parsing and building: defaults, errors with positions, the default scene.
+
+use super::*;
+
+#[test]
+fn default_scene_builds_with_the_regions_it_names() {
+    let scene = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
+    let sim = scene.build().unwrap();
+    let (sph, mpm) = sim.scheme_counts();
+    assert!(sph > 0 && mpm > 0, "sph {sph}, mpm {mpm}");
+    assert!(sim.active_effects().iter().any(|e| e == "damping"));
+    assert!(!sim.active_effects().iter().any(|e| e.contains("viscosity")));
+    // 12 transits of 50 spacings each, at 0.2 spacings per step (slightly
+    // more, as the wave speed bound includes the speed of the particles).
+    let expected = 12.0 * 50.0 / 0.2;
+    assert!((sim.total_steps() as f64 / expected - 1.0).abs() < 0.01, "{}", sim.total_steps());
+}
+
+#[test]
+fn scene_round_trips_through_toml() {
+    let scene = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
+    let again = Scene::from_toml(&scene.to_toml(), "again.toml").unwrap();
+    assert_eq!(scene, again);
+}
+
+fn err(text: &str) -> String {
+    Scene::from_toml(text, "bad.toml").unwrap_err().to_string()
+}
+
+#[test]
+fn errors_name_file_line_column_and_field() {
+    // An unknown key, on line 3.
+    let e = err("dimension = 2\n[grid]\ncel = 0.1\nlo = [0.0, 0.0]\nhi = [1.0, 1.0]\n");
+    assert!(e.starts_with("bad.toml:3:"), "{e}");
+    assert!(e.contains("cel"), "{e}");
+    // A value out of range, found after parsing, still located.
+    let text = DEFAULT_SCENE.replace("poisson = 0.3", "poisson = 0.7");
+    let e = err(&text);
+    assert!(e.contains("materials.copper.poisson") && e.contains("(-1, 0.5)"), "{e}");
+    let line = text.lines().position(|l| l.starts_with("poisson = 0.7")).unwrap() + 1;
+    assert!(e.starts_with(&format!("bad.toml:{line}:1:")), "{e} (key on line {line})");
+    // A wrong type.
+    let text = DEFAULT_SCENE.replace("spacing = 0.002", "spacing = \"fine\"");
+    let line = text.lines().position(|l| l.starts_with("spacing = \"fine\"")).unwrap() + 1;
+    let e = err(&text);
+    assert!(e.starts_with(&format!("bad.toml:{line}:11:")) && e.contains("expected f64"), "{e}");
+    // An unknown name.
+    let e = err(&DEFAULT_SCENE.replace("coupling = \"consistent\"", "coupling = \"magic\""));
+    assert!(e.contains("numerics.coupling") && e.contains("allowed"), "{e}");
+    let e = err(&DEFAULT_SCENE.replace("integrator = \"predictor-corrector\"", "integrator = \"rk4\""));
+    assert!(e.contains("rk4") && e.contains("leapfrog"), "{e}");
+}
+
+#[test]
+fn impossible_scenes_are_refused_when_built() {
+    let base = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
+    // A step above the stability limit.
+    let mut s = base.clone();
+    s.numerics.dt = Some(1e-3);
+    let e = s.build().err().unwrap().to_string();
+    assert!(e.contains("stability limit"), "{e}");
+    // A selection that selects nothing.
+    let mut s = base.clone();
+    s.particle_velocity[0].select = ShapeSpec::Box { lo: vec![5.0, 5.0], hi: vec![6.0, 6.0] };
+    let e = s.build().err().unwrap().to_string();
+    assert!(e.contains("particle_velocity[0].where") && e.contains("no particles"), "{e}");
+    // A body partly outside the grid.
+    let mut s = base.clone();
+    s.grid.hi = vec![0.05, 0.05];
+    assert!(s.build().is_err());
+    // Two bodies in the same place.
+    let mut s = base.clone();
+    s.bodies.push(s.bodies[0].clone());
+    let e = s.build().err().unwrap().to_string();
+    assert!(e.contains("bodies[1]") && e.contains("overlaps bodies[0]"), "{e}");
+    // Coordinates of the wrong dimension.
+    let mut s = base;
+    s.effects.gravity = Some(vec![0.0, -9.8, 0.0]);
+    let e = s.build().err().unwrap().to_string();
+    assert!(e.contains("effects.gravity") && e.contains("2 numbers"), "{e}");
+}

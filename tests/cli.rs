@@ -1,0 +1,38 @@
+//! The `mpmsph` command: a good scene checks, a bad one is refused with its
+//! file, line and column and a non-zero exit code, and nothing is written.
+
+use std::process::Command;
+
+fn mpmsph(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_mpmsph")).args(args).output().expect("the binary runs");
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+#[test]
+fn check_accepts_the_default_scene_and_says_what_would_run() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/default.toml");
+    let (ok, out, err) = mpmsph(&["check", path]);
+    assert!(ok, "{err}");
+    assert!(out.contains("SPH") && out.contains("MPM") && out.contains("stability limit"), "{out}");
+    assert!(out.contains("active: ") && out.contains("damping"), "{out}");
+}
+
+#[test]
+fn a_bad_scene_is_refused_with_its_position_and_no_output() {
+    let dir = std::env::temp_dir().join(format!("mpmsph-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("bad.toml");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/default.toml"))
+        .unwrap()
+        .replace("density = 8960.0", "density = -1.0");
+    std::fs::write(&scene, &text).unwrap();
+    let line = text.lines().position(|l| l.starts_with("density = -1.0")).unwrap() + 1;
+    let out = dir.join("out");
+    let (ok, _, err) = mpmsph(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(!ok);
+    assert!(err.contains(&format!("bad.toml:{line}:1: `materials.copper.density`: must be positive")), "{err}");
+    assert!(!out.exists(), "a refused scene must not create its output folder");
+    let (ok, _, err) = mpmsph(&["run", dir.join("missing.toml").to_str().unwrap()]);
+    assert!(!ok && err.contains("missing.toml"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
