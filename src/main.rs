@@ -126,6 +126,12 @@ fn run_scene(scene: &Scene, out: Option<PathBuf>) -> Result<(), Error> {
         summary.end.kinetic,
         summary.end.internal
     );
+    println!("time by stage:");
+    for (stage, t) in &summary.stages {
+        println!("  {stage:<36} {:>8.2} s  {:>5.1} %", t, 100.0 * t / summary.wall_s.max(1e-30));
+    }
+    let rest = summary.wall_s - summary.stages.iter().map(|s| s.1).sum::<f64>();
+    println!("  {:<36} {:>8.2} s  {:>5.1} %", "integrator and output", rest, 100.0 * rest / summary.wall_s.max(1e-30));
     print_files(&out, &summary.files);
     Ok(())
 }

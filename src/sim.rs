@@ -59,8 +59,37 @@ impl<const D: usize> Diagnostics<D> {
     }
 }
 
+/// Wall time of each stage of the rate evaluation, accumulated over a run:
+/// a lap is the time since the previous one, so the stages partition the
+/// evaluation without nesting. Two clock reads per stage, nothing else.
+#[derive(Clone, Debug, Default)]
+pub struct StageClock {
+    last: Option<std::time::Instant>,
+    totals: Vec<(&'static str, f64)>,
+}
+
+impl StageClock {
+    fn start(&mut self) {
+        self.last = Some(std::time::Instant::now());
+    }
+    fn lap(&mut self, stage: &'static str) {
+        let now = std::time::Instant::now();
+        let dt = self.last.map_or(0.0, |l| (now - l).as_secs_f64());
+        self.last = Some(now);
+        match self.totals.iter_mut().find(|t| t.0 == stage) {
+            Some(t) => t.1 += dt,
+            None => self.totals.push((stage, dt)),
+        }
+    }
+    /// (stage, seconds) in the order the stages first ran.
+    pub fn totals(&self) -> &[(&'static str, f64)] {
+        &self.totals
+    }
+}
+
 #[derive(Default)]
 struct Workspace<const D: usize> {
+    clock: StageClock,
     neighbors: NeighborList,
     stencils: Vec<Stencil<D>>,
     grid: GridState<D>,
@@ -404,7 +433,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let h = self.grid.dx;
         self.adjoint_stencils(x)?;
         let ws = &mut self.ws;
+        ws.clock.lap("stencils");
         ws.neighbors.build(x, &ws.all, &ws.all, h);
+        ws.clock.lap("neighbour search");
         for p in 0..n {
             ws.volume[p] = self.particles.mass[p] / rho[p];
         }
@@ -429,6 +460,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.scatter,
             G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid },
         );
+        ws.clock.lap("grid transfer (P2G, nodes, G2P)");
         // The velocity each particle moves with; SPH rows read it when the
         // form asks for grid kinematics (see AdjointForm::grid_kinematics).
         for p in 0..n {
@@ -445,6 +477,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             h,
         };
         adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
+        ws.clock.lap("SPH velocity gradients");
         for p in 0..n {
             let a = ws.alpha[p];
             ws.vel_grad[p] = ws.l_sph[p] * a + if a < 1.0 { ws.l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
@@ -457,7 +490,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     fn adjoint_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, form: AdjointForm) -> Result<(), Error> {
         let n = state.len();
         if form.band_correction && self.ws.band.is_none() {
+            self.ws.clock.lap("wave speeds and volumes");
             self.ws.band = Some(self.band_correction(state, form)?);
+            self.ws.clock.lap("band correction solve (once)");
         }
         self.adjoint_core(&state.x, &state.v, &state.density, &state.stress, t, form)?;
         let ws = &mut self.ws;
@@ -470,6 +505,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             ws.p_stress[p] =
                 if a > 0.0 { state.stress[p] * ws.m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
         }
+        self.ws.clock.lap("band correction");
         self.artificial_stress_tensors(state);
         let w_dp = self.w_dp();
         let elastic_hg = self.hourglass.is_some_and(|h| h.stiffness > 0.0);
@@ -508,12 +544,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             viscosity: self.viscosity,
             hourglass: self.hourglass,
         };
+        ws.clock.lap("SPH stress tensors");
         adjoint::forces(&self.kernel, &rows, &fin, &mut out.v);
+        ws.clock.lap("SPH forces");
         if let Some(band) = &ws.band {
             for p in 0..n {
                 ws.vs[p] = state.stress[p] * ws.volume[p];
             }
             band.add_forces(&ws.vs, &self.particles.mass, &mut out.v);
+            ws.clock.lap("band correction");
         }
         if form.grid_kinematics {
             // The SPH rows read (1 − α) of a particle's velocity from the grid,
@@ -539,6 +578,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 &mut ws.node_accel,
                 &mut ws.acc_route,
             );
+            ws.clock.lap("forces routed through the grid");
         }
         for p in 0..n {
             if ws.scatter[p] {
@@ -764,6 +804,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.disp_minv = vec![Matrix::identity(); n];
     }
 
+    /// Wall time of each stage of the rate evaluations so far.
+    pub fn stage_times(&self) -> &StageClock {
+        &self.ws.clock
+    }
+
     /// The grid state of the last rate evaluation (nodal mass, velocity, ...).
     pub fn grid_state(&self) -> &GridState<D> {
         &self.ws.grid
@@ -773,6 +818,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
     fn rates(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error> {
         let n = state.len();
+        self.ws.clock.start();
         self.resize(n);
         {
             let mut wave = std::mem::take(&mut self.ws.wave);
@@ -784,17 +830,21 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         }
         let adjoint = self.coupling.adjoint();
         self.ensure_shares(&state.x, adjoint);
+        self.ws.clock.lap("wave speeds and volumes");
         if let Some(form) = adjoint {
             self.adjoint_pass(state, t, out, form)?;
         } else {
             if self.ws.sph.iter().any(|&s| s) {
                 self.sph_pass(state, out);
+                self.ws.clock.lap("SPH");
             }
             if self.ws.mpm.iter().any(|&s| s) {
                 self.mpm_pass(state, t, out)?;
+                self.ws.clock.lap("MPM");
             }
             self.sph_external(t, state, out);
         }
+        self.ws.clock.lap("external forces");
         let ws = &self.ws;
         out.strain
             .par_iter_mut()
@@ -808,6 +858,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         for p in 0..n {
             out.work[p] = ws.volume[p] * ddot(&state.stress[p], &out.strain[p]);
         }
+        self.ws.clock.lap("constitutive update");
         if let Some(c) = self.damping {
             for p in 0..n {
                 out.v[p] -= state.v[p] * c;
@@ -826,6 +877,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
                 out.x[p] = state.v[p];
             }
         }
+        self.ws.clock.lap("damping and boundary conditions");
         Ok(())
     }
 

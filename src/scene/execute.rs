@@ -36,6 +36,9 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// Particle steps per second.
     pub particle_steps_per_s: f64,
+    /// Wall time of each stage of the rate evaluations (s), in the order
+    /// they run; the rest of the wall time is the integrator and output.
+    pub stages: Vec<(String, f64)>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
@@ -93,6 +96,7 @@ pub fn execute(runner: &mut dyn Runner, out: &Path, mut progress: impl FnMut(u64
         start,
         end: runner.report(),
         wall_s: wall,
+        stages: runner.stage_times(),
         particle_steps_per_s: taken as f64 * runner.particle_count() as f64 / wall.max(1e-9),
         files,
     };

@@ -45,6 +45,8 @@ pub trait Runner {
     fn write_vtk(&self, path: &Path) -> Result<(), Error>;
     /// Draw the von Mises stress of the particles (2-D scenes only; `Ok(false)` otherwise).
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error>;
+    /// Wall time of each stage of the rate evaluations so far (s).
+    fn stage_times(&self) -> Vec<(String, f64)>;
 }
 
 /// Energies and momentum of a state.
@@ -325,6 +327,9 @@ where
     }
     fn write_vtk(&self, path: &Path) -> Result<(), Error> {
         crate::output::vtk::write_particles(path, &self.sim)
+    }
+    fn stage_times(&self) -> Vec<(String, f64)> {
+        self.sim.model.stage_times().totals().iter().map(|(n, t)| (n.to_string(), *t)).collect()
     }
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error> {
         if D != 2 {
