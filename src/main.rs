@@ -144,6 +144,7 @@ fn print_files(out: &Path, files: &[String]) {
             "particles.pvd" => format!("  (ParaView: open this; {frames} frames)"),
             "von_mises.png" => "  (picture of the final von Mises stress)".into(),
             "summary.json" => "  (figures of the run)".into(),
+            f if f.starts_with("probe_") => "  (values along a probe line)".into(),
             _ => String::new(),
         };
         println!("  {}{what}", out.join(f).display());

@@ -7,7 +7,7 @@
 
 use super::{Runner, StepReport};
 use crate::error::Error;
-use crate::output::{vtk, write_json};
+use crate::output::{vtk, write_csv, write_json};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -81,6 +81,13 @@ pub fn execute(runner: &mut dyn Runner, out: &Path, mut progress: impl FnMut(u64
     }
     if runner.scene().output.von_mises_png && runner.draw_von_mises(&out.join("von_mises.png"))? {
         files.push("von_mises.png".into());
+    }
+    for probe in &runner.scene().output.probe {
+        let (header, rows) = runner.probe(probe);
+        let name = format!("probe_{}.csv", probe.name);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        write_csv(&out.join(&name), &header, &rows)?;
+        files.push(name);
     }
     let (sph, mpm) = runner.scheme_counts();
     let taken = total - start.step;

@@ -360,6 +360,91 @@ pub struct OutputSpec {
     /// Write a PNG map of the final von Mises stress (2-D).
     #[serde(default)]
     pub von_mises_png: bool,
+    /// Values sampled along lines at the end of the run, one CSV each.
+    #[serde(default)]
+    pub probe: Vec<ProbeSpec>,
+}
+
+/// A line of sample points from `from` to `to`; at each, the particle
+/// nearest to it (by current position) gives the fields, and the CSV says
+/// which particle and how far it was.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSpec {
+    /// File name stem: `probe_<name>.csv`.
+    pub name: String,
+    /// Start of the line (m).
+    pub from: Vec<f64>,
+    /// End of the line (m).
+    pub to: Vec<f64>,
+    /// Sample points, ends included (at least 2).
+    pub points: usize,
+    /// Fields: `stress_ij`, `strain_ij`, `velocity_i`, `displacement_i` (i, j
+    /// among x, y, z), `von_mises`, `density`, `scheme` (0 SPH, 1 MPM).
+    pub fields: Vec<String>,
+}
+
+/// What a probe field reads from a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProbeField {
+    /// A stress component.
+    Stress(usize, usize),
+    /// A strain component.
+    Strain(usize, usize),
+    /// A velocity component.
+    Velocity(usize),
+    /// A displacement component (from the initial position).
+    Displacement(usize),
+    /// von Mises stress.
+    VonMises,
+    /// Density.
+    Density,
+    /// Scheme (0 SPH, 1 MPM).
+    Scheme,
+}
+
+impl ProbeField {
+    /// Parse a field name for dimension `d`.
+    pub fn parse(name: &str, d: usize) -> Option<Self> {
+        let axis = |c: char| {
+            match c {
+                'x' => Some(0),
+                'y' => Some(1),
+                'z' => Some(2),
+                _ => None,
+            }
+            .filter(|&a| a < d)
+        };
+        let pair = |s: &str| {
+            let mut c = s.chars();
+            match (c.next(), c.next(), c.next()) {
+                (Some(a), Some(b), None) => Some((axis(a)?, axis(b)?)),
+                _ => None,
+            }
+        };
+        let one = |s: &str| {
+            let mut c = s.chars();
+            match (c.next(), c.next()) {
+                (Some(a), None) => axis(a),
+                _ => None,
+            }
+        };
+        match name {
+            "von_mises" => Some(ProbeField::VonMises),
+            "density" => Some(ProbeField::Density),
+            "scheme" => Some(ProbeField::Scheme),
+            _ => {
+                let (kind, comp) = name.rsplit_once('_')?;
+                match kind {
+                    "stress" => pair(comp).map(|(i, j)| ProbeField::Stress(i, j)),
+                    "strain" => pair(comp).map(|(i, j)| ProbeField::Strain(i, j)),
+                    "velocity" => one(comp).map(ProbeField::Velocity),
+                    "displacement" => one(comp).map(ProbeField::Displacement),
+                    _ => None,
+                }
+            }
+        }
+    }
 }
 
 impl Scene {
@@ -490,6 +575,25 @@ impl Scene {
             (None, Some(0)) => return Err(Error::invalid("run.steps", "must be at least 1")),
             (None, Some(_)) => {}
             _ => return Err(Error::invalid("run", "give exactly one of `end_time` and `steps`")),
+        }
+        for (i, p) in self.output.probe.iter().enumerate() {
+            let path = format!("output.probe[{i}]");
+            coords(&format!("{path}.from"), &p.from, d)?;
+            coords(&format!("{path}.to"), &p.to, d)?;
+            if p.points < 2 {
+                return Err(Error::invalid(format!("{path}.points"), "needs at least 2 points"));
+            }
+            if p.name.is_empty() || !p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+                return Err(Error::invalid(format!("{path}.name"), "letters, digits, `_` and `-` only"));
+            }
+            if let Some(f) = p.fields.iter().find(|f| ProbeField::parse(f, d).is_none()) {
+                return Err(Error::invalid(
+                    format!("{path}.fields"),
+                    format!(
+                        "unknown field `{f}` in {d}-D (allowed: stress_ij, strain_ij, velocity_i, displacement_i with i, j among the first {d} of x, y, z; von_mises, density, scheme)"
+                    ),
+                ));
+            }
         }
         if self.output.vtk_every == Some(0) {
             return Err(Error::invalid("output.vtk_every", "must be at least 1"));

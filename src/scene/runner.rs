@@ -47,6 +47,8 @@ pub trait Runner {
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error>;
     /// Wall time of each stage of the rate evaluations so far (s).
     fn stage_times(&self) -> Vec<(String, f64)>;
+    /// Sample a probe line now: a CSV header and one row per point.
+    fn probe(&self, spec: &super::ProbeSpec) -> (Vec<String>, Vec<Vec<String>>);
 }
 
 /// Energies and momentum of a state.
@@ -327,6 +329,49 @@ where
     }
     fn write_vtk(&self, path: &Path) -> Result<(), Error> {
         crate::output::vtk::write_particles(path, &self.sim)
+    }
+    fn probe(&self, spec: &super::ProbeSpec) -> (Vec<String>, Vec<Vec<String>>) {
+        let st = self.sim.state();
+        let fields: Vec<super::ProbeField> =
+            spec.fields.iter().map(|f| super::ProbeField::parse(f, D).expect("validated probe field")).collect();
+        let vm = fields.contains(&super::ProbeField::VonMises).then(|| self.sim.model.von_mises(st));
+        let from = Vector::<D>::from_column_slice(&spec.from);
+        let to = Vector::<D>::from_column_slice(&spec.to);
+        let axes = ["x", "y", "z"];
+        let mut header = vec!["s".to_string()];
+        header.extend((0..D).map(|d| axes[d].to_string()));
+        header.extend(["particle".to_string(), "distance".to_string()]);
+        header.extend(spec.fields.iter().cloned());
+        let rows = (0..spec.points)
+            .map(|k| {
+                let s = k as f64 / (spec.points - 1) as f64;
+                let x = from + (to - from) * s;
+                // Nearest particle: a linear scan, once per point at the end of a run.
+                let (p, dist) = (0..st.len())
+                    .map(|p| (p, (st.x[p] - x).norm()))
+                    .fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
+                let mut row = vec![format!("{:.6e}", s * (to - from).norm())];
+                row.extend((0..D).map(|d| format!("{:.6e}", x[d])));
+                row.extend([p.to_string(), format!("{dist:.3e}")]);
+                row.extend(fields.iter().map(|f| {
+                    let v = match *f {
+                        super::ProbeField::Stress(i, j) => st.stress[p][(i, j)],
+                        super::ProbeField::Strain(i, j) => st.strain[p][(i, j)],
+                        super::ProbeField::Velocity(i) => st.v[p][i],
+                        super::ProbeField::Displacement(i) => st.x[p][i] - self.sim.model.reference[p][i],
+                        super::ProbeField::VonMises => vm.as_ref().expect("computed above")[p],
+                        super::ProbeField::Density => st.density[p],
+                        super::ProbeField::Scheme => match self.sim.model.particles.scheme[p] {
+                            Scheme::Sph => 0.0,
+                            Scheme::Mpm => 1.0,
+                        },
+                    };
+                    format!("{v:.9e}")
+                }));
+                row
+            })
+            .collect();
+        (header, rows)
     }
     fn stage_times(&self) -> Vec<(String, f64)> {
         self.sim.model.stage_times().totals().iter().map(|(n, t)| (n.to_string(), *t)).collect()

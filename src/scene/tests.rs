@@ -52,6 +52,16 @@ fn errors_name_file_line_column_and_field() {
 }
 
 #[test]
+fn probe_fields_are_checked_against_the_dimension() {
+    assert_eq!(ProbeField::parse("stress_xy", 2), Some(ProbeField::Stress(0, 1)));
+    assert_eq!(ProbeField::parse("displacement_z", 3), Some(ProbeField::Displacement(2)));
+    assert_eq!(ProbeField::parse("stress_zz", 2), None);
+    assert_eq!(ProbeField::parse("stress_x", 2), None);
+    let e = err(&DEFAULT_SCENE.replace("\"stress_xx\"", "\"stress_zz\""));
+    assert!(e.contains("output.probe[0].fields") && e.contains("stress_zz"), "{e}");
+}
+
+#[test]
 fn impossible_scenes_are_refused_when_built() {
     let base = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
     // A step above the stability limit.
