@@ -2,6 +2,7 @@
 //! run the embedded default scene, the coupled plate with a hole.
 
 use clap::{Parser, Subcommand};
+use mpmsph::cases::validate;
 use mpmsph::error::Error;
 use mpmsph::scene::{self, DEFAULT_SCENE, Runner, Scene};
 use std::path::{Path, PathBuf};
@@ -37,8 +38,14 @@ enum Command {
     },
     /// Print the embedded default scene (a starting point for your own).
     DefaultScene,
-    /// List the validation cases and how to run them.
+    /// List the validation cases.
     Cases,
+    /// Run validation cases (all if none named) against their analytic
+    /// references; prints a pass/fail table, exits non-zero on a failure.
+    Validate {
+        /// Case names (see `mpmsph cases`).
+        cases: Vec<String>,
+    },
 }
 
 fn main() {
@@ -77,17 +84,61 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Some(Command::Cases) => {
-            println!(
-                "Validation cases (each an example; `cargo run --release --example NAME`):\n\
-                 \x20 bar_compression_1d     1-D bar under 1 MPa, SPH / MPM / coupled, against -σ/E\n\
-                 \x20 bar_reversibility_1d   1-D bar run forward and back, against its initial state\n\
-                 \x20 coupling_1d            the three couplings: energy, momentum, ghost forces, patch test\n\
-                 \x20 biaxial_compression    2-D plate and 3-D cube under equal compression, against -1 MPa\n\
-                 \x20 plate_with_hole_2d     plate with a hole in tension, against Howland 3.14 and Kirsch"
-            );
+            for c in validate::CASES {
+                println!(
+                    "{:<18} {}\n{:<18} full figures: cargo run --release --example {}",
+                    c.name, c.about, "", c.example
+                );
+            }
             Ok(())
         }
+        Some(Command::Validate { cases }) => run_validation(&cases),
     }
+}
+
+fn run_validation(names: &[String]) -> Result<(), Error> {
+    let cases: Vec<&validate::Case> = if names.is_empty() {
+        validate::CASES.iter().collect()
+    } else {
+        names
+            .iter()
+            .map(|n| {
+                validate::find(n).ok_or_else(|| {
+                    let known: Vec<&str> = validate::CASES.iter().map(|c| c.name).collect();
+                    Error::invalid("validate", format!("unknown case `{n}` (known: {})", known.join(", ")))
+                })
+            })
+            .collect::<Result<_, _>>()?
+    };
+    let mut failures = 0;
+    for case in cases {
+        let t0 = std::time::Instant::now();
+        println!("{} — {}", case.name, case.about);
+        match (case.run)() {
+            Ok(measures) => {
+                for m in measures {
+                    println!(
+                        "  {:<4} {:<70} {:>11.3e}  {}",
+                        if m.pass { "pass" } else { "FAIL" },
+                        m.quantity,
+                        m.value,
+                        m.criterion
+                    );
+                    failures += usize::from(!m.pass);
+                }
+            }
+            Err(e) => {
+                println!("  FAIL {e}");
+                failures += 1;
+            }
+        }
+        println!("  ({:.1} s)", t0.elapsed().as_secs_f64());
+    }
+    if failures > 0 {
+        return Err(Error::invalid("validate", format!("{failures} check(s) failed")));
+    }
+    println!("all checks passed");
+    Ok(())
 }
 
 fn describe(r: &dyn Runner) {

@@ -36,3 +36,12 @@ fn a_bad_scene_is_refused_with_its_position_and_no_output() {
     assert!(!ok && err.contains("missing.toml"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn validate_prints_a_table_and_fails_on_unknown_cases() {
+    let (ok, out, err) = mpmsph(&["validate", "bar-compression"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("pass ") && !out.contains("FAIL") && out.contains("all checks passed"), "{out}");
+    let (ok, _, err) = mpmsph(&["validate", "no-such-case"]);
+    assert!(!ok && err.contains("unknown case `no-such-case`") && err.contains("plate-hole"), "{err}");
+}

@@ -6,3 +6,4 @@ pub mod biaxial;
 pub mod block;
 pub mod coupling;
 pub mod plate_hole;
+pub mod validate;

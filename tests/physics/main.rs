@@ -11,3 +11,18 @@ mod errors;
 mod patch;
 mod plate;
 mod translation;
+
+/// Run a validation case and assert every one of its measures.
+fn assert_case(name: &str) {
+    let case = mpmsph::cases::validate::find(name).expect("a known case");
+    let measures = (case.run)().unwrap_or_else(|e| panic!("{name}: {e}"));
+    for m in &measures {
+        eprintln!("{name}: {} = {:.3e} ({})", m.quantity, m.value, m.criterion);
+    }
+    let failed: Vec<String> = measures
+        .iter()
+        .filter(|m| !m.pass)
+        .map(|m| format!("{} = {:.3e}, needs {}", m.quantity, m.value, m.criterion))
+        .collect();
+    assert!(failed.is_empty(), "{name}: {}", failed.join("; "));
+}

@@ -10,20 +10,13 @@
 //! - no step in σyy across the SPH–MPM band on either side of the hole (the
 //!   change between the two particles that straddle the band at most twice
 //!   the mean change over the two pairs on each side).
+//!
+//! The runs and their targets are `mpmsph::cases::validate` (also behind
+//! `mpmsph validate`), so this test and the command check the same thing.
 
-use mpmsph::cases::plate_hole::{self, PlateSpec, Resolution, SCF_HOWLAND};
-use mpmsph::prelude::*;
+use super::assert_case;
 
 #[test]
 fn plate_with_hole_concentrates_stress_without_a_step_at_the_band() {
-    let spec = PlateSpec::paper(Resolution::Coarse);
-    let mut sim =
-        plate_hole::build(&spec, Box::new(Consistent), None, IntegratorKind::PredictorCorrector, 0.2).unwrap();
-    let r = plate_hole::run(&mut sim, &spec, 12.0).unwrap();
-    eprintln!(
-        "coarse plate: SCF {:.3}, nearest {:.3}, band jump {:.3}, Kirsch r≥1.5a {:.3}",
-        r.scf, r.scf_nearest_particle, r.band_jump_ratio, r.kirsch_midline_error_rel
-    );
-    assert!((r.scf / SCF_HOWLAND - 1.0).abs() <= 0.05, "SCF {:.3} vs {SCF_HOWLAND}", r.scf);
-    assert!(r.band_jump_ratio <= 2.0, "band jump ratio {:.3}", r.band_jump_ratio);
+    assert_case("plate-hole");
 }

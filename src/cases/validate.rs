@@ -1,0 +1,213 @@
+//! The validation suite: each case runs at a size that finishes in about a
+//! minute and compares its result with the analytic reference and the
+//! target. The tests assert these same checks and `mpmsph validate` prints
+//! them as a table, so the two cannot disagree.
+
+use crate::cases::bar::{self, Loading, Method};
+use crate::cases::biaxial::{self, BiaxialSpec};
+use crate::cases::plate_hole::{self, PlateSpec, Resolution, SCF_HOWLAND};
+use crate::coupling::Consistent;
+use crate::error::Error;
+use crate::integrate::IntegratorKind;
+use crate::shape::{Gimp, Linear};
+
+/// One measured quantity against its target.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Measure {
+    /// What was measured (with the variant it belongs to).
+    pub quantity: String,
+    /// The measured value.
+    pub value: f64,
+    /// The criterion as text (`≤ 1e-3`, `≥ 3.5`).
+    pub criterion: String,
+    /// Whether the value meets it.
+    pub pass: bool,
+}
+
+impl Measure {
+    fn at_most(quantity: impl Into<String>, value: f64, limit: f64) -> Self {
+        Self { quantity: quantity.into(), value, criterion: format!("≤ {limit:e}"), pass: value <= limit }
+    }
+    fn at_least(quantity: impl Into<String>, value: f64, limit: f64) -> Self {
+        Self { quantity: quantity.into(), value, criterion: format!("≥ {limit}"), pass: value >= limit }
+    }
+}
+
+/// A validation case.
+pub struct Case {
+    /// Name on the command line.
+    pub name: &'static str,
+    /// What it checks, against what.
+    pub about: &'static str,
+    /// The example with the full figures.
+    pub example: &'static str,
+    /// Run it.
+    pub run: fn() -> Result<Vec<Measure>, Error>,
+}
+
+/// Every case, in the order `mpmsph validate` runs them.
+pub const CASES: &[Case] = &[
+    Case {
+        name: "bar-compression",
+        about: "1-D bar under 1 MPa, SPH / MPM / coupled, traction and the paper's layer loading: interior strain against -σ/E",
+        example: "bar_compression_1d",
+        run: bar_compression,
+    },
+    Case {
+        name: "bar-reversibility",
+        about: "1-D bar vibrating, leapfrog run forward and back: initial velocity and energy recovered",
+        example: "bar_reversibility_1d",
+        run: bar_reversibility,
+    },
+    Case {
+        name: "bar-second-order",
+        about: "1-D bar, predictor-corrector: error ratio when the step is halved (4 for second order)",
+        example: "bar_reversibility_1d",
+        run: bar_second_order,
+    },
+    Case {
+        name: "biaxial-2d",
+        about: "2-D plate under 1 MPa on every edge (cell 0.1 m): stress, shear and strain on the centre lines",
+        example: "biaxial_compression",
+        run: biaxial_2d,
+    },
+    Case {
+        name: "biaxial-3d",
+        about: "3-D cube under 1 MPa on every face (cell 0.125 m): stress, shear and strain on the centre lines",
+        example: "biaxial_compression",
+        run: biaxial_3d,
+    },
+    Case {
+        name: "plate-hole",
+        about: "plate with a hole in tension, 10 particles per radius: SCF against Howland's 3.14, no step at the band",
+        example: "plate_with_hole_2d",
+        run: plate_hole_coarse,
+    },
+];
+
+/// The case of a name.
+pub fn find(name: &str) -> Option<&'static Case> {
+    CASES.iter().find(|c| c.name == name)
+}
+
+fn bar_compression() -> Result<Vec<Measure>, Error> {
+    let mut out = Vec::new();
+    for loading in [Loading::Traction, Loading::LayerStress] {
+        for (m, c) in bar::VARIANTS {
+            let mut sim = bar::compression(m, Gimp, IntegratorKind::PredictorCorrector, loading, 5.0, 0.1)?;
+            bar::apply_variant(&mut sim, c)?;
+            let r = bar::run_compression(&mut sim, 40.0)?;
+            out.push(Measure::at_most(
+                format!("{} {}: worst interior strain error", bar::variant_label(m, c), loading.name()),
+                r.rel_error_worst,
+                1e-3,
+            ));
+        }
+    }
+    let mut sim =
+        bar::compression(Method::Mpm, Linear, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1)?;
+    let r = bar::run_compression(&mut sim, 40.0)?;
+    out.push(Measure::at_most("MPM linear hats traction: worst interior strain error", r.rel_error_worst, 1e-3));
+    Ok(out)
+}
+
+fn bar_reversibility() -> Result<Vec<Measure>, Error> {
+    let mut out = Vec::new();
+    for (method, coupling) in bar::VARIANTS {
+        for mode in [10, 1] {
+            let mut sim = bar::reversibility(method, Gimp, IntegratorKind::Leapfrog, mode, 0.01, 0.1)?;
+            bar::apply_variant(&mut sim, coupling)?;
+            let r = bar::run_reversal(&mut sim, 500)?;
+            let label = format!("{} sin({mode}πx)", bar::variant_label(method, coupling));
+            out.push(Measure::at_most(format!("{label}: velocity error after reversal"), r.velocity_error_rel, 1e-8));
+            out.push(Measure::at_most(format!("{label}: energy drift"), r.energy_drift_rel, 1e-8));
+        }
+    }
+    Ok(out)
+}
+
+fn bar_second_order() -> Result<Vec<Measure>, Error> {
+    let velocity_at = |method: Method, coupling: Option<&str>, courant: f64, time: f64| -> Result<Vec<f64>, Error> {
+        let mut sim = bar::reversibility(method, Gimp, IntegratorKind::PredictorCorrector, 1, 1e-3, courant)?;
+        bar::apply_variant(&mut sim, coupling)?;
+        let steps = (time / sim.dt()).round() as u64;
+        // Land exactly on `time`: the step is adjusted down, never up.
+        sim.set_dt(time / steps as f64)?;
+        sim.run(steps, |_| {})?;
+        Ok(sim.state().v.iter().map(|v| v[0]).collect())
+    };
+    let mut out = Vec::new();
+    for (method, coupling) in bar::VARIANTS {
+        let time = 0.6 * bar::transit_time();
+        let reference = velocity_at(method, coupling, 0.0125, time)?;
+        let norm = reference.iter().map(|b| b * b).sum::<f64>().sqrt();
+        let err = |c: f64| -> Result<f64, Error> {
+            let v = velocity_at(method, coupling, c, time)?;
+            Ok(v.iter().zip(&reference).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt() / norm)
+        };
+        let ratio = err(0.2)? / err(0.1)?;
+        out.push(Measure::at_least(
+            format!("{}: error ratio C = 0.2 / C = 0.1", bar::variant_label(method, coupling)),
+            ratio,
+            3.5,
+        ));
+    }
+    Ok(out)
+}
+
+fn biaxial_measures(r: &biaxial::BiaxialResult, what: &str) -> Vec<Measure> {
+    vec![
+        Measure::at_most(format!("{what}: normal stress error"), r.max_stress_error_rel, 5e-3),
+        Measure::at_most(format!("{what}: shear / 1 MPa"), r.max_shear_rel, 5e-3),
+        Measure::at_most(format!("{what}: strain error"), r.strain_error_rel, 5e-3),
+    ]
+}
+
+fn biaxial_2d() -> Result<Vec<Measure>, Error> {
+    let spec = BiaxialSpec::paper(0.1);
+    let mut out = Vec::new();
+    for loading in [Loading::Traction, Loading::LayerStress] {
+        let mut sim = biaxial::build::<2, _>(
+            &spec,
+            Gimp,
+            IntegratorKind::PredictorCorrector,
+            loading,
+            Box::new(Consistent),
+            5.0,
+            0.1,
+        )?;
+        // The layer loading relaxes more slowly (prescribed-stress layers carry
+        // mass but no stiffness): 1.2 % after 30 transits, 0.8 % after 60,
+        // 0.38 % after 120 (strain 0.63 %); traction: 8.4e-4 from 30 transits on.
+        let transits = if loading == Loading::LayerStress { 240.0 } else { 30.0 };
+        let r = biaxial::run(&mut sim, &spec, transits)?;
+        out.extend(biaxial_measures(&r, &format!("2-D {}", loading.name())));
+    }
+    Ok(out)
+}
+
+fn biaxial_3d() -> Result<Vec<Measure>, Error> {
+    let mut spec = BiaxialSpec::paper(0.125);
+    spec.shell = 0.25;
+    let mut sim = biaxial::build::<3, _>(
+        &spec,
+        Gimp,
+        IntegratorKind::PredictorCorrector,
+        Loading::Traction,
+        Box::new(Consistent),
+        5.0,
+        0.1,
+    )?;
+    let r = biaxial::run(&mut sim, &spec, 30.0)?;
+    Ok(biaxial_measures(&r, "3-D traction"))
+}
+
+fn plate_hole_coarse() -> Result<Vec<Measure>, Error> {
+    let spec = PlateSpec::paper(Resolution::Coarse);
+    let mut sim = plate_hole::build(&spec, Box::new(Consistent), None, IntegratorKind::PredictorCorrector, 0.2)?;
+    let r = plate_hole::run(&mut sim, &spec, 12.0)?;
+    Ok(vec![
+        Measure::at_most("SCF: |SCF / 3.14 − 1|", (r.scf / SCF_HOWLAND - 1.0).abs(), 0.05),
+        Measure::at_most("band jump ratio (both sides of the hole)", r.band_jump_ratio, 2.0),
+    ])
+}
