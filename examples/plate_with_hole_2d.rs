@@ -3,18 +3,16 @@
 //! against Howland's stress concentration 3.14 and the Kirsch midline profile;
 //! with and without artificial stress.
 //!
-//! `cargo run --release --example plate_with_hole_2d [-- --out DIR] [--resolution coarse|default|fine]`
+//! `cargo run --release --example plate_with_hole_2d [-- --out DIR] [--resolution demo|coarse|default|fine]`
+//!
+//! The plate is `scenes/plate_hole.toml`, refined to the resolution asked for.
 
 use mpmsph::cases::plate_hole::{self, PlateSpec, Resolution};
+use mpmsph::scene::Scene;
 use mpmsph::output::{Plot, Style, map, vtk, write_csv, write_json};
 use mpmsph::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
-
-// ANCHOR: parameters
-const RUN_TRANSITS: f64 = 12.0;
-const COURANT: f64 = 0.2;
-// ANCHOR_END: parameters
 
 fn main() -> Result<(), Error> {
     let a: Vec<String> = std::env::args().collect();
@@ -24,10 +22,11 @@ fn main() -> Result<(), Error> {
     };
     let res = match a.iter().position(|x| x == "--resolution") {
         Some(i) => Resolution::parse(a.get(i + 1).map(String::as_str).unwrap_or(""))
-            .ok_or_else(|| Error::invalid("--resolution", "expected coarse, default or fine"))?,
+            .ok_or_else(|| Error::invalid("--resolution", "expected demo, coarse, default or fine"))?,
         None => Resolution::Default,
     };
-    let spec = PlateSpec::paper(res);
+    let base: Scene = plate_hole::scene(res);
+    let spec = PlateSpec::of(&base)?;
     let mut results = Vec::new();
     let mut profile =
         Plot::new(&format!("Midline σyy / S, {} particles per radius", res.per_radius()), "x [m]", "σyy / S");
@@ -51,16 +50,29 @@ fn main() -> Result<(), Error> {
         let label = format!("{coupling}{}", if art { "+artificial-stress" } else { "" });
         let t0 = Instant::now();
         // ANCHOR: run
-        let c = mpmsph::coupling::by_name(coupling).expect("known coupling");
-        let mut sim = plate_hole::build(
-            &spec,
-            c,
-            art.then(ArtificialStress::default),
-            IntegratorKind::PredictorCorrector,
-            COURANT,
-        )?;
-        let r = plate_hole::run(&mut sim, &spec, RUN_TRANSITS)?;
+        // The scene of scenes/plate_hole.toml at this resolution, with the
+        // coupling and the effects of this variant.
+        let mut scene = base.clone();
+        scene.numerics.coupling = coupling.to_string();
+        scene.effects.artificial_stress = art.then(ArtificialStress::default);
+        let mut sim = plate_hole::build(&scene)?;
+        let r = plate_hole::run(&mut sim, &scene);
         // ANCHOR_END: run
+        // A variant that goes unstable is a result to report, not a reason
+        // to stop the others.
+        let r = match r {
+            Err(e @ Error::NonFinite { .. }) => {
+                println!("{label:<32} UNSTABLE: {e}");
+                results.push(serde_json::json!({
+                    "coupling": coupling,
+                    "artificial_stress": art,
+                    "resolution": res.name(),
+                    "unstable": e.to_string(),
+                }));
+                continue;
+            }
+            other => other?,
+        };
         let wall = t0.elapsed().as_secs_f64();
         println!(
             "{label:<32} SCF {:.3} ({:+.1} %), nearest particle {:.3}, band jump {:.2}, Kirsch r≥1.5a {:.1} %, min NN {:.3} ({} particles, {} steps, {:.0} s)",

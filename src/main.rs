@@ -4,7 +4,7 @@
 use clap::{Parser, Subcommand};
 use mpmsph::cases::validate;
 use mpmsph::error::Error;
-use mpmsph::scene::{self, DEFAULT_SCENE, Runner, Scene};
+use mpmsph::scene::{self, Runner, Scene};
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
@@ -36,7 +36,8 @@ enum Command {
         /// The scene (TOML).
         scene: PathBuf,
     },
-    /// Print the embedded default scene (a starting point for your own).
+    /// Print the default scene as TOML (scenes/plate_hole.toml at 5
+    /// particles per radius), a starting point for your own.
     DefaultScene,
     /// List the validation cases.
     Cases,
@@ -68,7 +69,7 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
     match cli.command {
         None => {
-            let scene = Scene::from_toml(DEFAULT_SCENE, "<embedded default scene>")?;
+            let scene = scene::default_scene();
             run_scene(&scene, cli.out)
         }
         Some(Command::Run { scene }) => run_scene(&Scene::from_file(&scene)?, cli.out),
@@ -80,7 +81,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Some(Command::DefaultScene) => {
-            print!("{DEFAULT_SCENE}");
+            print!("{}", scene::default_scene().to_toml());
             Ok(())
         }
         Some(Command::Cases) => {

@@ -1157,6 +1157,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         (0..self.x.len()).filter(|&p| pred(&self.x[p])).collect()
     }
 
+    /// Indices of the particles in the `count` outermost lattice layers along
+    /// `axis`, on the high side if `high`: within (count − ½) of its own
+    /// spacing of the extreme coordinate, so a layer is a row of the lattice.
+    pub fn outer_layers(&self, axis: usize, high: bool, count: usize) -> Vec<usize> {
+        let c = |p: usize| if high { self.x[p][axis] } else { -self.x[p][axis] };
+        let extreme = (0..self.x.len()).map(c).fold(f64::NEG_INFINITY, f64::max);
+        (0..self.x.len())
+            .filter(|&p| extreme - c(p) < (2.0 * count as f64 - 1.0) * self.particles.half_size[p][axis])
+            .collect()
+    }
+
     /// Indices of the grid nodes that satisfy a predicate on position.
     pub fn nodes_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
         (0..self.grid.num_nodes()).filter(|&n| pred(&self.grid.node_position(n))).collect()

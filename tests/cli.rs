@@ -10,7 +10,7 @@ fn mpmsph(args: &[&str]) -> (bool, String, String) {
 
 #[test]
 fn check_accepts_the_default_scene_and_says_what_would_run() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/default.toml");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/plate_hole.toml");
     let (ok, out, err) = mpmsph(&["check", path]);
     assert!(ok, "{err}");
     assert!(out.contains("SPH") && out.contains("MPM") && out.contains("stability limit"), "{out}");
@@ -22,7 +22,7 @@ fn a_bad_scene_is_refused_with_its_position_and_no_output() {
     let dir = std::env::temp_dir().join(format!("mpmsph-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("bad.toml");
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/default.toml"))
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/plate_hole.toml"))
         .unwrap()
         .replace("density = 8960.0", "density = -1.0");
     std::fs::write(&scene, &text).unwrap();

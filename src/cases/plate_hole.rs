@@ -12,27 +12,24 @@
 //! (S the gross far-field stress), and the Kirsch profile along the midline
 //! σyy/S = 1 + a²/(2r²) + 3a⁴/(2r⁴) for the infinite plate.
 
-use crate::bc::{ParticleVelocity, Ramp};
-use crate::cases::bar::{DENSITY, YOUNG};
-use crate::cases::block::POISSON;
-use crate::coupling::Coupling;
+//! The scene is `scenes/plate_hole.toml` (20 particles per radius); every
+//! resolution is that scene refined, so the example, the tests, `mpmsph
+//! validate` and the default scene of `mpmsph` all run the same definition.
+
 use crate::error::Error;
-use crate::grid::Grid;
-use crate::integrate::IntegratorKind;
 use crate::kernel::CubicSpline;
-use crate::material::LinearElastic;
 use crate::math::Vector;
 use crate::particles::Scheme;
-use crate::scene::geometry::{self, ShapeSpec};
+use crate::scene::{MaterialSpec, Scene, ShapeSpec};
 use crate::shape::Gimp;
-use crate::sim::{Simulation, SimulationBuilder};
-use crate::sph::ArtificialStress;
+use crate::sim::Simulation;
 
 /// Howland's stress concentration factor at d/W = 0.2.
 #[allow(clippy::approx_constant)] // Howland's tabulated value, which happens to be close to π.
 pub const SCF_HOWLAND: f64 = 3.14;
-/// Pull velocity of each loaded edge (m/s).
-pub const PULL_VELOCITY: f64 = 1e-3;
+
+/// The plate's scene at 20 particles per radius.
+pub const SCENE: &str = include_str!("../../scenes/plate_hole.toml");
 
 /// Kirsch's σyy/S on the midline at distance r from the centre.
 pub fn kirsch(a: f64, r: f64) -> f64 {
@@ -44,6 +41,8 @@ pub fn kirsch(a: f64, r: f64) -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Resolution {
+    /// 5 particles per radius (the default scene of `mpmsph`: seconds).
+    Demo,
     /// 10 particles per radius.
     Coarse,
     /// 20 particles per radius (the default).
@@ -56,14 +55,16 @@ impl Resolution {
     /// Particles along the hole radius.
     pub fn per_radius(self) -> usize {
         match self {
+            Resolution::Demo => 5,
             Resolution::Coarse => 10,
             Resolution::Default => 20,
             Resolution::Fine => 40,
         }
     }
-    /// Parse `coarse`, `default` or `fine`.
+    /// Parse `demo`, `coarse`, `default` or `fine`.
     pub fn parse(s: &str) -> Option<Self> {
         match s {
+            "demo" => Some(Resolution::Demo),
             "coarse" => Some(Resolution::Coarse),
             "default" => Some(Resolution::Default),
             "fine" => Some(Resolution::Fine),
@@ -73,6 +74,7 @@ impl Resolution {
     /// Lower-case name.
     pub fn name(self) -> &'static str {
         match self {
+            Resolution::Demo => "demo",
             Resolution::Coarse => "coarse",
             Resolution::Default => "default",
             Resolution::Fine => "fine",
@@ -80,7 +82,17 @@ impl Resolution {
     }
 }
 
-/// Geometry, resolution and loading.
+/// The plate's scene at a resolution.
+pub fn scene(res: Resolution) -> Scene {
+    let base = Scene::from_toml(SCENE, "scenes/plate_hole.toml").expect("the plate scene is valid");
+    let mut s = base.refined(res.per_radius() as f64 / 20.0);
+    if res != Resolution::Default {
+        s.name = format!("{}-{}", s.name, res.name());
+    }
+    s
+}
+
+/// The geometry a measurement needs, read from a plate scene.
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct PlateSpec {
     /// Plate width = height (m).
@@ -91,39 +103,19 @@ pub struct PlateSpec {
     pub spacing: f64,
     /// Cell width = SPH support (m).
     pub cell: f64,
-    /// SPH square [lo, hi]² (m).
-    pub sph_box: (f64, f64),
-    /// Rise (and fall) of the pull, in wave transits.
-    pub rise_transits: f64,
-    /// Hold of the pull, in wave transits.
-    pub hold_transits: f64,
-    /// Damping, in units of 1/transit.
-    pub damping: f64,
-    /// Pull velocity of each loaded edge (m/s); negative compresses.
-    pub pull: f64,
-    /// Cells cut by the hole keep their material part (volume fraction, at
-    /// its centroid) instead of the staircase of whole cells whose centres
-    /// lie outside the hole.
-    pub conforming: bool,
 }
 
 impl PlateSpec {
-    /// The paper's plate at a resolution.
-    pub fn paper(res: Resolution) -> Self {
-        let radius = 0.01;
-        let spacing = radius / res.per_radius() as f64;
-        Self {
-            width: 0.1,
-            radius,
-            spacing,
-            cell: 2.0 * spacing,
-            sph_box: (0.02, 0.08),
-            rise_transits: 2.0,
-            hold_transits: 1.0,
-            damping: 2.0,
-            pull: PULL_VELOCITY,
-            conforming: true,
-        }
+    /// The plate of a scene shaped like `scenes/plate_hole.toml` (a box minus
+    /// a ball).
+    pub fn of(scene: &Scene) -> Result<Self, Error> {
+        let body = &scene.bodies[0];
+        let bad = || Error::invalid("bodies[0].shape", "the plate case needs a box minus one ball");
+        let ShapeSpec::Difference { base, minus } = &body.shape else { return Err(bad()) };
+        let (ShapeSpec::Box { lo, hi }, [ShapeSpec::Ball { radius, .. }]) = (base.as_ref(), minus.as_slice()) else {
+            return Err(bad());
+        };
+        Ok(Self { width: hi[0] - lo[0], radius: *radius, spacing: body.spacing, cell: scene.grid.cell })
     }
     /// Centre of the hole.
     pub fn centre(&self) -> Vector<2> {
@@ -131,61 +123,16 @@ impl PlateSpec {
     }
 }
 
-/// Plane-stress copper.
-pub fn material() -> LinearElastic {
-    LinearElastic::plane_stress(YOUNG, POISSON).expect("copper constants are valid")
-}
-
 /// Time for a dilatational wave to cross the plate (s).
-pub fn transit_time(spec: &PlateSpec) -> f64 {
-    let m = material();
-    spec.width / ((m.lambda + 2.0 * m.mu) / DENSITY).sqrt()
+pub fn transit_time(scene: &Scene, spec: &PlateSpec) -> f64 {
+    let MaterialSpec::LinearElastic { young, poisson, density, .. } = scene.materials["copper"];
+    let m = crate::material::LinearElastic::plane_stress(young, poisson).expect("valid copper");
+    spec.width / ((m.lambda + 2.0 * m.mu) / density).sqrt()
 }
 
-/// Build the plate.
-pub fn build(
-    spec: &PlateSpec,
-    coupling: Box<dyn Coupling>,
-    artificial_stress: Option<ArtificialStress>,
-    integrator: IntegratorKind,
-    courant: f64,
-) -> Result<Simulation<2, CubicSpline, Gimp>, Error> {
-    let pad = spec.cell;
-    let grid = Grid::covering(Vector::repeat(-pad), Vector::repeat(spec.width + pad), spec.cell)?;
-    let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp).coupling_boxed(coupling);
-    let (pts, frac) = hole_particles(spec);
-    let (lo, hi) = spec.sph_box;
-    b.body_with_fractions(&pts, &frac, spec.spacing, DENSITY, material(), |x| {
-        if x[0] > lo && x[0] < hi && x[1] > lo && x[1] < hi { Scheme::Sph } else { Scheme::Mpm }
-    })?;
-    let t = transit_time(spec);
-    let ramp = Ramp::pulse(spec.rise_transits * t, spec.hold_transits * t);
-    let w = spec.width;
-    let dp = spec.spacing;
-    let top = b.particles_where(|x| x[1] > w - 2.0 * dp);
-    let bottom = b.particles_where(|x| x[1] < 2.0 * dp);
-    b.bcs().velocity.push(ParticleVelocity { particles: top, velocity: Vector::<2>::new(0.0, spec.pull), ramp });
-    b.bcs().velocity.push(ParticleVelocity { particles: bottom, velocity: Vector::<2>::new(0.0, -spec.pull), ramp });
-    let mut b = b.damping(spec.damping / t);
-    if let Some(a) = artificial_stress {
-        b = b.artificial_stress(a);
-    }
-    b.build(integrator, courant)
-}
-
-/// The plate with its hole as a scene shape.
-pub fn shape(spec: &PlateSpec) -> ShapeSpec {
-    ShapeSpec::Difference {
-        base: Box::new(ShapeSpec::Box { lo: vec![0.0, 0.0], hi: vec![spec.width; 2] }),
-        minus: vec![ShapeSpec::Ball { centre: vec![0.5 * spec.width; 2], radius: spec.radius }],
-    }
-}
-
-/// Particle positions and volume fractions of the plate with its hole
-/// ([`geometry::fill`], conforming or not as the spec says).
-pub fn hole_particles(spec: &PlateSpec) -> (Vec<Vector<2>>, Vec<f64>) {
-    let solid = shape(spec).solid::<2>("plate").expect("the plate shape is valid");
-    geometry::fill(&solid, spec.spacing, spec.conforming).into_iter().unzip()
+/// Build a plate scene (cubic spline, GIMP, as the scene names).
+pub fn build(scene: &Scene) -> Result<Simulation<2, CubicSpline, Gimp>, Error> {
+    crate::scene::simulation::<2, _, _>(scene, CubicSpline, Gimp)
 }
 
 /// Figures of a plate run.
@@ -206,7 +153,8 @@ pub struct PlateResult {
     pub band_jump_ratio: f64,
     /// Largest |σ/S − Kirsch| / Kirsch on the midline for r ≥ 1.5 a.
     pub kirsch_midline_error_rel: f64,
-    /// Smallest nearest-neighbour distance among SPH particles over the initial spacing.
+    /// Smallest ratio of an SPH particle's nearest-neighbour distance to its
+    /// initial one (1 = no pairing).
     pub min_neighbor_distance_rel: f64,
     /// Midline profile: (x, σyy/S, Kirsch).
     #[serde(skip)]
@@ -300,17 +248,23 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
             jump = jump.max(d(k) / mean.max(f64::MIN_POSITIVE));
         }
     }
-    // Smallest SPH nearest-neighbour distance (tensile-instability pairing).
-    let sph: Vec<usize> = (0..st.len()).filter(|&p| sim.model.particles.scheme[p] == Scheme::Sph).collect();
-    let mut nl = crate::neighbors::NeighborList::default();
+    // Pairing (the tensile instability): the smallest ratio, over SPH
+    // particles, of the nearest-neighbour distance now to the one in the
+    // initial configuration. (The cut cells at the hole start closer than a
+    // spacing, so the spacing itself is not the reference.)
     let q: Vec<bool> = (0..st.len()).map(|p| sim.model.particles.scheme[p] == Scheme::Sph).collect();
-    nl.build(&st.x, &q, &q, spec.cell);
-    let mut dmin = f64::INFINITY;
-    for &p in &sph {
-        for &b in nl.of(p) {
-            dmin = dmin.min((st.x[p] - st.x[b as usize]).norm());
-        }
-    }
+    let nn_distance = |x: &[Vector<2>]| -> Vec<f64> {
+        let mut nl = crate::neighbors::NeighborList::default();
+        nl.build(x, &q, &q, spec.cell);
+        (0..x.len())
+            .map(|p| nl.of(p).iter().map(|&b| (x[p] - x[b as usize]).norm()).fold(f64::INFINITY, f64::min))
+            .collect()
+    };
+    let (now, initial) = (nn_distance(&st.x), nn_distance(&sim.model.reference));
+    let dmin = (0..st.len())
+        .filter(|&p| q[p] && initial[p].is_finite())
+        .map(|p| now[p] / initial[p])
+        .fold(f64::INFINITY, f64::min);
     PlateResult {
         nominal_stress: s,
         scf,
@@ -319,14 +273,16 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
         scf_nearest_particle: nearest,
         band_jump_ratio: jump,
         kirsch_midline_error_rel: kirsch_err,
-        min_neighbor_distance_rel: dmin / spec.spacing,
+        min_neighbor_distance_rel: dmin,
         midline: prof,
     }
 }
 
-/// Run the pull and the relaxation (`transits` in all) and measure.
-pub fn run(sim: &mut Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec, transits: f64) -> Result<PlateResult, Error> {
-    let steps = (transits * transit_time(spec) / sim.dt()).ceil() as u64;
+/// Run to the scene's end time and measure.
+pub fn run(sim: &mut Simulation<2, CubicSpline, Gimp>, scene: &Scene) -> Result<PlateResult, Error> {
+    let spec = PlateSpec::of(scene)?;
+    let end = scene.run.end_time.ok_or_else(|| Error::invalid("run.end_time", "the plate case runs to an end time"))?;
+    let steps = (end / sim.dt() - 1e-9).ceil() as u64;
     sim.run(steps, |_| {})?;
-    Ok(measure(sim, spec))
+    Ok(measure(sim, &spec))
 }

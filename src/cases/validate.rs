@@ -5,7 +5,7 @@
 
 use crate::cases::bar::{self, Loading, Method};
 use crate::cases::biaxial::{self, BiaxialSpec};
-use crate::cases::plate_hole::{self, PlateSpec, Resolution, SCF_HOWLAND};
+use crate::cases::plate_hole::{self, Resolution, SCF_HOWLAND};
 use crate::coupling::Consistent;
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
@@ -203,9 +203,9 @@ fn biaxial_3d() -> Result<Vec<Measure>, Error> {
 }
 
 fn plate_hole_coarse() -> Result<Vec<Measure>, Error> {
-    let spec = PlateSpec::paper(Resolution::Coarse);
-    let mut sim = plate_hole::build(&spec, Box::new(Consistent), None, IntegratorKind::PredictorCorrector, 0.2)?;
-    let r = plate_hole::run(&mut sim, &spec, 12.0)?;
+    let scene = plate_hole::scene(Resolution::Coarse);
+    let mut sim = plate_hole::build(&scene)?;
+    let r = plate_hole::run(&mut sim, &scene)?;
     Ok(vec![
         Measure::at_most("SCF: |SCF / 3.14 − 1|", (r.scf / SCF_HOWLAND - 1.0).abs(), 0.05),
         Measure::at_most("band jump ratio (both sides of the hole)", r.band_jump_ratio, 2.0),

@@ -8,7 +8,8 @@
 //! loop (see [`EffectsSpec`]).
 //!
 //! ```
-//! let scene = mpmsph::scene::Scene::from_toml(mpmsph::scene::DEFAULT_SCENE, "default.toml").unwrap();
+//! let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/plate_hole.toml")).unwrap();
+//! let scene = mpmsph::scene::Scene::from_toml(&text, "plate_hole.toml").unwrap().refined(0.25);
 //! assert_eq!(scene.dimension, 2);
 //! let sim = scene.build().unwrap();
 //! assert!(sim.particle_count() > 1000);
@@ -32,8 +33,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The scene `mpmsph` runs when it is given none: the coupled plate with a
-/// hole at 5 particles per hole radius (a few seconds).
-pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
+/// hole (`scenes/plate_hole.toml`) at 5 particles per hole radius, which
+/// takes seconds.
+pub fn default_scene() -> Scene {
+    crate::cases::plate_hole::scene(crate::cases::plate_hole::Resolution::Demo)
+}
 
 /// A whole simulation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -92,16 +96,62 @@ fn yes() -> bool {
     true
 }
 
-/// The background grid: nodes covering [lo, hi] at spacing `cell`.
+/// The background grid: nodes covering [lo, hi] at spacing `cell`, or, if
+/// `lo` and `hi` are left out, covering the bodies with `pad_cells` cells to
+/// spare on every side (so the grid follows the bodies when refined).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridSpec {
     /// Cell width (m); also the SPH kernel's support radius.
     pub cell: f64,
     /// Lower corner (m).
-    pub lo: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lo: Option<Vec<f64>>,
     /// Upper corner (m).
-    pub hi: Vec<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hi: Option<Vec<f64>>,
+    /// Cells between the bodies' bounding box and the grid's edge when `lo`
+    /// and `hi` are not given (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pad_cells: Option<f64>,
+}
+
+/// Which particles a boundary condition acts on: those whose initial
+/// position lies in a shape, or the outermost lattice layers on one side.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SelectSpec {
+    /// `{ layers = { axis, side, count } }`: the `count` outermost particle
+    /// layers on the `min` or `max` side along `axis` (a layer is one particle
+    /// spacing), whatever the resolution.
+    Layers {
+        /// The layers.
+        layers: LayersSpec,
+    },
+    /// Any shape: `{ box = ... }`, `{ ball = ... }`, ...
+    Shape(ShapeSpec),
+}
+
+/// The outermost particle layers along an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayersSpec {
+    /// Axis (0-based).
+    pub axis: usize,
+    /// `min` or `max`.
+    pub side: Side,
+    /// Number of layers (at least 1).
+    pub count: usize,
+}
+
+/// One side along an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// The lowest coordinates.
+    Min,
+    /// The highest coordinates.
+    Max,
 }
 
 /// A material: a constitutive model and a density.
@@ -192,9 +242,9 @@ pub struct RampSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TractionSpec {
-    /// The loaded particles (the outermost layer), by initial position.
+    /// The loaded particles (the outermost layer).
     #[serde(rename = "where")]
-    pub select: ShapeSpec,
+    pub select: SelectSpec,
     /// Outward unit normal along a coordinate axis.
     pub normal: Vec<f64>,
     /// Normal stress at full load (Pa), tension positive.
@@ -208,9 +258,9 @@ pub struct TractionSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LayerStressSpec {
-    /// The particles, by initial position.
+    /// The particles.
     #[serde(rename = "where")]
-    pub select: ShapeSpec,
+    pub select: SelectSpec,
     /// Stress at full load, D rows of D numbers (Pa).
     pub stress: Vec<Vec<f64>>,
     /// Time factor.
@@ -222,9 +272,9 @@ pub struct LayerStressSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParticleVelocitySpec {
-    /// The particles, by initial position.
+    /// The particles.
     #[serde(rename = "where")]
-    pub select: ShapeSpec,
+    pub select: SelectSpec,
     /// Velocity at full ramp (m/s).
     pub velocity: Vec<f64>,
     /// Time factor.
@@ -484,8 +534,20 @@ impl Scene {
         }
         let d = self.dimension;
         positive("grid.cell", self.grid.cell)?;
-        coords("grid.lo", &self.grid.lo, d)?;
-        coords("grid.hi", &self.grid.hi, d)?;
+        match (&self.grid.lo, &self.grid.hi, self.grid.pad_cells) {
+            (Some(lo), Some(hi), None) => {
+                coords("grid.lo", lo, d)?;
+                coords("grid.hi", hi, d)?;
+            }
+            (None, None, pad) => {
+                if let Some(p) = pad
+                    && !(p >= 0.0 && p.is_finite())
+                {
+                    return Err(Error::invalid("grid.pad_cells", format!("must be non-negative, got {p}")));
+                }
+            }
+            _ => return Err(Error::invalid("grid", "give `lo` and `hi`, or neither (and optionally `pad_cells`)")),
+        }
         if self.materials.is_empty() {
             return Err(Error::invalid("materials", "define at least one material"));
         }
@@ -536,6 +598,26 @@ impl Scene {
         positive("numerics.courant", self.numerics.courant)?;
         if let Some(dt) = self.numerics.dt {
             positive("numerics.dt", dt)?;
+        }
+        let selection = |path: String, s: &SelectSpec| -> Result<(), Error> {
+            match s {
+                SelectSpec::Layers { layers } if layers.axis >= d => {
+                    Err(Error::invalid(format!("{path}.layers.axis"), format!("must be below {d}, got {}", layers.axis)))
+                }
+                SelectSpec::Layers { layers } if layers.count == 0 => {
+                    Err(Error::invalid(format!("{path}.layers.count"), "must be at least 1"))
+                }
+                _ => Ok(()),
+            }
+        };
+        for (i, t) in self.traction.iter().enumerate() {
+            selection(format!("traction[{i}].where"), &t.select)?;
+        }
+        for (i, t) in self.layer_stress.iter().enumerate() {
+            selection(format!("layer_stress[{i}].where"), &t.select)?;
+        }
+        for (i, t) in self.particle_velocity.iter().enumerate() {
+            selection(format!("particle_velocity[{i}].where"), &t.select)?;
         }
         for (i, t) in self.traction.iter().enumerate() {
             coords(&format!("traction[{i}].normal"), &t.normal, d)?;
@@ -599,6 +681,18 @@ impl Scene {
             return Err(Error::invalid("output.vtk_every", "must be at least 1"));
         }
         Ok(())
+    }
+
+    /// The same scene at `factor` times the resolution: every body's spacing
+    /// and the cell divided by `factor` (a grid given by `lo` and `hi` keeps
+    /// them; one given by padding follows). Selections by layers, physical
+    /// times and loads are unchanged, so the refined scene is the same problem.
+    pub fn refined(mut self, factor: f64) -> Self {
+        self.grid.cell /= factor;
+        for b in &mut self.bodies {
+            b.spacing /= factor;
+        }
+        self
     }
 
     /// Build the simulation the scene describes.

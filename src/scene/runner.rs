@@ -127,11 +127,24 @@ where
     Const<D>: Dim<D>,
 {
     scene.validate()?;
-    let grid = crate::grid::Grid::covering(
-        geometry::vector::<D>(&scene.grid.lo, "grid.lo")?,
-        geometry::vector::<D>(&scene.grid.hi, "grid.hi")?,
-        scene.grid.cell,
-    )?;
+    let body_solids: Vec<geometry::Solid<D>> = scene
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| b.shape.solid::<D>(&format!("bodies[{i}].shape")))
+        .collect::<Result<_, _>>()?;
+    let (lo, hi) = match (&scene.grid.lo, &scene.grid.hi) {
+        (Some(lo), Some(hi)) => (geometry::vector::<D>(lo, "grid.lo")?, geometry::vector::<D>(hi, "grid.hi")?),
+        _ => {
+            let pad = scene.grid.pad_cells.unwrap_or(1.0) * scene.grid.cell;
+            let (lo, hi) = body_solids.iter().map(|s| s.bounds()).fold(
+                (Vector::repeat(f64::INFINITY), Vector::repeat(f64::NEG_INFINITY)),
+                |(lo, hi): (Vector<D>, Vector<D>), (l, h)| (lo.inf(&l), hi.sup(&h)),
+            );
+            (lo.add_scalar(-pad), hi.add_scalar(pad))
+        }
+    };
+    let grid = crate::grid::Grid::covering(lo, hi, scene.grid.cell)?;
     let coupling = crate::coupling::by_name(&scene.numerics.coupling).expect("validated coupling name");
     let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_boxed(coupling);
     let regions: Vec<(Scheme, geometry::Solid<D>)> = scene
@@ -151,8 +164,7 @@ where
         SchemeName::Mpm => Scheme::Mpm,
     };
     let mut solids: Vec<geometry::Solid<D>> = Vec::new();
-    for (i, body) in scene.bodies.iter().enumerate() {
-        let solid = body.shape.solid::<D>(&format!("bodies[{i}].shape"))?;
+    for ((i, body), solid) in scene.bodies.iter().enumerate().zip(body_solids) {
         let filled = geometry::fill(&solid, body.spacing, body.conforming);
         if filled.is_empty() {
             return Err(Error::invalid(
@@ -182,9 +194,16 @@ where
         solids.push(solid);
     }
     let select =
-        |b: &SimulationBuilder<D, K, S>, spec: &geometry::ShapeSpec, path: &str| -> Result<Vec<usize>, Error> {
-            let solid = spec.solid::<D>(&format!("{path}.where"))?;
-            let list = b.particles_where(|x| solid.contains(x));
+        |b: &SimulationBuilder<D, K, S>, spec: &super::SelectSpec, path: &str| -> Result<Vec<usize>, Error> {
+            let list = match spec {
+                super::SelectSpec::Shape(shape) => {
+                    let solid = shape.solid::<D>(&format!("{path}.where"))?;
+                    b.particles_where(|x| solid.contains(x))
+                }
+                super::SelectSpec::Layers { layers } => {
+                    b.outer_layers(layers.axis, layers.side == super::Side::Max, layers.count)
+                }
+            };
             if list.is_empty() {
                 return Err(Error::invalid(format!("{path}.where"), "selects no particles"));
             }

@@ -1,24 +1,25 @@
 //! Scene parsing and building: defaults, errors with positions, the default scene.
 
 use super::*;
+use crate::cases::plate_hole::SCENE as PLATE;
 
 #[test]
 fn default_scene_builds_with_the_regions_it_names() {
-    let scene = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
+    let scene = default_scene();
     let sim = scene.build().unwrap();
     let (sph, mpm) = sim.scheme_counts();
     assert!(sph > 0 && mpm > 0, "sph {sph}, mpm {mpm}");
     assert!(sim.active_effects().iter().any(|e| e == "damping"));
     assert!(!sim.active_effects().iter().any(|e| e.contains("viscosity")));
-    // 12 transits of 50 spacings each, at 0.2 spacings per step (slightly
-    // more, as the wave speed bound includes the speed of the particles).
+    // 12 transits of 50 spacings each (5 particles per radius), at 0.2
+    // spacings per step.
     let expected = 12.0 * 50.0 / 0.2;
     assert!((sim.total_steps() as f64 / expected - 1.0).abs() < 0.01, "{}", sim.total_steps());
 }
 
 #[test]
 fn scene_round_trips_through_toml() {
-    let scene = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
+    let scene = default_scene();
     let again = Scene::from_toml(&scene.to_toml(), "again.toml").unwrap();
     assert_eq!(scene, again);
 }
@@ -34,21 +35,34 @@ fn errors_name_file_line_column_and_field() {
     assert!(e.starts_with("bad.toml:3:"), "{e}");
     assert!(e.contains("cel"), "{e}");
     // A value out of range, found after parsing, still located.
-    let text = DEFAULT_SCENE.replace("poisson = 0.3", "poisson = 0.7");
+    let text = PLATE.replace("poisson = 0.3", "poisson = 0.7");
     let e = err(&text);
     assert!(e.contains("materials.copper.poisson") && e.contains("(-1, 0.5)"), "{e}");
     let line = text.lines().position(|l| l.starts_with("poisson = 0.7")).unwrap() + 1;
     assert!(e.starts_with(&format!("bad.toml:{line}:1:")), "{e} (key on line {line})");
     // A wrong type.
-    let text = DEFAULT_SCENE.replace("spacing = 0.002", "spacing = \"fine\"");
+    let text = PLATE.replace("spacing = 0.0005", "spacing = \"fine\"");
     let line = text.lines().position(|l| l.starts_with("spacing = \"fine\"")).unwrap() + 1;
     let e = err(&text);
     assert!(e.starts_with(&format!("bad.toml:{line}:11:")) && e.contains("expected f64"), "{e}");
     // An unknown name.
-    let e = err(&DEFAULT_SCENE.replace("coupling = \"consistent\"", "coupling = \"magic\""));
+    let e = err(&PLATE.replace("coupling = \"consistent\"", "coupling = \"magic\""));
     assert!(e.contains("numerics.coupling") && e.contains("allowed"), "{e}");
-    let e = err(&DEFAULT_SCENE.replace("integrator = \"predictor-corrector\"", "integrator = \"rk4\""));
+    let e = err(&PLATE.replace("integrator = \"predictor-corrector\"", "integrator = \"rk4\""));
     assert!(e.contains("rk4") && e.contains("leapfrog"), "{e}");
+}
+
+#[test]
+fn layers_select_the_same_rows_at_every_resolution() {
+    for factor in [1.0, 2.0] {
+        let scene = default_scene().refined(factor);
+        let dp = scene.bodies[0].spacing;
+        // Two layers top and bottom of a square plate W/dp particles wide.
+        let per_row = (0.1 / dp).round() as usize;
+        let s = crate::scene::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Gimp).unwrap();
+        let n: usize = s.model.bcs.velocity.iter().map(|v| v.particles.len()).sum();
+        assert_eq!(n, 4 * per_row, "spacing {dp}");
+    }
 }
 
 #[test]
@@ -57,13 +71,13 @@ fn probe_fields_are_checked_against_the_dimension() {
     assert_eq!(ProbeField::parse("displacement_z", 3), Some(ProbeField::Displacement(2)));
     assert_eq!(ProbeField::parse("stress_zz", 2), None);
     assert_eq!(ProbeField::parse("stress_x", 2), None);
-    let e = err(&DEFAULT_SCENE.replace("\"stress_xx\"", "\"stress_zz\""));
+    let e = err(&PLATE.replace("\"stress_xx\"", "\"stress_zz\""));
     assert!(e.contains("output.probe[0].fields") && e.contains("stress_zz"), "{e}");
 }
 
 #[test]
 fn impossible_scenes_are_refused_when_built() {
-    let base = Scene::from_toml(DEFAULT_SCENE, "default.toml").unwrap();
+    let base = default_scene();
     // A step above the stability limit.
     let mut s = base.clone();
     s.numerics.dt = Some(1e-3);
@@ -71,12 +85,14 @@ fn impossible_scenes_are_refused_when_built() {
     assert!(e.contains("stability limit"), "{e}");
     // A selection that selects nothing.
     let mut s = base.clone();
-    s.particle_velocity[0].select = ShapeSpec::Box { lo: vec![5.0, 5.0], hi: vec![6.0, 6.0] };
+    s.particle_velocity[0].select = SelectSpec::Shape(ShapeSpec::Box { lo: vec![5.0, 5.0], hi: vec![6.0, 6.0] });
     let e = s.build().err().unwrap().to_string();
     assert!(e.contains("particle_velocity[0].where") && e.contains("no particles"), "{e}");
     // A body partly outside the grid.
     let mut s = base.clone();
-    s.grid.hi = vec![0.05, 0.05];
+    s.grid.lo = Some(vec![0.0, 0.0]);
+    s.grid.hi = Some(vec![0.05, 0.05]);
+    s.grid.pad_cells = None;
     assert!(s.build().is_err());
     // Two bodies in the same place.
     let mut s = base.clone();
