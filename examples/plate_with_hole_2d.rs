@@ -8,9 +8,9 @@
 //! The plate is `scenes/plate_hole.toml`, refined to the resolution asked for.
 
 use mpmsph::cases::plate_hole::{self, PlateSpec, Resolution};
-use mpmsph::scene::Scene;
 use mpmsph::output::{Plot, Style, map, vtk, write_csv, write_json};
 use mpmsph::prelude::*;
+use mpmsph::scene::Scene;
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -601,9 +601,10 @@ impl Scene {
         }
         let selection = |path: String, s: &SelectSpec| -> Result<(), Error> {
             match s {
-                SelectSpec::Layers { layers } if layers.axis >= d => {
-                    Err(Error::invalid(format!("{path}.layers.axis"), format!("must be below {d}, got {}", layers.axis)))
-                }
+                SelectSpec::Layers { layers } if layers.axis >= d => Err(Error::invalid(
+                    format!("{path}.layers.axis"),
+                    format!("must be below {d}, got {}", layers.axis),
+                )),
                 SelectSpec::Layers { layers } if layers.count == 0 => {
                     Err(Error::invalid(format!("{path}.layers.count"), "must be at least 1"))
                 }

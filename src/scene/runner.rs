@@ -193,22 +193,21 @@ where
         })?;
         solids.push(solid);
     }
-    let select =
-        |b: &SimulationBuilder<D, K, S>, spec: &super::SelectSpec, path: &str| -> Result<Vec<usize>, Error> {
-            let list = match spec {
-                super::SelectSpec::Shape(shape) => {
-                    let solid = shape.solid::<D>(&format!("{path}.where"))?;
-                    b.particles_where(|x| solid.contains(x))
-                }
-                super::SelectSpec::Layers { layers } => {
-                    b.outer_layers(layers.axis, layers.side == super::Side::Max, layers.count)
-                }
-            };
-            if list.is_empty() {
-                return Err(Error::invalid(format!("{path}.where"), "selects no particles"));
+    let select = |b: &SimulationBuilder<D, K, S>, spec: &super::SelectSpec, path: &str| -> Result<Vec<usize>, Error> {
+        let list = match spec {
+            super::SelectSpec::Shape(shape) => {
+                let solid = shape.solid::<D>(&format!("{path}.where"))?;
+                b.particles_where(|x| solid.contains(x))
             }
-            Ok(list)
+            super::SelectSpec::Layers { layers } => {
+                b.outer_layers(layers.axis, layers.side == super::Side::Max, layers.count)
+            }
         };
+        if list.is_empty() {
+            return Err(Error::invalid(format!("{path}.where"), "selects no particles"));
+        }
+        Ok(list)
+    };
     for (i, t) in scene.traction.iter().enumerate() {
         let path = format!("traction[{i}]");
         let particles = select(&b, &t.select, &path)?;
