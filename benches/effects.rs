@@ -12,8 +12,9 @@ use criterion::{Criterion, criterion_main};
 use mpmsph::cases::bar::Method;
 use mpmsph::cases::block::{self, BlockSpec};
 use mpmsph::prelude::*;
-use std::hint::black_box;
 use std::time::Instant;
+
+mod common;
 
 fn block(effect: &str) -> Simulation<2, CubicSpline, Gimp> {
     let spec = BlockSpec::cells(32);
@@ -44,21 +45,7 @@ fn effects(c: &mut Criterion) {
         let mut sim = block(name);
         let n = sim.state().len();
         let initial = sim.state().clone();
-        group.bench_function(name, |b| {
-            b.iter_custom(|iters| {
-                let mut total = std::time::Duration::ZERO;
-                for k in 0..iters {
-                    if k % 50 == 0 {
-                        sim.state_mut().clone_from(&initial);
-                    }
-                    let t0 = Instant::now();
-                    sim.advance().unwrap();
-                    total += t0.elapsed();
-                    black_box(sim.state().x[0]);
-                }
-                total
-            })
-        });
+        group.bench_function(name, |b| b.iter_custom(|iters| common::timed_steps(&mut sim, &initial, iters, 50)));
         let mut sim = block(name);
         let steps = 200;
         let t0 = Instant::now();

@@ -7,8 +7,9 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_main};
 use mpmsph::cases::bar::Method;
 use mpmsph::cases::block::{self, BlockSpec};
 use mpmsph::prelude::*;
-use std::hint::black_box;
 use std::time::Instant;
+
+mod common;
 
 fn shaken<const D: usize>(cells: usize, method: Method, coupling: &str) -> Simulation<D, CubicSpline, Gimp>
 where
@@ -50,23 +51,9 @@ where
             let mut sim = shaken::<D>(cells, method, coupling);
             let n = sim.state().len();
             group.throughput(Throughput::Elements(n as u64));
+            let initial = sim.state().clone();
             group.bench_with_input(BenchmarkId::new(&label, n), &n, |b, _| {
-                // Restart from the initial state every 100 steps so the timed
-                // steps never depend on how long criterion runs.
-                let initial = sim.state().clone();
-                b.iter_custom(|iters| {
-                    let mut total = std::time::Duration::ZERO;
-                    for k in 0..iters {
-                        if k % 100 == 0 {
-                            sim.state_mut().clone_from(&initial);
-                        }
-                        let t0 = Instant::now();
-                        sim.advance().unwrap();
-                        total += t0.elapsed();
-                        black_box(sim.state().x[0]);
-                    }
-                    total
-                })
+                b.iter_custom(|iters| common::timed_steps(&mut sim, &initial, iters, 100))
             });
             let mut sim = shaken::<D>(cells, method, coupling);
             summary.push(format!(
