@@ -143,7 +143,7 @@ pub struct ForceInput<'a, const D: usize> {
     /// Hourglass control, if on.
     pub hourglass: Option<Hourglass>,
     /// Artificial stress (tensors Rₐ, W(Δp), exponent), if on.
-    pub artificial_stress: Option<(&'a [Matrix<D>], f64, i32)>,
+    pub artificial_stress: Option<(&'a [Matrix<D>], &'a [f64], i32)>,
     /// Displacements u = x − X and their SPH gradients H, for elastic hourglass control.
     pub displacement: Option<(&'a [Vector<D>], &'a [Matrix<D>])>,
 }
@@ -190,7 +190,7 @@ pub fn forces<const D: usize, K: Kernel<D>>(
             if let Some((rt, w_dp, n)) = f.artificial_stress {
                 let rs = rt[a] + rt[b];
                 if rs.iter().any(|c| *c != 0.0) {
-                    let fab = (kernel.w(r, rows.h) / w_dp).powi(n);
+                    let fab = (kernel.w(r, rows.h) / w_dp[a].max(w_dp[b])).powi(n);
                     sum += rs * gw * (share * m_b * fab);
                 }
             }

@@ -114,6 +114,8 @@ struct Workspace<const D: usize> {
     v_grid: Vec<Vector<D>>,
     /// The velocity each particle moves with (dx/dt).
     w_kin: Vec<Vector<D>>,
+    /// W(Δpₐ, h) of every particle (artificial stress only).
+    w_dp: Vec<f64>,
     f_route: Vec<Vector<D>>,
     acc_route: Vec<Vector<D>>,
     node_force: Vec<Vector<D>>,
@@ -224,14 +226,33 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
     }
 
-    /// W(Δp, h): the kernel at the initial spacing, the scale of artificial stress.
-    fn w_dp(&self) -> f64 {
-        self.kernel.w(self.spacing, self.grid.dx)
+    /// W(Δpₐ, h) of every particle, Δpₐ its initial local spacing (nearest
+    /// neighbour in the reference configuration, at most the lattice
+    /// spacing): the scale of artificial stress. Computed once.
+    fn ensure_w_dp(&mut self) {
+        if self.ws.w_dp.len() == self.reference.len() {
+            return;
+        }
+        let n = self.reference.len();
+        let all = vec![true; n];
+        let mut nl = NeighborList::default();
+        nl.build(&self.reference, &all, &all, self.grid.dx);
+        self.ws.w_dp = (0..n)
+            .map(|p| {
+                let d = nl
+                    .of(p)
+                    .iter()
+                    .map(|&b| (self.reference[p] - self.reference[b as usize]).norm())
+                    .fold(self.spacing, f64::min);
+                self.kernel.w(d, self.grid.dx)
+            })
+            .collect();
     }
 
     /// Artificial-stress tensors Rₐ of the particles with an SPH share (α > 0).
     fn artificial_stress_tensors(&mut self, state: &State<D>) {
         if let Some(a) = self.artificial_stress {
+            self.ensure_w_dp();
             let eigen = self.sym_eigen;
             let ws = &mut self.ws;
             for p in 0..state.len() {
@@ -262,7 +283,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
 
     fn sph_pass(&mut self, state: &State<D>, out: &mut Rates<D>) {
         self.artificial_stress_tensors(state);
-        let w_dp = self.w_dp();
         let ws = &mut self.ws;
         let sees = self.coupling.sph_sees_points();
         for p in 0..state.len() {
@@ -287,11 +307,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             (None, None) => sph::rates(&k, &NoPairTerm, &inp, o),
             (Some(av), None) => sph::rates(&k, av, &inp, o),
             (None, Some(a)) => {
-                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp, exponent: a.exponent };
+                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp: &ws.w_dp, exponent: a.exponent };
                 sph::rates(&k, &t, &inp, o)
             }
             (Some(av), Some(a)) => {
-                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp, exponent: a.exponent };
+                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp: &ws.w_dp, exponent: a.exponent };
                 sph::rates(&k, &(*av, t), &inp, o)
             }
         }
@@ -507,7 +527,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
         self.ws.clock.lap("band correction");
         self.artificial_stress_tensors(state);
-        let w_dp = self.w_dp();
         let elastic_hg = self.hourglass.is_some_and(|h| h.stiffness > 0.0);
         if elastic_hg {
             let ws = &mut self.ws;
@@ -536,7 +555,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             h: self.grid.dx,
         };
         let fin = ForceInput {
-            artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], w_dp, a.exponent)),
+            artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], &ws.w_dp[..], a.exponent)),
             displacement: elastic_hg.then_some((&ws.disp[..], &ws.disp_grad[..])),
             p: &ws.p_stress,
             vel_grad: &ws.vel_grad,

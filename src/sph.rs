@@ -116,6 +116,13 @@ impl<const D: usize, A: PairTerm<D>, B: PairTerm<D>> PairTerm<D> for (A, B) {
 /// to Rₐ. The pair adds m_b fⁿ (Rₐ + R_b)·∇ₐWₐb with f = W(r)/W(Δp), Δp the
 /// initial spacing: a short-range repulsion between particles in tension that
 /// stops them pairing up. Momentum-conserving (antisymmetric in a, b).
+///
+/// Δp is each pair's initial local spacing, the smaller of its two
+/// particles' initial nearest-neighbour distances (capped at the lattice
+/// spacing): on a regular lattice that is the lattice spacing of Monaghan's
+/// form; where the initial arrangement is irregular (cells cut by a curved
+/// surface) it keeps f = 1 at the start instead of the f⁴ ≈ 40 a global Δp
+/// gives a pair starting 0.6 Δp apart, which made the term unstable there.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ArtificialStress {
     /// ε (0.3 for solids).
@@ -160,8 +167,9 @@ pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
     pub r: &'a [Matrix<D>],
     /// The kernel, for W(r).
     pub kernel: K,
-    /// W(Δp, h).
-    pub w_dp: f64,
+    /// W(Δpₐ, h) of every particle, Δpₐ its initial local spacing; a pair
+    /// uses the larger of its two values (the closer initial spacing).
+    pub w_dp: &'a [f64],
     /// Exponent n.
     pub exponent: i32,
 }
@@ -174,7 +182,7 @@ impl<const D: usize, K: Kernel<D>> PairTerm<D> for ArtificialStressTerm<'_, D, K
         if ra.iter().all(|c| *c == 0.0) && rb.iter().all(|c| *c == 0.0) {
             return Vector::zeros();
         }
-        let f = (self.kernel.w(p.r, p.h) / self.w_dp).powi(self.exponent);
+        let f = (self.kernel.w(p.r, p.h) / self.w_dp[p.a].max(self.w_dp[p.b])).powi(self.exponent);
         (ra + rb) * p.grad_w * (p.m_b * f)
     }
 }
