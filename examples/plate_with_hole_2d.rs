@@ -46,7 +46,9 @@ fn main() -> Result<(), Error> {
         Style::Squares,
         5,
     );
-    for (k, (coupling, art)) in [("consistent", false), ("consistent", true), ("paper", true)].into_iter().enumerate() {
+    for (k, (coupling, art)) in
+        [("consistent", false), ("consistent", true), ("paper", false), ("paper", true)].into_iter().enumerate()
+    {
         let label = format!("{coupling}{}", if art { "+artificial-stress" } else { "" });
         let t0 = Instant::now();
         // ANCHOR: run
@@ -86,7 +88,8 @@ fn main() -> Result<(), Error> {
             sim.step,
             wall
         );
-        profile = profile.with(&label, r.midline.iter().map(|&(x, v, _)| (x, v)).collect(), Style::Dots, [0, 1, 3][k]);
+        profile =
+            profile.with(&label, r.midline.iter().map(|&(x, v, _)| (x, v)).collect(), Style::Dots, [0, 1, 3, 4][k]);
         let rows: Vec<Vec<String>> = r
             .midline
             .iter()
