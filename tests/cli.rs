@@ -45,3 +45,34 @@ fn validate_prints_a_table_and_fails_on_unknown_cases() {
     let (ok, _, err) = mpmsph(&["validate", "no-such-case"]);
     assert!(!ok && err.contains("unknown case `no-such-case`") && err.contains("plate-hole"), "{err}");
 }
+
+#[test]
+fn the_default_scene_writes_complete_results() {
+    let dir = std::env::temp_dir().join(format!("mpmsph-default-{}", std::process::id()));
+    let (ok, out, err) = mpmsph(&["--out", dir.to_str().unwrap(), "--threads", "2"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("time by stage") && out.contains("particles.pvd"), "{out}");
+    // summary.json parses and says what ran.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["sph_particles"].as_u64().unwrap() > 0 && summary["mpm_particles"].as_u64().unwrap() > 0);
+    assert!(summary["end"]["kinetic"].as_f64().unwrap().is_finite());
+    // Every frame the collection lists exists, and nothing was left half written.
+    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap();
+    let frames: Vec<&str> = pvd.split("file=\"").skip(1).map(|s| s.split('"').next().unwrap()).collect();
+    assert!(frames.len() >= 2, "{pvd}");
+    for f in &frames {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        assert!(text.trim_end().ends_with("</VTKFile>"), "{f} is incomplete");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left: {leftovers:?}");
+    // The probe has one row per point plus the header.
+    let probe = std::fs::read_to_string(dir.join("probe_midline.csv")).unwrap();
+    assert_eq!(probe.lines().count(), 42);
+    std::fs::remove_dir_all(&dir).ok();
+}
