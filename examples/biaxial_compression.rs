@@ -93,18 +93,7 @@ where
         }
         plot = plot.with("analytic", vec![(0.0, 1.0), (spec.size, 1.0)], Style::Line, 2);
         plot.draw(&out.join(format!("centre_lines_{tag}.png")))?;
-        if D == 2 {
-            let vm = sim.model.von_mises(st);
-            let pts: Vec<(f64, f64, f64, bool)> = (0..st.len())
-                .map(|p| (st.x[p][0], st.x[p][1], vm[p], sim.model.particles.scheme[p] == Scheme::Sph))
-                .collect();
-            map::draw_particles(
-                &out.join(format!("von_mises_{tag}.png")),
-                &format!("von Mises, {tag} (discs SPH, squares MPM)"),
-                "von Mises [Pa]",
-                &pts,
-            )?;
-        }
+        map::draw_von_mises(&out.join(format!("von_mises_{tag}.png")), &tag, &sim)?;
     }
     Ok(serde_json::json!({
         "method": "coupled",

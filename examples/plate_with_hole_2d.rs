@@ -99,17 +99,7 @@ fn main() -> Result<(), Error> {
             .collect();
         write_csv(&out.join(format!("midline_{label}.csv")), &["x", "sigma_yy_over_S", "kirsch", "rel_error"], &rows)?;
         if k == 0 {
-            let st = sim.state();
-            let vm = sim.model.von_mises(st);
-            let pts: Vec<(f64, f64, f64, bool)> = (0..st.len())
-                .map(|p| (st.x[p][0], st.x[p][1], vm[p], sim.model.particles.scheme[p] == Scheme::Sph))
-                .collect();
-            map::draw_particles(
-                &out.join("von_mises.png"),
-                &format!("von Mises, {label} (discs SPH, squares MPM)"),
-                "von Mises [Pa]",
-                &pts,
-            )?;
+            map::draw_von_mises(&out.join("von_mises.png"), &label, &sim)?;
             vtk::write_particles(&out.join("particles.vtk"), &sim)?;
             vtk::write_grid(&out.join("grid.vtk"), &sim)?;
         }

@@ -259,13 +259,17 @@ fn fill_rows(
 mod tests {
     use super::*;
 
-    #[test]
-    fn matches_all_pairs_search() {
-        let mut seed = 7u64;
-        let mut rnd = || {
+    /// Uniform numbers in [0, 1) from a fixed seed (a 64-bit LCG).
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        }
+    }
+
+    #[test]
+    fn matches_all_pairs_search() {
+        let mut rnd = uniform(7);
         let x: Vec<Vector<2>> = (0..500).map(|_| Vector::<2>::new(rnd(), 0.5 * rnd())).collect();
         let query: Vec<bool> = (0..500).map(|i| i % 3 != 0).collect();
         let mut nl = NeighborList::default();
@@ -289,11 +293,7 @@ mod tests {
     /// than half the skin, and when the flags change.
     #[test]
     fn verlet_rows_stay_exact_under_motion() {
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(11);
         let n = 400;
         let radius = 0.08;
         let mut x: Vec<Vector<2>> = (0..n).map(|_| Vector::<2>::new(rnd(), rnd())).collect();

@@ -20,7 +20,7 @@ use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::Vector;
 use crate::particles::Scheme;
-use crate::scene::{MaterialSpec, Scene, ShapeSpec};
+use crate::scene::{Scene, ShapeSpec};
 use crate::shape::Gimp;
 use crate::sim::Simulation;
 
@@ -121,13 +121,6 @@ impl PlateSpec {
     pub fn centre(&self) -> Vector<2> {
         Vector::repeat(0.5 * self.width)
     }
-}
-
-/// Time for a dilatational wave to cross the plate (s).
-pub fn transit_time(scene: &Scene, spec: &PlateSpec) -> f64 {
-    let MaterialSpec::LinearElastic { young, poisson, density, .. } = scene.materials["copper"];
-    let m = crate::material::LinearElastic::plane_stress(young, poisson).expect("valid copper");
-    spec.width / ((m.lambda + 2.0 * m.mu) / density).sqrt()
 }
 
 /// Build a plate scene (cubic spline, GIMP, as the scene names).
@@ -278,11 +271,9 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
     }
 }
 
-/// Run to the scene's end time and measure.
+/// Run for the scene's run time and measure.
 pub fn run(sim: &mut Simulation<2, CubicSpline, Gimp>, scene: &Scene) -> Result<PlateResult, Error> {
     let spec = PlateSpec::of(scene)?;
-    let end = scene.run.end_time.ok_or_else(|| Error::invalid("run.end_time", "the plate case runs to an end time"))?;
-    let steps = (end / sim.dt() - 1e-9).ceil() as u64;
-    sim.run(steps, |_| {})?;
+    sim.run(scene.run.total_steps(sim.dt()), |_| {})?;
     Ok(measure(sim, &spec))
 }

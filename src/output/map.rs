@@ -4,8 +4,30 @@
 
 use super::register_font;
 use crate::error::Error;
+use crate::kernel::Kernel;
+use crate::particles::Scheme;
+use crate::shape::ShapeFn;
+use crate::sim::Simulation;
 use plotters::prelude::*;
 use std::path::Path;
+
+/// Draw the von Mises stress of a 2-D simulation's particles, titled
+/// "von Mises, `what`"; returns `Ok(false)` (and draws nothing) in 1-D and 3-D.
+pub fn draw_von_mises<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    path: &Path,
+    what: &str,
+    sim: &Simulation<D, K, S>,
+) -> Result<bool, Error> {
+    if D != 2 {
+        return Ok(false);
+    }
+    let st = sim.state();
+    let vm = sim.model.von_mises(st);
+    let pts: Vec<(f64, f64, f64, bool)> =
+        (0..st.len()).map(|p| (st.x[p][0], st.x[p][1], vm[p], sim.model.particles.scheme[p] == Scheme::Sph)).collect();
+    draw_particles(path, &format!("von Mises, {what} (discs SPH, squares MPM)"), "von Mises [Pa]", &pts)?;
+    Ok(true)
+}
 
 /// A colour map from blue (low) through green to red (high), in the spirit of
 /// "turbo": readable in print and by most colour-blind readers.

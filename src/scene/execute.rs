@@ -62,10 +62,12 @@ pub fn execute(runner: &mut dyn Runner, out: &Path, mut progress: impl FnMut(u64
         write_frame(runner, &mut frames)?;
     }
     let t0 = Instant::now();
-    // Steps between progress calls: often enough to watch, rarely enough to cost nothing.
-    let chunk = every.unwrap_or(u64::MAX).min((total / 200).max(1));
+    // Steps between progress calls: often enough to watch, rarely enough to
+    // cost nothing; a chunk never passes the next frame.
+    let chunk = (total / 200).max(1);
     while runner.step() < total {
-        let n = chunk.min(total - runner.step());
+        let to_frame = every.map_or(u64::MAX, |k| k - runner.step() % k);
+        let n = chunk.min(to_frame).min(total - runner.step());
         runner.advance(n)?;
         progress(runner.step(), total);
         if let Some(k) = every

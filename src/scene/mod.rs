@@ -214,6 +214,15 @@ pub enum SchemeName {
     Mpm,
 }
 
+impl From<SchemeName> for crate::particles::Scheme {
+    fn from(s: SchemeName) -> Self {
+        match s {
+            SchemeName::Sph => Self::Sph,
+            SchemeName::Mpm => Self::Mpm,
+        }
+    }
+}
+
 /// A region advanced by one scheme.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -398,6 +407,18 @@ pub struct RunSpec {
     /// Steps to take.
     #[serde(default)]
     pub steps: Option<u64>,
+}
+
+impl RunSpec {
+    /// Steps the run takes at time step `dt`: `steps`, or enough to reach
+    /// `end_time` (the last step may pass it by less than one step).
+    pub fn total_steps(&self, dt: f64) -> u64 {
+        match (self.steps, self.end_time) {
+            (Some(n), _) => n,
+            (None, Some(t)) => (t / dt - 1e-9).ceil().max(1.0) as u64,
+            (None, None) => 0,
+        }
+    }
 }
 
 /// What a run writes.
@@ -613,18 +634,11 @@ impl Scene {
         };
         for (i, t) in self.traction.iter().enumerate() {
             selection(format!("traction[{i}].where"), &t.select)?;
-        }
-        for (i, t) in self.layer_stress.iter().enumerate() {
-            selection(format!("layer_stress[{i}].where"), &t.select)?;
-        }
-        for (i, t) in self.particle_velocity.iter().enumerate() {
-            selection(format!("particle_velocity[{i}].where"), &t.select)?;
-        }
-        for (i, t) in self.traction.iter().enumerate() {
             coords(&format!("traction[{i}].normal"), &t.normal, d)?;
             ramp(&format!("traction[{i}].ramp"), &t.ramp)?;
         }
         for (i, l) in self.layer_stress.iter().enumerate() {
+            selection(format!("layer_stress[{i}].where"), &l.select)?;
             if l.stress.len() != d || l.stress.iter().any(|r| r.len() != d) {
                 return Err(Error::invalid(
                     format!("layer_stress[{i}].stress"),
@@ -634,6 +648,7 @@ impl Scene {
             ramp(&format!("layer_stress[{i}].ramp"), &l.ramp)?;
         }
         for (i, v) in self.particle_velocity.iter().enumerate() {
+            selection(format!("particle_velocity[{i}].where"), &v.select)?;
             coords(&format!("particle_velocity[{i}].velocity"), &v.velocity, d)?;
             ramp(&format!("particle_velocity[{i}].ramp"), &v.ramp)?;
         }
@@ -696,9 +711,8 @@ impl Scene {
         self
     }
 
-    /// Build the simulation the scene describes.
+    /// Build the simulation the scene describes (validating it first).
     pub fn build(&self) -> Result<Box<dyn Runner>, Error> {
-        self.validate()?;
         runner::build(self)
     }
 }

@@ -2,7 +2,7 @@
 //! function are chosen at run time and fixed in the types from there on, so
 //! the time loop is the same monomorphised code a hand-written program gets.
 
-use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, SchemeName, ShapeFnName, geometry};
+use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, ShapeFnName, geometry};
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
@@ -101,11 +101,7 @@ where
     Const<D>: Dim<D>,
 {
     let sim = simulation::<D, K, S>(scene, kernel, shape)?;
-    let total = match (scene.run.steps, scene.run.end_time) {
-        (Some(n), _) => n,
-        (None, Some(t)) => (t / sim.dt() - 1e-9).ceil().max(1.0) as u64,
-        (None, None) => unreachable!("validated: one of steps and end_time"),
-    };
+    let total = scene.run.total_steps(sim.dt());
     Ok(Box::new(SceneSim { scene: scene.clone(), sim, total }))
 }
 
@@ -151,18 +147,9 @@ where
         .regions
         .iter()
         .enumerate()
-        .map(|(i, r)| {
-            let s = match r.scheme {
-                SchemeName::Sph => Scheme::Sph,
-                SchemeName::Mpm => Scheme::Mpm,
-            };
-            r.shape.solid::<D>(&format!("regions[{i}].shape")).map(|g| (s, g))
-        })
+        .map(|(i, r)| r.shape.solid::<D>(&format!("regions[{i}].shape")).map(|g| (r.scheme.into(), g)))
         .collect::<Result<_, _>>()?;
-    let default_scheme = match scene.default_scheme {
-        SchemeName::Sph => Scheme::Sph,
-        SchemeName::Mpm => Scheme::Mpm,
-    };
+    let default_scheme: Scheme = scene.default_scheme.into();
     let mut solids: Vec<geometry::Solid<D>> = Vec::new();
     for ((i, body), solid) in scene.bodies.iter().enumerate().zip(body_solids) {
         let filled = geometry::fill(&solid, body.spacing, body.conforming);
@@ -395,21 +382,7 @@ where
         self.sim.model.stage_times().totals().iter().map(|(n, t)| (n.to_string(), *t)).collect()
     }
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error> {
-        if D != 2 {
-            return Ok(false);
-        }
-        let st = self.sim.state();
-        let vm = self.sim.model.von_mises(st);
-        let pts: Vec<(f64, f64, f64, bool)> = (0..st.len())
-            .map(|p| (st.x[p][0], st.x[p][1], vm[p], self.sim.model.particles.scheme[p] == Scheme::Sph))
-            .collect();
-        crate::output::map::draw_particles(
-            path,
-            &format!("{}: von Mises (discs SPH, squares MPM)", self.scene.name),
-            "von Mises [Pa]",
-            &pts,
-        )?;
-        Ok(true)
+        crate::output::map::draw_von_mises(path, &self.scene.name, &self.sim)
     }
 }
 
