@@ -41,6 +41,7 @@ pub mod adjoint;
 pub mod band;
 pub mod bc;
 pub mod cases;
+pub mod checkpoint;
 pub mod coupling;
 pub mod error;
 pub mod grid;

@@ -30,6 +30,16 @@ enum Command {
     Run {
         /// The scene (TOML).
         scene: PathBuf,
+        /// Write the full state to `checkpoint.bin` every N steps.
+        #[arg(long, value_name = "N")]
+        checkpoint_every: Option<u64>,
+        /// Stop after step N, with a checkpoint there (continue with --resume).
+        #[arg(long, value_name = "N")]
+        until_step: Option<u64>,
+        /// Continue the run whose output folder (and checkpoint.bin) is DIR;
+        /// the result is bit for bit that of a run never stopped.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
     },
     /// Validate a scene file without running it, and print what would run.
     Check {
@@ -70,9 +80,25 @@ fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         None => {
             let scene = scene::default_scene();
-            run_scene(&scene, cli.out)
+            run_scene(&scene, cli.out, &scene::RunOptions::default())
         }
-        Some(Command::Run { scene }) => run_scene(&Scene::from_file(&scene)?, cli.out),
+        Some(Command::Run { scene, checkpoint_every, until_step, resume }) => {
+            if checkpoint_every == Some(0) {
+                return Err(Error::invalid("--checkpoint-every", "must be at least 1"));
+            }
+            let out = match (&resume, cli.out) {
+                (Some(r), Some(o)) if *r != o => {
+                    return Err(Error::invalid(
+                        "--resume",
+                        format!("a resumed run writes into its own folder {}, not --out {}", r.display(), o.display()),
+                    ));
+                }
+                (Some(r), _) => Some(r.clone()),
+                (None, o) => o,
+            };
+            let options = scene::RunOptions { checkpoint_every, until_step, resume: resume.is_some() };
+            run_scene(&Scene::from_file(&scene)?, out, &options)
+        }
         Some(Command::Check { scene }) => {
             let s = Scene::from_file(&scene)?;
             let r = s.build()?;
@@ -154,7 +180,7 @@ fn describe(r: &dyn Runner) {
     println!("  active: {}", r.active_effects().join(", "));
 }
 
-fn run_scene(scene: &Scene, out: Option<PathBuf>) -> Result<(), Error> {
+fn run_scene(scene: &Scene, out: Option<PathBuf>, options: &scene::RunOptions) -> Result<(), Error> {
     let mut r = scene.build()?;
     describe(&*r);
     let out = out.unwrap_or_else(|| scene::execute::default_out(&*r));
@@ -164,12 +190,16 @@ fn run_scene(scene: &Scene, out: Option<PathBuf>) -> Result<(), Error> {
             .expect("valid progress template"),
     );
     let dt = r.dt();
-    let summary = scene::execute(&mut *r, &out, |step, _| {
+    let summary = scene::execute(&mut *r, &out, options, |step, _| {
         bar.set_position(step);
         bar.set_message(format!("t = {:.3e} s", step as f64 * dt));
     });
     bar.finish_and_clear();
-    let summary = summary?;
+    let summary = summary
+        .inspect_err(|_| eprintln!("the frames written so far and the last finite state are in {}", out.display()))?;
+    if let Some(why) = &summary.stopped {
+        println!("stopped: {why}");
+    }
     println!(
         "done: {} steps in {:.1} s ({:.0} ns per particle-step); kinetic energy {:.3e} J, stress work {:.3e} J",
         r.step(),

@@ -1053,6 +1053,64 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         }
         Ok(())
     }
+    /// Everything that changes during the run, for a checkpoint.
+    pub fn checkpoint(&self) -> crate::checkpoint::Checkpoint {
+        crate::checkpoint::Checkpoint {
+            dimension: D,
+            particles: self.state.len(),
+            integrator: self.integrator.name().to_string(),
+            step: self.step,
+            time: self.time,
+            dt: self.dt,
+            fields: crate::checkpoint::Checkpoint::fields_of(&self.state),
+            integrator_cache: self.integrator.save(),
+            histories: self.model.bodies.iter().map(|b| b.material.save_history()).collect(),
+        }
+    }
+    /// Continue from a checkpoint. `self` must be freshly built from the same
+    /// scene (step 0): the caches fixed at the first rate evaluation (coupling
+    /// shares, band correction) are computed here from that initial state,
+    /// as the original run computed them, and then the checkpointed state,
+    /// time, step, integrator cache and material histories replace the
+    /// current ones. The run then continues bit for bit.
+    pub fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error> {
+        if self.step != 0 {
+            return Err(Error::invalid("restore", "needs a freshly built simulation (step 0)"));
+        }
+        if cp.particles != self.state.len() || cp.integrator != self.integrator.name() {
+            return Err(Error::invalid(
+                "restore",
+                format!(
+                    "the checkpoint has {} particles and the {} integrator; this simulation has {} and {}",
+                    cp.particles,
+                    cp.integrator,
+                    self.state.len(),
+                    self.integrator.name()
+                ),
+            ));
+        }
+        if cp.histories.len() != self.model.bodies.len() {
+            return Err(Error::invalid(
+                "restore",
+                format!(
+                    "the checkpoint has {} bodies, this simulation {}",
+                    cp.histories.len(),
+                    self.model.bodies.len()
+                ),
+            ));
+        }
+        let state = cp.state::<D>()?;
+        self.rates()?;
+        for (b, h) in self.model.bodies.iter_mut().zip(&cp.histories) {
+            b.material.load_history(h)?;
+        }
+        self.integrator.restore(&cp.integrator_cache, cp.particles)?;
+        self.state = state;
+        self.time = cp.time;
+        self.step = cp.step;
+        self.dt = cp.dt;
+        Ok(())
+    }
     /// Evaluate the rates at the current state without stepping (for tests and probes).
     pub fn rates(&mut self) -> Result<Rates<D>, Error> {
         let mut r = Rates::zeros(self.state.len());

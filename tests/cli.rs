@@ -76,3 +76,29 @@ fn the_default_scene_writes_complete_results() {
     assert_eq!(probe.lines().count(), 42);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_run_stopped_at_a_step_resumes_from_its_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("mpmsph-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (ok, text, err) = mpmsph(&["default-scene"]);
+    assert!(ok, "{err}");
+    let text = text.replace("end_time = 0.00030286630714", "steps = 40");
+    assert!(text.contains("steps = 40"));
+    let scene = dir.join("short.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.join("out");
+    let (s, o) = (scene.to_str().unwrap(), out.to_str().unwrap());
+    let (ok, stdout, err) = mpmsph(&["run", s, "--out", o, "--until-step", "25", "--checkpoint-every", "10"]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("stopped: asked to stop at step 25"), "{stdout}");
+    let (ok, _, err) = mpmsph(&["run", s, "--resume", o, "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--resume"), "{err}");
+    let (ok, _, err) = mpmsph(&["run", s, "--resume", o]);
+    assert!(ok, "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["resumed_from"].as_u64(), Some(25));
+    assert_eq!(summary["end"]["step"].as_u64(), Some(40));
+    std::fs::remove_dir_all(&dir).ok();
+}

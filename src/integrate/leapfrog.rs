@@ -112,6 +112,27 @@ impl<const D: usize> Integrator<D> for Leapfrog<D> {
         self.cached = false;
     }
 
+    fn save(&self) -> Vec<f64> {
+        if self.cached { self.accel.iter().flat_map(|a| a.iter().copied()).collect() } else { Vec::new() }
+    }
+
+    fn restore(&mut self, saved: &[f64], n: usize) -> Result<(), Error> {
+        if saved.is_empty() {
+            self.cached = false;
+            return Ok(());
+        }
+        if saved.len() != n * D {
+            return Err(Error::invalid(
+                "leapfrog checkpoint",
+                format!("{} acceleration components saved, {} expected", saved.len(), n * D),
+            ));
+        }
+        self.accel = saved.chunks_exact(D).map(nalgebra::SVector::<f64, D>::from_column_slice).collect();
+        self.r = Rates::zeros(n);
+        self.cached = true;
+        Ok(())
+    }
+
     fn last_evaluations(&self) -> usize {
         self.evaluations
     }

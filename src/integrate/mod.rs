@@ -29,6 +29,20 @@ pub trait Integrator<const D: usize>: Send {
     fn invalidate(&mut self) {}
     /// Rate evaluations used by the last step.
     fn last_evaluations(&self) -> usize;
+    /// What the integrator carries from one step to the next (a cached
+    /// acceleration, say), flattened for a checkpoint; empty if nothing.
+    fn save(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Restore what [`Integrator::save`] returned, for a state of `n` particles.
+    fn restore(&mut self, saved: &[f64], n: usize) -> Result<(), Error> {
+        let _ = n;
+        if saved.is_empty() {
+            Ok(())
+        } else {
+            Err(Error::invalid(format!("{} checkpoint", self.name()), "this integrator carries nothing between steps"))
+        }
+    }
 }
 
 /// The integrators mpmsph ships, by name.

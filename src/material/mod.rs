@@ -16,7 +16,7 @@ use rayon::prelude::*;
 /// A material law in rate form.
 pub trait Constitutive<const D: usize>: Send + Sync + 'static {
     /// Per-particle history variables (plastic strain, damage, ...); `()` for elasticity.
-    type History: Copy + Default + Send + Sync;
+    type History: History;
     /// Name used in logs and result files.
     fn name(&self) -> &str;
     /// Cauchy stress rate σ̇ from the stress, the velocity gradient L (Lᵢⱼ = ∂vᵢ/∂xⱼ)
@@ -36,6 +36,49 @@ pub trait Constitutive<const D: usize>: Send + Sync + 'static {
     }
 }
 
+/// Per-particle history variables of a material: plain numbers a checkpoint
+/// stores and restores exactly. Implemented for `()`, `f64` and `[f64; N]`;
+/// a model with named variables implements it for its own struct.
+pub trait History: Copy + Default + Send + Sync {
+    /// Numbers per particle.
+    const LEN: usize;
+    /// Write the variables into `out` (length [`History::LEN`]).
+    fn save(&self, out: &mut [f64]);
+    /// Read them back from what [`History::save`] wrote.
+    fn load(saved: &[f64]) -> Self;
+}
+
+impl History for () {
+    const LEN: usize = 0;
+    fn save(&self, _: &mut [f64]) {}
+    fn load(_: &[f64]) -> Self {}
+}
+
+impl History for f64 {
+    const LEN: usize = 1;
+    fn save(&self, out: &mut [f64]) {
+        out[0] = *self;
+    }
+    fn load(saved: &[f64]) -> Self {
+        saved[0]
+    }
+}
+
+impl<const N: usize> History for [f64; N]
+where
+    [f64; N]: Default,
+{
+    const LEN: usize = N;
+    fn save(&self, out: &mut [f64]) {
+        out.copy_from_slice(self);
+    }
+    fn load(saved: &[f64]) -> Self {
+        let mut a = [0.0; N];
+        a.copy_from_slice(saved);
+        a
+    }
+}
+
 /// The object-safe face of one body's material: batch calls over that body's
 /// contiguous particle range.
 pub trait MaterialBatch<const D: usize>: Send + Sync {
@@ -49,6 +92,11 @@ pub trait MaterialBatch<const D: usize>: Send + Sync {
     fn project(&mut self, stress: &mut [Matrix<D>]);
     /// Out-of-plane normal stress of the body's particles.
     fn out_of_plane_stress(&self, stress: &[Matrix<D>], out: &mut [f64]);
+    /// The history variables of every particle, flattened (for checkpoints).
+    fn save_history(&self) -> Vec<f64>;
+    /// Restore what [`MaterialBatch::save_history`] returned; refused if the
+    /// length does not match this body.
+    fn load_history(&mut self, saved: &[f64]) -> Result<(), crate::error::Error>;
 }
 
 /// A model plus the history of the particles it governs.
@@ -88,6 +136,30 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
         for ((o, s), h) in out.iter_mut().zip(stress).zip(&self.history) {
             *o = self.model.out_of_plane_stress(s, h);
         }
+    }
+    fn save_history(&self) -> Vec<f64> {
+        let mut out = vec![0.0; M::History::LEN * self.history.len()];
+        if M::History::LEN > 0 {
+            for (h, o) in self.history.iter().zip(out.chunks_exact_mut(M::History::LEN)) {
+                h.save(o);
+            }
+        }
+        out
+    }
+    fn load_history(&mut self, saved: &[f64]) -> Result<(), crate::error::Error> {
+        let want = M::History::LEN * self.history.len();
+        if saved.len() != want {
+            return Err(crate::error::Error::invalid(
+                format!("material `{}` history", self.model.name()),
+                format!("{} numbers saved, {want} expected", saved.len()),
+            ));
+        }
+        if M::History::LEN > 0 {
+            for (h, s) in self.history.iter_mut().zip(saved.chunks_exact(M::History::LEN)) {
+                *h = M::History::load(s);
+            }
+        }
+        Ok(())
     }
 }
 

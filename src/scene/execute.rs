@@ -9,9 +9,10 @@ use super::{Runner, StepReport};
 use crate::error::Error;
 use crate::output::{vtk, write_csv, write_json};
 use std::path::{Path, PathBuf};
+
 use std::time::Instant;
 
-/// What a finished run wrote and measured.
+/// What a run wrote and measured.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RunSummary {
     /// Scene name.
@@ -28,10 +29,15 @@ pub struct RunSummary {
     pub active_effects: Vec<String>,
     /// Time step (s).
     pub dt: f64,
+    /// The step this run started from (0, or a checkpoint's step).
+    pub resumed_from: u64,
     /// The state at the start.
     pub start: StepReport,
-    /// The state at the end.
+    /// The state at the end (the last finite one if the run failed).
     pub end: StepReport,
+    /// Why the run stopped before the scene's end, if it did: the error, or
+    /// the step it was asked to stop at.
+    pub stopped: Option<String>,
     /// Wall time (s).
     pub wall_s: f64,
     /// Particle steps per second.
@@ -43,40 +49,121 @@ pub struct RunSummary {
     pub files: Vec<String>,
 }
 
+/// How a run is driven, beyond what its scene says.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Write `checkpoint.bin` every this many steps (replacing the last one).
+    pub checkpoint_every: Option<u64>,
+    /// Stop after this step, writing a checkpoint there to resume from.
+    pub until_step: Option<u64>,
+    /// Continue from the `checkpoint.bin` in the output folder; the frames
+    /// written before it stay in the `.pvd` collection.
+    pub resume: bool,
+}
+
+/// The checkpoint file of a scene run: the simulation's state plus what the
+/// run had written, and the scene it belongs to.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct RunCheckpoint {
+    scene: String,
+    frames: Vec<(f64, String)>,
+    sim: crate::checkpoint::Checkpoint,
+}
+
+/// Name of the checkpoint file in an output folder.
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
 /// Run `runner` to the end of its scene, writing into `out`, and calling
 /// `progress(step, total)` every few steps.
-pub fn execute(runner: &mut dyn Runner, out: &Path, mut progress: impl FnMut(u64, u64)) -> Result<RunSummary, Error> {
+///
+/// If a step goes non-finite, the run stops: the frames written so far
+/// stay, the last finite state is written as one more frame
+/// (`particles_<step>_last_finite.vtu`) and `summary.json` says what
+/// happened; the error (step, particle, field) is returned.
+pub fn execute(
+    runner: &mut dyn Runner,
+    out: &Path,
+    options: &RunOptions,
+    mut progress: impl FnMut(u64, u64),
+) -> Result<RunSummary, Error> {
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), source })?;
     let total = runner.total_steps();
     let every = runner.scene().output.vtk_every;
-    let start = runner.report();
+    let scene_text = runner.scene().to_toml();
     let mut frames: Vec<(f64, String)> = Vec::new();
-    let mut files = Vec::new();
-    let write_frame = |r: &dyn Runner, frames: &mut Vec<(f64, String)>| -> Result<(), Error> {
-        let name = format!("particles_{:06}.vtu", r.step());
+    if !options.resume {
+        // A checkpoint left by an earlier run in this folder is not this run's.
+        let _ = std::fs::remove_file(out.join(CHECKPOINT));
+    }
+    if options.resume {
+        let path = out.join(CHECKPOINT);
+        let cp: RunCheckpoint = crate::checkpoint::read(&path)?;
+        if cp.scene != scene_text {
+            return Err(Error::invalid(
+                "--resume",
+                format!("{} was written by a different scene than the one given", path.display()),
+            ));
+        }
+        runner.restore(&cp.sim)?;
+        frames = cp.frames;
+    }
+    let start = runner.report();
+    progress(runner.step(), total);
+    let write_frame = |r: &dyn Runner, frames: &mut Vec<(f64, String)>, suffix: &str| -> Result<(), Error> {
+        let name = format!("particles_{:06}{suffix}.vtu", r.step());
         r.write_vtk(&out.join(&name))?;
         frames.push((r.time(), name));
         vtk::write_collection(&out.join("particles.pvd"), frames)
     };
-    if every.is_some() {
-        write_frame(runner, &mut frames)?;
+    if every.is_some() && !options.resume {
+        write_frame(runner, &mut frames, "")?;
     }
     let t0 = Instant::now();
+    let stop = options.until_step.map_or(total, |u| u.min(total));
     // Steps between progress calls: often enough to watch, rarely enough to
-    // cost nothing; a chunk never passes the next frame.
+    // cost nothing; a chunk never passes the next frame or checkpoint.
     let chunk = (total / 200).max(1);
-    while runner.step() < total {
-        let to_frame = every.map_or(u64::MAX, |k| k - runner.step() % k);
-        let n = chunk.min(to_frame).min(total - runner.step());
-        runner.advance(n)?;
+    let next = |step: u64, k: Option<u64>| k.map_or(u64::MAX, |k| k - step % k);
+    let mut stopped = None;
+    while runner.step() < stop {
+        let step = runner.step();
+        let n = chunk.min(next(step, every)).min(next(step, options.checkpoint_every)).min(stop - step);
+        if let Err(e) = runner.advance(n) {
+            write_frame(runner, &mut frames, "_last_finite")?;
+            stopped = Some(e.to_string());
+            finish(runner, out, start, &frames, t0, stopped)?;
+            return Err(e);
+        }
         progress(runner.step(), total);
+        let step = runner.step();
         if let Some(k) = every
-            && (runner.step().is_multiple_of(k) || runner.step() == total)
+            && (step.is_multiple_of(k) || step == total)
         {
-            write_frame(runner, &mut frames)?;
+            write_frame(runner, &mut frames, "")?;
+        }
+        let at_checkpoint = options.checkpoint_every.is_some_and(|k| step.is_multiple_of(k));
+        if step < total && (at_checkpoint || step == stop) {
+            let cp = RunCheckpoint { scene: scene_text.clone(), frames: frames.clone(), sim: runner.checkpoint() };
+            crate::checkpoint::write(&out.join(CHECKPOINT), &cp)?;
         }
     }
+    if runner.step() < total {
+        stopped = Some(format!("asked to stop at step {stop}; resume from {}", out.join(CHECKPOINT).display()));
+    }
+    finish(runner, out, start, &frames, t0, stopped)
+}
+
+/// Write what a run ends with (pictures, probes, `summary.json`).
+fn finish(
+    runner: &dyn Runner,
+    out: &Path,
+    start: StepReport,
+    frames: &[(f64, String)],
+    t0: Instant,
+    stopped: Option<String>,
+) -> Result<RunSummary, Error> {
     let wall = t0.elapsed().as_secs_f64();
+    let mut files = Vec::new();
     if !frames.is_empty() {
         files.push("particles.pvd".to_string());
         files.extend(frames.iter().map(|f| f.1.clone()));
@@ -91,8 +178,11 @@ pub fn execute(runner: &mut dyn Runner, out: &Path, mut progress: impl FnMut(u64
         write_csv(&out.join(&name), &header, &rows)?;
         files.push(name);
     }
+    if out.join(CHECKPOINT).exists() {
+        files.push(CHECKPOINT.into());
+    }
     let (sph, mpm) = runner.scheme_counts();
-    let taken = total - start.step;
+    let taken = runner.step() - start.step;
     files.push("summary.json".into());
     let summary = RunSummary {
         scene: runner.scene().name.clone(),
@@ -102,8 +192,10 @@ pub fn execute(runner: &mut dyn Runner, out: &Path, mut progress: impl FnMut(u64
         grid_nodes: runner.grid_nodes(),
         active_effects: runner.active_effects(),
         dt: runner.dt(),
+        resumed_from: start.step,
         start,
         end: runner.report(),
+        stopped,
         wall_s: wall,
         stages: runner.stage_times(),
         particle_steps_per_s: taken as f64 * runner.particle_count() as f64 / wall.max(1e-9),

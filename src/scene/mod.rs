@@ -23,7 +23,7 @@ pub mod execute;
 pub mod geometry;
 mod runner;
 
-pub use execute::{RunSummary, execute};
+pub use execute::{RunOptions, RunSummary, execute};
 pub use geometry::{ShapeSpec, Solid};
 pub use runner::{Runner, StepReport, simulation};
 

@@ -39,6 +39,10 @@ pub trait Runner {
     fn active_effects(&self) -> Vec<String>;
     /// Take `n` steps.
     fn advance(&mut self, n: u64) -> Result<(), Error>;
+    /// Everything that changes during the run (see [`crate::checkpoint`]).
+    fn checkpoint(&self) -> crate::checkpoint::Checkpoint;
+    /// Continue from a checkpoint (on a freshly built runner of the same scene).
+    fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error>;
     /// Kinetic energy, stress work and momentum now.
     fn report(&self) -> StepReport;
     /// Write the particles as VTK (XML for `.vtu`).
@@ -321,6 +325,12 @@ where
     }
     fn advance(&mut self, n: u64) -> Result<(), Error> {
         self.sim.run(n, |_| {})
+    }
+    fn checkpoint(&self) -> crate::checkpoint::Checkpoint {
+        self.sim.checkpoint()
+    }
+    fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error> {
+        self.sim.restore(cp)
     }
     fn report(&self) -> StepReport {
         let d = self.sim.diagnostics();

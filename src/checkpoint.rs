@@ -1,0 +1,107 @@
+//! Checkpoints: everything that changes during a run, stored exactly, so that
+//! a run restored from one continues bit for bit as if it had never stopped.
+//!
+//! What a checkpoint holds is the [`State`] of every particle, the step, the
+//! time and the time step, what the integrator carries between steps (the
+//! leapfrog's last acceleration) and each material's history variables. What
+//! it does not hold is rebuilt from the scene: the particles' masses and
+//! schemes, the grid, and the caches fixed at the first rate evaluation (the
+//! coupling shares and the band correction), which [`Simulation::restore`]
+//! recomputes from the initial state exactly as the original run did.
+//!
+//! The encoding is postcard: f64 values as their 8 bytes, so nothing is
+//! rounded on the way.
+
+use crate::error::Error;
+use crate::math::{Matrix, Vector};
+use crate::state::State;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The time-varying part of a simulation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Dimension of the simulation it came from.
+    pub dimension: usize,
+    /// Particles.
+    pub particles: usize,
+    /// Integrator name.
+    pub integrator: String,
+    /// Completed steps.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// The particle fields, flattened: position, velocity (D each), density,
+    /// stress, strain (D×D each, column-major), stress work.
+    pub fields: [Vec<f64>; 6],
+    /// What the integrator carries between steps.
+    pub integrator_cache: Vec<f64>,
+    /// History variables of each body's material, in body order.
+    pub histories: Vec<Vec<f64>>,
+}
+
+impl Checkpoint {
+    /// The fields of `state` in checkpoint form.
+    pub fn fields_of<const D: usize>(state: &State<D>) -> [Vec<f64>; 6] {
+        let vec = |v: &[Vector<D>]| -> Vec<f64> { v.iter().flat_map(|a| a.iter().copied()).collect() };
+        let mat = |m: &[Matrix<D>]| -> Vec<f64> { m.iter().flat_map(|a| a.iter().copied()).collect() };
+        [
+            vec(&state.x),
+            vec(&state.v),
+            state.density.clone(),
+            mat(&state.stress),
+            mat(&state.strain),
+            state.work.clone(),
+        ]
+    }
+
+    /// Rebuild a state from the fields; refused if the lengths do not fit `D`
+    /// and the particle count.
+    pub fn state<const D: usize>(&self) -> Result<State<D>, Error> {
+        let n = self.particles;
+        if self.dimension != D {
+            return Err(Error::invalid(
+                "checkpoint",
+                format!("written by a {}-D simulation, not {D}-D", self.dimension),
+            ));
+        }
+        let names = ["x", "v", "density", "stress", "strain", "work"];
+        let per = [D, D, 1, D * D, D * D, 1];
+        for ((f, name), k) in self.fields.iter().zip(names).zip(per) {
+            if f.len() != n * k {
+                return Err(Error::invalid(
+                    format!("checkpoint field `{name}`"),
+                    format!("{} numbers for {n} particles, {} expected", f.len(), n * k),
+                ));
+            }
+        }
+        let vecs = |f: &[f64]| f.chunks_exact(D).map(Vector::<D>::from_column_slice).collect();
+        let mats = |f: &[f64]| f.chunks_exact(D * D).map(Matrix::<D>::from_column_slice).collect();
+        Ok(State {
+            x: vecs(&self.fields[0]),
+            v: vecs(&self.fields[1]),
+            density: self.fields[2].clone(),
+            stress: mats(&self.fields[3]),
+            strain: mats(&self.fields[4]),
+            work: self.fields[5].clone(),
+        })
+    }
+}
+
+/// Encode any serde value exactly (postcard) and write it atomically.
+pub fn write<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
+    let bytes = postcard::to_stdvec(value)
+        .map_err(|e| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) })?;
+    crate::output::write_atomic(path, &bytes)
+}
+
+/// Read what [`write`] wrote.
+pub fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, Error> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    postcard::from_bytes(&bytes).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(format!("not a valid checkpoint: {e}")),
+    })
+}

@@ -1,0 +1,116 @@
+//! Running scenes: a run stopped at a checkpoint and resumed is bit for bit
+//! the run that never stopped, the thread count changes no bit, and a run
+//! that goes non-finite keeps what it wrote and writes its last finite state.
+
+use mpmsph::integrate::IntegratorKind;
+use mpmsph::scene::{self, RunOptions, Scene};
+use std::path::{Path, PathBuf};
+
+/// The default scene (coupled plate with a hole, 5 particles per radius),
+/// cut to `steps` steps with a frame every 20.
+fn short_scene(steps: u64, integrator: IntegratorKind) -> Scene {
+    let mut s = scene::default_scene();
+    s.run.end_time = None;
+    s.run.steps = Some(steps);
+    s.output.vtk_every = Some(20);
+    s.output.von_mises_png = false;
+    s.numerics.integrator = integrator;
+    // Velocity-dependent forces make the leapfrog's cached acceleration
+    // matter: recomputing it on resume would change the next step.
+    s.effects.artificial_viscosity = Some(mpmsph::sph::ArtificialViscosity::default());
+    s
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mpmsph-scenes-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run(scene: &Scene, out: &Path, options: &RunOptions) -> Result<scene::RunSummary, mpmsph::error::Error> {
+    let mut r = scene.build()?;
+    scene::execute(&mut *r, out, options, |_, _| {})
+}
+
+#[test]
+fn a_resumed_run_is_bit_for_bit_the_uninterrupted_one() {
+    for integrator in [IntegratorKind::Leapfrog, IntegratorKind::PredictorCorrector] {
+        let scene = short_scene(60, integrator);
+        let (a, b) = (dir(&format!("whole-{}", integrator.name())), dir(&format!("parts-{}", integrator.name())));
+        let whole = run(&scene, &a, &RunOptions::default()).unwrap();
+        // Stopped at step 30 (checkpoints at 20 and 30), then resumed.
+        let first = RunOptions { checkpoint_every: Some(20), until_step: Some(30), resume: false };
+        let part = run(&scene, &b, &first).unwrap();
+        assert_eq!(part.end.step, 30);
+        assert!(part.stopped.as_deref().is_some_and(|s| s.contains("step 30")), "{:?}", part.stopped);
+        let rest = run(&scene, &b, &RunOptions { resume: true, ..Default::default() }).unwrap();
+        assert_eq!(rest.resumed_from, 30);
+        assert!(rest.stopped.is_none());
+        let name = integrator.name();
+        assert_eq!(whole.end.kinetic.to_bits(), rest.end.kinetic.to_bits(), "{name}: kinetic energy");
+        assert_eq!(whole.end.internal.to_bits(), rest.end.internal.to_bits(), "{name}: stress work");
+        for frame in ["particles_000040.vtu", "particles_000060.vtu"] {
+            let (x, y) = (std::fs::read(a.join(frame)).unwrap(), std::fs::read(b.join(frame)).unwrap());
+            assert!(x == y, "{name}: {frame} differs between the whole and the resumed run");
+        }
+        // The resumed run's collection lists the frames of both parts.
+        let pvd = std::fs::read_to_string(b.join("particles.pvd")).unwrap();
+        for f in 0..=3 {
+            assert!(pvd.contains(&format!("particles_{:06}.vtu", 20 * f)), "{pvd}");
+        }
+        // A checkpoint is refused by another scene.
+        let mut other = scene.clone();
+        other.effects.damping = Some(1.0);
+        let e = run(&other, &b, &RunOptions { resume: true, ..Default::default() }).unwrap_err();
+        assert!(e.to_string().contains("different scene"), "{e}");
+        std::fs::remove_dir_all(&a).ok();
+        std::fs::remove_dir_all(&b).ok();
+    }
+}
+
+#[test]
+fn a_scene_gives_the_same_bits_on_one_thread_and_on_two() {
+    let scene = {
+        let mut s = short_scene(20, IntegratorKind::Leapfrog);
+        s.effects.artificial_stress = Some(mpmsph::sph::ArtificialStress::default());
+        s
+    };
+    let frames: Vec<Vec<u8>> = [1, 2]
+        .iter()
+        .map(|&n| {
+            let out = dir(&format!("threads-{n}"));
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+            pool.install(|| run(&scene, &out, &RunOptions::default())).unwrap();
+            let bytes = std::fs::read(out.join("particles_000020.vtu")).unwrap();
+            std::fs::remove_dir_all(&out).ok();
+            bytes
+        })
+        .collect();
+    assert!(frames[0] == frames[1], "1 and 2 threads wrote different frames");
+}
+
+#[test]
+fn a_run_that_goes_non_finite_keeps_its_frames_and_writes_the_last_finite_state() {
+    // Courant 1 (the largest a scene may ask for) with no dissipation is
+    // beyond what the predictor-corrector survives on this plate (0.3 is
+    // stable, 0.4 is not): a mode grows until a field is non-finite.
+    let mut scene = short_scene(4000, IntegratorKind::PredictorCorrector);
+    scene.numerics.courant = 1.0;
+    scene.effects.artificial_viscosity = None;
+    scene.effects.damping = None;
+    scene.output.vtk_every = Some(100);
+    let out = dir("blow-up");
+    let e = run(&scene, &out, &RunOptions::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("non-finite") && msg.contains("particle"), "{msg}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let step = summary["end"]["step"].as_u64().unwrap();
+    assert!(summary["stopped"].as_str().unwrap().contains("non-finite"));
+    let last = out.join(format!("particles_{step:06}_last_finite.vtu"));
+    let text = std::fs::read(&last).unwrap();
+    assert!(!text.is_empty());
+    let pvd = std::fs::read_to_string(out.join("particles.pvd")).unwrap();
+    assert!(pvd.contains(&format!("particles_{step:06}_last_finite.vtu")) && pvd.contains("particles_000000.vtu"));
+    std::fs::remove_dir_all(&out).ok();
+}
