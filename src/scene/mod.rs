@@ -25,7 +25,7 @@ mod runner;
 
 pub use execute::{RunOptions, RunSummary, execute};
 pub use geometry::{ShapeSpec, Solid};
-pub use runner::{Runner, StepReport, simulation};
+pub use runner::{MAX_GRID_NODES, MAX_PARTICLES, Runner, StepReport, simulation};
 
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
@@ -38,6 +38,10 @@ use std::collections::BTreeMap;
 pub fn default_scene() -> Scene {
     crate::cases::plate_hole::scene(crate::cases::plate_hole::Resolution::Demo)
 }
+
+/// Most particle spacings a grid cell may span: the cell is the SPH support
+/// radius, so the neighbours of a particle grow as this ratio to the power D.
+pub const MAX_SPACINGS_PER_CELL: f64 = 8.0;
 
 /// A whole simulation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -606,6 +610,18 @@ impl Scene {
                 ));
             }
             positive(&format!("bodies[{i}].spacing"), b.spacing)?;
+            // The cell is also the SPH support radius: neighbours per particle
+            // grow as (cell/spacing)^D, and below one spacing there are none.
+            let ratio = self.grid.cell / b.spacing;
+            if !(ratio >= 1.0 - 1e-9 && ratio <= MAX_SPACINGS_PER_CELL) {
+                return Err(Error::invalid(
+                    format!("bodies[{i}].spacing"),
+                    format!(
+                        "the grid cell ({} m, also the SPH support radius) spans {ratio:.3} spacings of {} m; it must span 1 to {MAX_SPACINGS_PER_CELL} (2 is the usual choice)",
+                        self.grid.cell, b.spacing
+                    ),
+                ));
+            }
         }
         if crate::coupling::by_name(&self.numerics.coupling).is_none() {
             return Err(Error::invalid(
@@ -709,6 +725,17 @@ impl Scene {
             b.spacing /= factor;
         }
         self
+    }
+
+    /// For each body, an upper bound on its particles (the lattice cells of
+    /// its bounding box), without filling it: what a run would cost, cheaply.
+    pub fn particle_bounds(&self) -> Result<Vec<f64>, Error> {
+        self.validate()?;
+        match self.dimension {
+            1 => runner::particle_bounds::<1>(self),
+            2 => runner::particle_bounds::<2>(self),
+            _ => runner::particle_bounds::<3>(self),
+        }
     }
 
     /// Build the simulation the scene describes (validating it first).

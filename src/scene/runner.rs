@@ -15,6 +15,13 @@ use crate::sim::{Simulation, SimulationBuilder};
 use nalgebra::Const;
 use std::path::Path;
 
+/// Most particles a scene body may have (its bounding box over the spacing):
+/// far more than fits in this machine's memory, so a mistyped spacing gets
+/// an error instead of an allocation failure.
+pub const MAX_PARTICLES: f64 = 2e8;
+/// Most grid nodes a scene may have, for the same reason.
+pub const MAX_GRID_NODES: f64 = 2e8;
+
 /// A scene's simulation, whatever its dimension, kernel and shape function.
 pub trait Runner {
     /// The scene it was built from.
@@ -109,6 +116,22 @@ where
     Ok(Box::new(SceneSim { scene: scene.clone(), sim, total }))
 }
 
+/// Lattice cells in a solid's bounding box: an upper bound on its particles.
+fn particle_bound<const D: usize>(solid: &geometry::Solid<D>, spacing: f64) -> f64 {
+    let (l, h) = solid.bounds();
+    (0..D).map(|d| ((h[d] - l[d]) / spacing).max(0.0).ceil()).product()
+}
+
+/// [`Scene::particle_bounds`] in `D` dimensions.
+pub(super) fn particle_bounds<const D: usize>(scene: &Scene) -> Result<Vec<f64>, Error> {
+    scene
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| b.shape.solid::<D>(&format!("bodies[{i}].shape")).map(|s| particle_bound(&s, b.spacing)))
+        .collect()
+}
+
 fn ramp(r: &RampSpec) -> Ramp {
     match r.hold {
         Some(h) => Ramp::pulse(r.rise, h),
@@ -144,6 +167,28 @@ where
             (lo.add_scalar(-pad), hi.add_scalar(pad))
         }
     };
+    let nodes: f64 = (0..D).map(|d| ((hi[d] - lo[d]) / scene.grid.cell).ceil() + 1.0).product();
+    if !(nodes <= MAX_GRID_NODES) {
+        return Err(Error::invalid(
+            "grid.cell",
+            format!(
+                "a cell of {} m gives about {nodes:.3e} grid nodes, more than mpmsph allows ({MAX_GRID_NODES:e})",
+                scene.grid.cell
+            ),
+        ));
+    }
+    for (i, (b, solid)) in scene.bodies.iter().zip(&body_solids).enumerate() {
+        let count = particle_bound(solid, b.spacing);
+        if !(count <= MAX_PARTICLES) {
+            return Err(Error::invalid(
+                format!("bodies[{i}].spacing"),
+                format!(
+                    "a spacing of {} m gives up to {count:.3e} particles, more than mpmsph allows ({MAX_PARTICLES:e})",
+                    b.spacing
+                ),
+            ));
+        }
+    }
     let grid = crate::grid::Grid::covering(lo, hi, scene.grid.cell)?;
     let coupling = crate::coupling::by_name(&scene.numerics.coupling).expect("validated coupling name");
     let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_boxed(coupling);
