@@ -613,7 +613,7 @@ impl Scene {
             // The cell is also the SPH support radius: neighbours per particle
             // grow as (cell/spacing)^D, and below one spacing there are none.
             let ratio = self.grid.cell / b.spacing;
-            if !(ratio >= 1.0 - 1e-9 && ratio <= MAX_SPACINGS_PER_CELL) {
+            if !(1.0 - 1e-9..=MAX_SPACINGS_PER_CELL).contains(&ratio) {
                 return Err(Error::invalid(
                     format!("bodies[{i}].spacing"),
                     format!(
