@@ -1013,6 +1013,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         self.dt = dt;
         Ok(())
     }
+    /// Impose the prescribed velocities and stresses on the current state at
+    /// the current time (after editing it by hand).
+    pub fn apply_constraints(&mut self) {
+        self.integrator.invalidate();
+        self.model.constrain(&mut self.state, self.time);
+    }
     /// Energy and momentum now.
     pub fn diagnostics(&self) -> Diagnostics<D> {
         self.model.diagnostics(&self.state)

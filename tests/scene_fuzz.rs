@@ -193,7 +193,14 @@ fn apply(text: &str, e: &Edit) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    // A fixed seed: the same 2,000 files on every run and machine (a failure
+    // is reproducible, and the test's time does not vary from run to run).
+    #![proptest_config(ProptestConfig {
+        cases: 2000,
+        failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x6d70_6d73_7068),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn a_scene_file_gives_an_error_or_a_valid_scene_never_a_panic(
         base in 0usize..3,

@@ -4,18 +4,17 @@
 //! 0.1 m (= SPH support radius h), particle spacing 0.05 m. Methods: pure SPH,
 //! pure MPM, and coupled (MPM on [0, 0.3] and [0.7, 1], SPH between).
 
-use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::coupling::{Consistent, Coupling, Paper};
 use crate::error::Error;
-use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
 use crate::kernel::CubicSpline;
-use crate::material::LinearElastic;
-use crate::math::{Matrix, Vector};
-use crate::mpm::NodeVelocity;
-use crate::particles::{Scheme, lattice};
+use crate::particles::Scheme;
+use crate::scene::{
+    LayerStressSpec, LayersSpec, ParticleVelocitySpec, RampSpec, Scene, SchemeName, SelectSpec, ShapeSpec, Side,
+    simulation,
+};
 use crate::shape::ShapeFn;
-use crate::sim::{Simulation, SimulationBuilder};
+use crate::sim::Simulation;
 
 /// Density of copper (kg/m³).
 pub const DENSITY: f64 = 8960.0;
@@ -129,19 +128,105 @@ pub fn apply_variant<S: ShapeFn<1>>(
     Ok(())
 }
 
-fn builder<S: ShapeFn<1>>(method: Method, shape: S) -> Result<SimulationBuilder<1, CubicSpline, S>, Error> {
-    // One cell of padding: a GIMP point in the end cell reaches L + l_p past its
-    // nearest node, so the first outward motion would leave an unpadded grid.
-    let grid = Grid::covering(Vector::repeat(-CELL), Vector::repeat(LENGTH + CELL), CELL)?;
-    let mut b = SimulationBuilder::new(grid, CubicSpline, shape).coupling_boxed(standard_coupling(method));
-    let pts = lattice(Vector::repeat(0.0), Vector::repeat(LENGTH), SPACING);
-    b.body(&pts, SPACING, DENSITY, LinearElastic::bar(YOUNG)?, |x| method.scheme_at(x[0]))?;
-    Ok(b)
+/// The compression bar as a scene file (`scenes/bar_compression.toml`).
+pub const COMPRESSION_SCENE: &str = include_str!("../../scenes/bar_compression.toml");
+/// The reversibility bar as a scene file (`scenes/bar_reversibility.toml`).
+pub const REVERSIBILITY_SCENE: &str = include_str!("../../scenes/bar_reversibility.toml");
+
+/// Parse an embedded scene.
+pub(crate) fn embedded(text: &str, name: &str) -> Result<Scene, Error> {
+    Scene::from_toml(text, name)
 }
 
-/// The reversibility bar: fixed ends (zero nodal velocity at x = 0 and 1 for
-/// MPM, the end particles held at rest in SPH), no artificial viscosity,
-/// initial velocity 0.01·c·sin(kπx) with k = `mode`, Courant number `courant`.
+/// A method as an edit of a bar scene: the pure methods drop the regions
+/// and use the one-way `paper` path (plain SPH or plain MPM when only one
+/// scheme is present); the coupled bar keeps the file's regions and coupling.
+fn with_method(mut scene: Scene, method: Method) -> Scene {
+    let pure = |s: &mut Scene, scheme| {
+        s.regions.clear();
+        s.default_scheme = scheme;
+        s.numerics.coupling = "paper".into();
+    };
+    match method {
+        Method::Sph => pure(&mut scene, SchemeName::Sph),
+        Method::Mpm => pure(&mut scene, SchemeName::Mpm),
+        Method::Coupled => {}
+    }
+    scene
+}
+
+/// The paper's loading as a scene edit: the stress `stress`·I prescribed on
+/// the two outermost particle layers of every face of the box [0, size]^D
+/// (on top of the balancing tractions the scene has).
+pub(crate) fn add_layer_stress(scene: &mut Scene, size: f64, spacing: f64, stress: f64, ramp: RampSpec) {
+    let d = scene.dimension;
+    let inner = ShapeSpec::Box { lo: vec![2.0 * spacing; d], hi: vec![size - 2.0 * spacing; d] };
+    let outer = ShapeSpec::Box { lo: vec![0.0; d], hi: vec![size; d] };
+    scene.layer_stress.push(LayerStressSpec {
+        select: SelectSpec::Shape(ShapeSpec::Difference { base: Box::new(outer), minus: vec![inner] }),
+        stress: (0..d).map(|i| (0..d).map(|j| if i == j { stress } else { 0.0 }).collect()).collect(),
+        ramp,
+    });
+}
+
+/// The compression bar's scene for a method, loading, integrator, ramp
+/// (in wave transits) and Courant number: `scenes/bar_compression.toml`
+/// edited.
+pub fn compression_scene(
+    method: Method,
+    integrator: IntegratorKind,
+    loading: Loading,
+    ramp_transits: f64,
+    courant: f64,
+) -> Result<Scene, Error> {
+    let mut s = with_method(embedded(COMPRESSION_SCENE, "scenes/bar_compression.toml")?, method);
+    s.numerics.integrator = integrator;
+    s.numerics.courant = courant;
+    let ramp = RampSpec { rise: ramp_transits * transit_time(), hold: None };
+    for t in &mut s.traction {
+        t.ramp = ramp;
+    }
+    if loading == Loading::LayerStress {
+        add_layer_stress(&mut s, LENGTH, SPACING, -LOAD, ramp);
+    }
+    Ok(s)
+}
+
+/// The reversibility bar's scene for a method, integrator, mode, amplitude
+/// (of the velocity, over the wave speed) and Courant number:
+/// `scenes/bar_reversibility.toml` edited. In pure SPH the end particles
+/// are held at rest (there are no grid nodes to hold).
+pub fn reversibility_scene(
+    method: Method,
+    integrator: IntegratorKind,
+    mode: u32,
+    amplitude: f64,
+    courant: f64,
+) -> Result<Scene, Error> {
+    let mut s = with_method(embedded(REVERSIBILITY_SCENE, "scenes/bar_reversibility.toml")?, method);
+    s.numerics.integrator = integrator;
+    s.numerics.courant = courant;
+    for v in &mut s.initial_velocity {
+        v.velocity = vec![amplitude * wave_speed()];
+        if let Some(sine) = &mut v.sine {
+            sine.wavenumber = mode as f64 * std::f64::consts::PI;
+        }
+    }
+    if method == Method::Sph {
+        for side in [Side::Min, Side::Max] {
+            s.particle_velocity.push(ParticleVelocitySpec {
+                select: SelectSpec::Layers { layers: LayersSpec { axis: 0, side, count: 1 } },
+                velocity: vec![0.0],
+                ramp: RampSpec::default(),
+            });
+        }
+    }
+    Ok(s)
+}
+
+/// The reversibility bar (`scenes/bar_reversibility.toml`): fixed ends,
+/// no artificial viscosity, initial velocity `amplitude`·c·sin(kπx) with
+/// k = `mode`, Courant number `courant`.
 pub fn reversibility<S: ShapeFn<1>>(
     method: Method,
     shape: S,
@@ -150,25 +235,7 @@ pub fn reversibility<S: ShapeFn<1>>(
     amplitude: f64,
     courant: f64,
 ) -> Result<Simulation<1, CubicSpline, S>, Error> {
-    let mut b = builder(method, shape)?;
-    let end = |x: f64| !(0.5 * SPACING + 1e-9..=LENGTH - 0.5 * SPACING - 1e-9).contains(&x);
-    let held = b.particles_where(|x| end(x[0]) && method.scheme_at(x[0]) == Scheme::Sph);
-    let end_nodes = b.nodes_where(|x| x[0].abs() < 1e-9 || (x[0] - LENGTH).abs() < 1e-9);
-    b.bcs().velocity.push(ParticleVelocity {
-        particles: held.clone(),
-        velocity: Vector::zeros(),
-        ramp: Ramp::over(0.0),
-    });
-    let b = b.node_velocity(NodeVelocity { nodes: end_nodes, axis: 0, value: 0.0 });
-    let mut sim = b.build(integrator, courant)?;
-    let v0 = amplitude * wave_speed();
-    let k = mode as f64 * std::f64::consts::PI;
-    let st = sim.state_mut();
-    for p in 0..st.len() {
-        st.v[p][0] = if held.contains(&p) { 0.0 } else { v0 * (k * st.x[p][0]).sin() };
-    }
-    sim.set_courant(courant)?;
-    Ok(sim)
+    simulation(&reversibility_scene(method, integrator, mode, amplitude, courant)?, CubicSpline, shape)
 }
 
 /// Time for a wave to cross the bar (s).
@@ -181,7 +248,7 @@ pub fn critical_damping() -> f64 {
     2.0 * std::f64::consts::PI * wave_speed() / LENGTH
 }
 
-/// The compression bar: free ends, a 1 MPa compressive load at each end ramped
+/// The compression bar (`scenes/bar_compression.toml`): free ends, a 1 MPa compressive load at each end ramped
 /// over `ramp_transits` wave transits and held, with mass-proportional damping
 /// that critically damps the first mode.
 pub fn compression<S: ShapeFn<1>>(
@@ -192,19 +259,7 @@ pub fn compression<S: ShapeFn<1>>(
     ramp_transits: f64,
     courant: f64,
 ) -> Result<Simulation<1, CubicSpline, S>, Error> {
-    let mut b = builder(method, shape)?;
-    let ramp = Ramp::over(ramp_transits * transit_time());
-    let left = b.particles_where(|x| x[0] < SPACING);
-    let right = b.particles_where(|x| x[0] > LENGTH - SPACING);
-    for (parts, n) in [(left, -1.0), (right, 1.0)] {
-        b.bcs().tractions.push(Traction { particles: parts, normal: Vector::repeat(n), normal_stress: -LOAD, ramp });
-    }
-    if loading == Loading::LayerStress {
-        let layers = b.particles_where(|x| x[0] < 2.0 * SPACING || x[0] > LENGTH - 2.0 * SPACING);
-        b.bcs().layer_stress.push(LayerStress { particles: layers, stress: Matrix::repeat(-LOAD), ramp });
-    }
-    let b = b.damping(critical_damping());
-    b.build(integrator, courant)
+    simulation(&compression_scene(method, integrator, loading, ramp_transits, courant)?, CubicSpline, shape)
 }
 
 /// Indices of the interior particles of the compression bar: all but the two
@@ -316,8 +371,11 @@ pub fn free_vibration<S: ShapeFn<1>>(
     courant: f64,
     v0: impl Fn(f64) -> f64,
 ) -> Result<Simulation<1, CubicSpline, S>, Error> {
-    let b = builder(method, shape)?;
-    let mut sim = b.build(integrator, courant)?;
+    let mut scene = reversibility_scene(method, integrator, 1, 0.0, courant)?;
+    scene.initial_velocity.clear();
+    scene.node_velocity.clear();
+    scene.particle_velocity.clear();
+    let mut sim = simulation(&scene, CubicSpline, shape)?;
     let st = sim.state_mut();
     for p in 0..st.len() {
         st.v[p][0] = v0(st.x[p][0]);

@@ -6,18 +6,16 @@
 //! (1 + ν)(1 − 2ν)σ/E = −4.0625e-6 in plane strain and (1 − 2ν)σ/E = −3.125e-6
 //! in 3-D.
 
-use crate::bc::{LayerStress, Ramp, Traction};
-use crate::cases::bar::{DENSITY, Loading, YOUNG};
+use crate::cases::bar::{DENSITY, Loading, YOUNG, add_layer_stress, embedded};
 use crate::cases::block::{POISSON, copper};
 use crate::coupling::Coupling;
 use crate::error::Error;
-use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
 use crate::kernel::CubicSpline;
-use crate::math::{Dim, Matrix, Vector};
-use crate::particles::{Scheme, lattice};
+use crate::math::{Dim, Vector};
+use crate::scene::{RampSpec, Scene, ShapeSpec, simulation};
 use crate::shape::ShapeFn;
-use crate::sim::{Simulation, SimulationBuilder};
+use crate::sim::Simulation;
 use nalgebra::Const;
 
 /// Applied compressive stress (Pa).
@@ -62,10 +60,50 @@ pub fn transit_time(spec: &BiaxialSpec) -> f64 {
     spec.size / ((m.lambda + 2.0 * m.mu) / DENSITY).sqrt()
 }
 
-/// Build the compressed body: traction −1 MPa on the outer face of every
-/// boundary particle layer (or the paper's stress on the two outer layers plus
-/// the balancing traction), ramped over `ramp_transits`, with damping that
-/// critically damps the fundamental mode.
+/// The 2-D case as a scene file (`scenes/biaxial_2d.toml`).
+pub const SCENE_2D: &str = include_str!("../../scenes/biaxial_2d.toml");
+/// The 3-D case as a scene file (`scenes/biaxial_3d.toml`).
+pub const SCENE_3D: &str = include_str!("../../scenes/biaxial_3d.toml");
+
+/// The case's scene for dimension D (2 or 3: `scenes/biaxial_2d.toml`,
+/// `scenes/biaxial_3d.toml`) with the geometry, resolution and damping of
+/// `spec`, the loading, integrator, ramp (in transits) and Courant number
+/// given; a 1-D "biaxial" case is the bar (`scenes/bar_compression.toml`).
+pub fn scene(
+    dimension: usize,
+    spec: &BiaxialSpec,
+    integrator: IntegratorKind,
+    loading: Loading,
+    ramp_transits: f64,
+    courant: f64,
+) -> Result<Scene, Error> {
+    let mut s = match dimension {
+        2 => embedded(SCENE_2D, "scenes/biaxial_2d.toml")?,
+        3 => embedded(SCENE_3D, "scenes/biaxial_3d.toml")?,
+        d => return Err(Error::invalid("dimension", format!("the biaxial scenes are 2-D and 3-D, not {d}-D"))),
+    };
+    let d = s.dimension;
+    s.grid.cell = spec.cell;
+    s.bodies[0].spacing = spec.spacing;
+    s.bodies[0].shape = ShapeSpec::Box { lo: vec![0.0; d], hi: vec![spec.size; d] };
+    s.regions[0].shape = ShapeSpec::Box { lo: vec![spec.shell; d], hi: vec![spec.size - spec.shell; d] };
+    s.effects.damping = Some(spec.damping / transit_time(spec));
+    s.numerics.integrator = integrator;
+    s.numerics.courant = courant;
+    let ramp = RampSpec { rise: ramp_transits * transit_time(spec), hold: None };
+    for t in &mut s.traction {
+        t.ramp = ramp;
+    }
+    if loading == Loading::LayerStress {
+        add_layer_stress(&mut s, spec.size, spec.spacing, -LOAD, ramp);
+    }
+    Ok(s)
+}
+
+/// Build the compressed body of [`scene`]: traction −1 MPa on the outer
+/// face of every boundary particle layer (or the paper's stress on the two
+/// outer layers plus the balancing traction), ramped over `ramp_transits`,
+/// with damping `spec.damping`/T, and `coupling`.
 pub fn build<const D: usize, S: ShapeFn<D>>(
     spec: &BiaxialSpec,
     shape: S,
@@ -78,30 +116,9 @@ pub fn build<const D: usize, S: ShapeFn<D>>(
 where
     Const<D>: Dim<D>,
 {
-    let pad = spec.cell;
-    let grid = Grid::covering(Vector::repeat(-pad), Vector::repeat(spec.size + pad), spec.cell)?;
-    let mut b = SimulationBuilder::new(grid, CubicSpline, shape).coupling_boxed(coupling);
-    let pts = lattice(Vector::repeat(0.0), Vector::repeat(spec.size), spec.spacing);
-    let (shell, size) = (spec.shell, spec.size);
-    b.body(&pts, spec.spacing, DENSITY, copper::<D>(), |x: &Vector<D>| {
-        if (0..D).any(|d| x[d] < shell || x[d] > size - shell) { Scheme::Mpm } else { Scheme::Sph }
-    })?;
-    let ramp = Ramp::over(ramp_transits * transit_time(spec));
-    let dp = spec.spacing;
-    for d in 0..D {
-        for (side, sign) in [(0, -1.0), (1, 1.0)] {
-            let parts = b.particles_where(|x| if side == 0 { x[d] < dp } else { x[d] > size - dp });
-            let mut n = Vector::<D>::zeros();
-            n[d] = sign;
-            b.bcs().tractions.push(Traction { particles: parts, normal: n, normal_stress: -LOAD, ramp });
-        }
-    }
-    if loading == Loading::LayerStress {
-        let layers = b.particles_where(|x| (0..D).any(|d| x[d] < 2.0 * dp || x[d] > size - 2.0 * dp));
-        b.bcs().layer_stress.push(LayerStress { particles: layers, stress: Matrix::identity() * (-LOAD), ramp });
-    }
-    let b = b.damping(spec.damping / transit_time(spec));
-    b.build(integrator, courant)
+    let mut sim = simulation(&scene(D, spec, integrator, loading, ramp_transits, courant)?, CubicSpline, shape)?;
+    sim.set_coupling(coupling);
+    Ok(sim)
 }
 
 /// Errors along the centre lines.

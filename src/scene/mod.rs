@@ -77,6 +77,9 @@ pub struct Scene {
     /// Prescribed nodal velocity components.
     #[serde(default)]
     pub node_velocity: Vec<NodeVelocitySpec>,
+    /// Initial velocities (applied in order, before the prescribed ones).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub initial_velocity: Vec<InitialVelocitySpec>,
     /// Effects: each one named is computed, each one left out costs nothing.
     #[serde(default)]
     pub effects: EffectsSpec,
@@ -293,6 +296,34 @@ pub struct ParticleVelocitySpec {
     /// Time factor.
     #[serde(default)]
     pub ramp: RampSpec,
+}
+
+/// An initial velocity: `velocity` on the particles in `select` (all if
+/// absent), times sin(k·x_axis + phase) if `sine` is given.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialVelocitySpec {
+    /// The particles (all if absent).
+    #[serde(rename = "where", default, skip_serializing_if = "Option::is_none")]
+    pub select: Option<SelectSpec>,
+    /// Velocity, or its amplitude with `sine` (m/s).
+    pub velocity: Vec<f64>,
+    /// A standing-wave profile.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sine: Option<SineSpec>,
+}
+
+/// The profile sin(k·x_axis + phase).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SineSpec {
+    /// Axis of the coordinate (0-based).
+    pub axis: usize,
+    /// Wavenumber k (rad/m): mode n of a bar of length L fixed at both ends is nπ/L.
+    pub wavenumber: f64,
+    /// Phase (rad).
+    #[serde(default)]
+    pub phase: f64,
 }
 
 /// One velocity component prescribed on the grid nodes in `select`.
@@ -651,6 +682,7 @@ impl Scene {
         for (i, t) in self.traction.iter().enumerate() {
             selection(format!("traction[{i}].where"), &t.select)?;
             coords(&format!("traction[{i}].normal"), &t.normal, d)?;
+            finite(&format!("traction[{i}].stress"), t.stress)?;
             ramp(&format!("traction[{i}].ramp"), &t.ramp)?;
         }
         for (i, l) in self.layer_stress.iter().enumerate() {
@@ -661,6 +693,9 @@ impl Scene {
                     format!("must be {d} rows of {d} numbers"),
                 ));
             }
+            for row in &l.stress {
+                coords(&format!("layer_stress[{i}].stress"), row, d)?;
+            }
             ramp(&format!("layer_stress[{i}].ramp"), &l.ramp)?;
         }
         for (i, v) in self.particle_velocity.iter().enumerate() {
@@ -668,7 +703,28 @@ impl Scene {
             coords(&format!("particle_velocity[{i}].velocity"), &v.velocity, d)?;
             ramp(&format!("particle_velocity[{i}].ramp"), &v.ramp)?;
         }
+        for (i, v) in self.initial_velocity.iter().enumerate() {
+            if let Some(sel) = &v.select {
+                selection(format!("initial_velocity[{i}].where"), sel)?;
+            }
+            coords(&format!("initial_velocity[{i}].velocity"), &v.velocity, d)?;
+            if let Some(s) = &v.sine {
+                if s.axis >= d {
+                    return Err(Error::invalid(
+                        format!("initial_velocity[{i}].sine.axis"),
+                        format!("must be below {d}, got {}", s.axis),
+                    ));
+                }
+                if !(s.wavenumber.is_finite() && s.phase.is_finite()) {
+                    return Err(Error::invalid(
+                        format!("initial_velocity[{i}].sine"),
+                        "wavenumber and phase must be finite",
+                    ));
+                }
+            }
+        }
         for (i, n) in self.node_velocity.iter().enumerate() {
+            finite(&format!("node_velocity[{i}].value"), n.value)?;
             if n.axis >= d {
                 return Err(Error::invalid(
                     format!("node_velocity[{i}].axis"),
@@ -678,6 +734,24 @@ impl Scene {
         }
         if let Some(g) = &self.effects.gravity {
             coords("effects.gravity", g, d)?;
+        }
+        if let Some(av) = &self.effects.artificial_viscosity {
+            non_negative("effects.artificial_viscosity.alpha", av.alpha)?;
+            non_negative("effects.artificial_viscosity.beta", av.beta)?;
+            positive("effects.artificial_viscosity.eps", av.eps)?;
+        }
+        if let Some(a) = &self.effects.artificial_stress {
+            non_negative("effects.artificial_stress.epsilon", a.epsilon)?;
+            if !(1..=16).contains(&a.exponent) {
+                return Err(Error::invalid(
+                    "effects.artificial_stress.exponent",
+                    format!("must lie in 1..=16 (4 is usual), got {}", a.exponent),
+                ));
+            }
+        }
+        if let Some(h) = &self.effects.hourglass {
+            non_negative("effects.hourglass.coefficient", h.coefficient)?;
+            non_negative("effects.hourglass.stiffness", h.stiffness)?;
         }
         if let Some(c) = self.effects.damping
             && !(c >= 0.0 && c.is_finite())
@@ -746,6 +820,14 @@ impl Scene {
 
 fn positive(path: &str, v: f64) -> Result<(), Error> {
     if v > 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(path, format!("must be positive, got {v}"))) }
+}
+
+fn finite(path: &str, v: f64) -> Result<(), Error> {
+    if v.is_finite() { Ok(()) } else { Err(Error::invalid(path, format!("must be finite, got {v}"))) }
+}
+
+fn non_negative(path: &str, v: f64) -> Result<(), Error> {
+    if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(Error::invalid(path, format!("must be non-negative, got {v}"))) }
 }
 
 fn coords(path: &str, v: &[f64], d: usize) -> Result<(), Error> {

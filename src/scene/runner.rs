@@ -288,7 +288,28 @@ where
     if let Some(h) = fx.hourglass {
         b = b.hourglass(h);
     }
+    let mut initial = Vec::new();
+    for (i, v) in scene.initial_velocity.iter().enumerate() {
+        let path = format!("initial_velocity[{i}]");
+        let particles = match &v.select {
+            Some(sel) => select(&b, sel, &path)?,
+            None => b.particles_where(|_| true),
+        };
+        initial.push((particles, geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine));
+    }
     let mut sim = b.build(scene.numerics.integrator, scene.numerics.courant)?;
+    if !initial.is_empty() {
+        let st = sim.state_mut();
+        for (particles, velocity, sine) in initial {
+            for p in particles {
+                let f = sine.map_or(1.0, |s| (s.wavenumber * st.x[p][s.axis] + s.phase).sin());
+                st.v[p] = velocity * f;
+            }
+        }
+        sim.apply_constraints();
+        // The step limit counts |v|: set it again for the moving state.
+        sim.set_courant(scene.numerics.courant)?;
+    }
     if let Some(dt) = scene.numerics.dt {
         sim.set_dt(dt)?;
     }
