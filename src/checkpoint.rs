@@ -6,7 +6,7 @@
 //! leapfrog's last acceleration) and each material's history variables. What
 //! it does not hold is rebuilt from the scene: the particles' masses and
 //! schemes, the grid, and the caches fixed at the first rate evaluation (the
-//! coupling shares and the band correction), which [`Simulation::restore`]
+//! coupling shares and the band correction), which [`crate::sim::Simulation::restore`]
 //! recomputes from the initial state exactly as the original run did.
 //!
 //! The encoding is postcard: f64 values as their 8 bytes, so nothing is
@@ -97,7 +97,7 @@ pub fn write<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
     crate::output::write_atomic(path, &bytes)
 }
 
-/// Read what [`write`] wrote.
+/// Read what [`fn@write`] wrote.
 pub fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, Error> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
     postcard::from_bytes(&bytes).map_err(|e| Error::Io {

@@ -25,7 +25,10 @@ mod runner;
 
 pub use execute::{RunOptions, RunSummary, execute};
 pub use geometry::{ShapeSpec, Solid};
-pub use runner::{MAX_GRID_NODES, MAX_PARTICLES, Runner, StepReport, simulation};
+pub use runner::{
+    BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody, Runner, StepReport, simulation,
+    simulation_with,
+};
 
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
@@ -179,6 +182,27 @@ pub enum MaterialSpec {
         #[serde(default)]
         idealisation: Option<Idealisation>,
     },
+    /// A model the program running the scene provides (a downstream crate's
+    /// own law), looked up by `name` in the [`MaterialLibrary`] given to
+    /// [`Scene::build_with`]; `mpmsph` itself knows none.
+    Custom {
+        /// The model's name in the library.
+        name: String,
+        /// Density (kg/m³).
+        density: f64,
+        /// The model's parameters, by name.
+        #[serde(default)]
+        params: BTreeMap<String, f64>,
+    },
+}
+
+impl MaterialSpec {
+    /// Density (kg/m³).
+    pub fn density(&self) -> f64 {
+        match self {
+            MaterialSpec::LinearElastic { density, .. } | MaterialSpec::Custom { density, .. } => *density,
+        }
+    }
 }
 
 /// How a linear-elastic material is idealised in D dimensions.
@@ -608,10 +632,18 @@ impl Scene {
             return Err(Error::invalid("materials", "define at least one material"));
         }
         for (name, m) in &self.materials {
-            let MaterialSpec::LinearElastic { young, poisson, density, idealisation } = m;
             let p = format!("materials.{name}");
+            positive(&format!("{p}.density"), m.density())?;
+            let (young, poisson, idealisation) = match m {
+                MaterialSpec::LinearElastic { young, poisson, idealisation, .. } => (young, poisson, idealisation),
+                MaterialSpec::Custom { params, .. } => {
+                    if let Some((k, v)) = params.iter().find(|(_, v)| !v.is_finite()) {
+                        return Err(Error::invalid(format!("{p}.params.{k}"), format!("must be finite, got {v}")));
+                    }
+                    continue;
+                }
+            };
             positive(&format!("{p}.young"), *young)?;
-            positive(&format!("{p}.density"), *density)?;
             if !(*poisson > -1.0 && *poisson < 0.5) {
                 return Err(Error::invalid(format!("{p}.poisson"), format!("must lie in (-1, 0.5), got {poisson}")));
             }
@@ -814,7 +846,13 @@ impl Scene {
 
     /// Build the simulation the scene describes (validating it first).
     pub fn build(&self) -> Result<Box<dyn Runner>, Error> {
-        runner::build(self)
+        runner::build(self, &BuiltinMaterials)
+    }
+
+    /// Build with the `custom` materials resolved by `library` (a downstream
+    /// crate's own constitutive laws); otherwise as [`Scene::build`].
+    pub fn build_with(&self, library: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error> {
+        runner::build(self, library)
     }
 }
 

@@ -6,7 +6,7 @@ use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, ShapeFnName
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
-use crate::material::LinearElastic;
+use crate::material::{Constitutive, LinearElastic};
 use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
 use crate::particles::{Scheme, Shape};
@@ -83,23 +83,124 @@ struct SceneSim<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     total: u64,
 }
 
-pub(super) fn build(scene: &Scene) -> Result<Box<dyn Runner>, Error> {
-    match scene.dimension {
-        1 => with_dim::<1>(scene),
-        2 => with_dim::<2>(scene),
-        _ => with_dim::<3>(scene),
+/// Where the `custom` materials of a scene come from: a program that links
+/// mpmsph implements this for its own constitutive laws and passes it to
+/// [`Scene::build_with`]. The law is chosen at run time by name and then
+/// fixed in the types like a built-in one (no virtual call per particle).
+///
+/// ```
+/// use mpmsph::prelude::*;
+/// use mpmsph::scene::{MaterialLibrary, NewBody};
+/// /// A library with one law, "hooke": linear elasticity under another name.
+/// struct Mine;
+/// impl MaterialLibrary for Mine {
+///     fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+///         &self,
+///         name: &str,
+///         body: NewBody<'_, D, K, S>,
+///     ) -> Result<(), Error>
+///     where
+///         Const<D>: Dim<D>,
+///     {
+///         match name {
+///             "hooke" => {
+///                 let m = LinearElastic::plane_strain(body.param("young")?, body.param("poisson")?)?;
+///                 body.fill_with(m)
+///             }
+///             _ => Err(body.unknown(&["hooke"])),
+///         }
+///     }
+/// }
+/// ```
+pub trait MaterialLibrary {
+    /// Add `body` with the library's law `name` (parameters from
+    /// [`NewBody::param`]); an unknown name is [`NewBody::unknown`].
+    fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+        &self,
+        name: &str,
+        body: NewBody<'_, D, K, S>,
+    ) -> Result<(), Error>
+    where
+        Const<D>: Dim<D>;
+}
+
+/// The library of a program with no laws of its own: `custom` materials are refused.
+pub struct BuiltinMaterials;
+
+impl MaterialLibrary for BuiltinMaterials {
+    fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+        &self,
+        _: &str,
+        body: NewBody<'_, D, K, S>,
+    ) -> Result<(), Error>
+    where
+        Const<D>: Dim<D>,
+    {
+        Err(body.unknown(&[]))
     }
 }
 
-fn with_dim<const D: usize>(scene: &Scene) -> Result<Box<dyn Runner>, Error>
+/// A body of a scene waiting for its material: its particles, spacing,
+/// density and schemes are fixed by the scene; [`NewBody::fill_with`] gives it a law.
+pub struct NewBody<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    builder: &'a mut SimulationBuilder<D, K, S>,
+    points: &'a [Vector<D>],
+    fractions: &'a [f64],
+    spacing: f64,
+    density: f64,
+    params: &'a std::collections::BTreeMap<String, f64>,
+    scheme_at: &'a dyn Fn(&Vector<D>) -> Scheme,
+    path: String,
+    name: &'a str,
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> NewBody<'_, D, K, S> {
+    /// A parameter of the material; an error naming the material if absent.
+    pub fn param(&self, key: &str) -> Result<f64, Error> {
+        self.params.get(key).copied().ok_or_else(|| {
+            let have: Vec<&String> = self.params.keys().collect();
+            Error::invalid(format!("{}.params.{key}", self.path), format!("`{}` needs it (given: {have:?})", self.name))
+        })
+    }
+    /// Where the material is defined in the scene (`materials.NAME`).
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+    /// The error for a law the library does not have, listing those it has.
+    pub fn unknown(&self, known: &[&str]) -> Error {
+        Error::invalid(
+            format!("{}.name", self.path),
+            format!(
+                "custom model `{}` is not known to this program (known: {known:?}); a program that links mpmsph provides its own through Scene::build_with",
+                self.name
+            ),
+        )
+    }
+    /// Fill the body with particles of `material`.
+    pub fn fill_with<M: Constitutive<D>>(self, material: M) -> Result<(), Error> {
+        self.builder
+            .body_with_fractions(self.points, self.fractions, self.spacing, self.density, material, self.scheme_at)
+            .map(|_| ())
+    }
+}
+
+pub(super) fn build(scene: &Scene, lib: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error> {
+    match scene.dimension {
+        1 => with_dim::<1>(scene, lib),
+        2 => with_dim::<2>(scene, lib),
+        _ => with_dim::<3>(scene, lib),
+    }
+}
+
+fn with_dim<const D: usize>(scene: &Scene, lib: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error>
 where
     Const<D>: Dim<D>,
 {
     match (scene.numerics.kernel, scene.numerics.shape_function) {
-        (KernelName::CubicSpline, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, CubicSpline, Gimp),
-        (KernelName::CubicSpline, ShapeFnName::Linear) => boxed::<D, _, _>(scene, CubicSpline, Linear),
-        (KernelName::WendlandC2, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, WendlandC2, Gimp),
-        (KernelName::WendlandC2, ShapeFnName::Linear) => boxed::<D, _, _>(scene, WendlandC2, Linear),
+        (KernelName::CubicSpline, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, CubicSpline, Gimp, lib),
+        (KernelName::CubicSpline, ShapeFnName::Linear) => boxed::<D, _, _>(scene, CubicSpline, Linear, lib),
+        (KernelName::WendlandC2, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, WendlandC2, Gimp, lib),
+        (KernelName::WendlandC2, ShapeFnName::Linear) => boxed::<D, _, _>(scene, WendlandC2, Linear, lib),
     }
 }
 
@@ -107,11 +208,12 @@ fn boxed<const D: usize, K: Kernel<D> + 'static, S: ShapeFn<D> + 'static>(
     scene: &Scene,
     kernel: K,
     shape: S,
+    lib: &impl MaterialLibrary,
 ) -> Result<Box<dyn Runner>, Error>
 where
     Const<D>: Dim<D>,
 {
-    let sim = simulation::<D, K, S>(scene, kernel, shape)?;
+    let sim = simulation_with::<D, K, S>(scene, kernel, shape, lib)?;
     let total = scene.run.total_steps(sim.dt());
     Ok(Box::new(SceneSim { scene: scene.clone(), sim, total }))
 }
@@ -145,6 +247,19 @@ pub fn simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     scene: &Scene,
     kernel: K,
     shape: S,
+) -> Result<Simulation<D, K, S>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    simulation_with(scene, kernel, shape, &BuiltinMaterials)
+}
+
+/// [`simulation`] with the scene's `custom` materials from `lib`.
+pub fn simulation_with<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    kernel: K,
+    shape: S,
+    lib: &impl MaterialLibrary,
 ) -> Result<Simulation<D, K, S>, Error>
 where
     Const<D>: Dim<D>,
@@ -212,21 +327,37 @@ where
             return Err(Error::invalid(format!("bodies[{i}]"), format!("overlaps bodies[{j}]")));
         }
         let (pts, frac): (Vec<Vector<D>>, Vec<f64>) = filled.into_iter().unzip();
-        let MaterialSpec::LinearElastic { young, poisson, density, idealisation } = &scene.materials[&body.material];
-        let ideal = idealisation.unwrap_or(match D {
-            1 => Idealisation::Bar,
-            2 => Idealisation::PlaneStrain,
-            _ => Idealisation::Solid,
-        });
-        let mat = match ideal {
-            Idealisation::Bar => LinearElastic::bar(*young),
-            Idealisation::PlaneStrain => LinearElastic::plane_strain(*young, *poisson),
-            Idealisation::PlaneStress => LinearElastic::plane_stress(*young, *poisson),
-            Idealisation::Solid => LinearElastic::solid(*young, *poisson),
-        }?;
-        b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, |x| {
-            regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s)
-        })?;
+        let scheme_at = |x: &Vector<D>| regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s);
+        match &scene.materials[&body.material] {
+            MaterialSpec::LinearElastic { young, poisson, density, idealisation } => {
+                let ideal = idealisation.unwrap_or(match D {
+                    1 => Idealisation::Bar,
+                    2 => Idealisation::PlaneStrain,
+                    _ => Idealisation::Solid,
+                });
+                let mat = match ideal {
+                    Idealisation::Bar => LinearElastic::bar(*young),
+                    Idealisation::PlaneStrain => LinearElastic::plane_strain(*young, *poisson),
+                    Idealisation::PlaneStress => LinearElastic::plane_stress(*young, *poisson),
+                    Idealisation::Solid => LinearElastic::solid(*young, *poisson),
+                }?;
+                b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?;
+            }
+            MaterialSpec::Custom { name, density, params } => {
+                let new = NewBody {
+                    builder: &mut b,
+                    points: &pts,
+                    fractions: &frac,
+                    spacing: body.spacing,
+                    density: *density,
+                    params,
+                    scheme_at: &scheme_at,
+                    path: format!("materials.{}", body.material),
+                    name,
+                };
+                lib.add_body(name, new)?;
+            }
+        }
         solids.push(solid);
     }
     let select = |b: &SimulationBuilder<D, K, S>, spec: &super::SelectSpec, path: &str| -> Result<Vec<usize>, Error> {
