@@ -80,7 +80,7 @@ pub struct Scene {
     /// Prescribed nodal velocity components.
     #[serde(default)]
     pub node_velocity: Vec<NodeVelocitySpec>,
-    /// Initial velocities (applied in order, before the prescribed ones).
+    /// Initial velocities (summed, then overridden by the prescribed ones).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub initial_velocity: Vec<InitialVelocitySpec>,
     /// Effects: each one named is computed, each one left out costs nothing.
@@ -323,7 +323,8 @@ pub struct ParticleVelocitySpec {
 }
 
 /// An initial velocity: `velocity` on the particles in `select` (all if
-/// absent), times sin(k·x_axis + phase) if `sine` is given.
+/// absent), times sin(k·x_axis + phase) if `sine` is given. Several add up
+/// (a sum of modes).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialVelocitySpec {

@@ -434,7 +434,7 @@ where
         for (particles, velocity, sine) in initial {
             for p in particles {
                 let f = sine.map_or(1.0, |s| (s.wavenumber * st.x[p][s.axis] + s.phase).sin());
-                st.v[p] = velocity * f;
+                st.v[p] += velocity * f;
             }
         }
         sim.apply_constraints();
