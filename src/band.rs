@@ -29,6 +29,7 @@
 use crate::math::{Matrix, Vector};
 use crate::neighbors::NeighborList;
 use crate::particles::Scheme;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// A fixed sparse correction δg of the strain-rate operator.
@@ -204,31 +205,59 @@ pub fn solve<const D: usize>(
         })
         .collect();
     let nk = kcols.len();
-    // A: entries → constraints; Aᵀ: constraints → entries.
+    // A: entries → constraints; Aᵀ: constraints → entries. Both are gathers
+    // (each output summed by one task, in a fixed order), so the solve is
+    // parallel and gives the same bits on any number of threads.
+    let per = D + D * D;
+    let mut row_start = vec![0usize; rows.len() + 1];
+    for &(ri, ..) in &coef {
+        row_start[ri + 1] += 1;
+    }
+    for i in 0..rows.len() {
+        row_start[i + 1] += row_start[i];
+    }
+    let mut by_k: Vec<Vec<usize>> = vec![Vec::new(); nk];
+    for (e, c) in coef.iter().enumerate() {
+        by_k[c.4].push(e);
+    }
+    let mut kmap_t: Vec<Vec<(usize, f64)>> = vec![Vec::new(); cols.len()];
+    for (k, r) in kmap.iter().enumerate() {
+        for &(ci, w) in r {
+            kmap_t[ci].push((k, w));
+        }
+    }
     let apply_a = |u: &[Vector<D>], out: &mut [f64]| {
-        out.iter_mut().for_each(|o| *o = 0.0);
-        let mut c = vec![Vector::<D>::zeros(); nk];
-        for (e, &(ri, t, dx, vol, k)) in coef.iter().enumerate() {
-            let base = ri * (D + D * D);
-            for j in 0..D {
-                out[base + j] += t * u[e][j];
-                for d in 0..D {
-                    out[base + D + d * D + j] += dx[d] * u[e][j];
-                }
-            }
-            c[k] += u[e] * vol;
-        }
-        for (k, ck) in c.iter().enumerate() {
-            for &(ci, w) in &kmap[k] {
+        let (row_out, col_out) = out.split_at_mut(nr);
+        row_out.par_chunks_mut(per).enumerate().with_min_len(64).for_each(|(ri, o)| {
+            o.iter_mut().for_each(|x| *x = 0.0);
+            for e in row_start[ri]..row_start[ri + 1] {
+                let (_, t, dx, _, _) = coef[e];
                 for j in 0..D {
-                    out[nr + ci * D + j] += w * ck[j];
+                    o[j] += t * u[e][j];
+                    for d in 0..D {
+                        o[D + d * D + j] += dx[d] * u[e][j];
+                    }
                 }
             }
-        }
+        });
+        let c: Vec<Vector<D>> = by_k
+            .par_iter()
+            .with_min_len(64)
+            .map(|es| es.iter().fold(Vector::<D>::zeros(), |acc, &e| acc + u[e] * coef[e].3))
+            .collect();
+        col_out.par_chunks_mut(D).zip(kmap_t.par_iter()).with_min_len(64).for_each(|(o, ks)| {
+            o.iter_mut().for_each(|x| *x = 0.0);
+            for &(k, w) in ks {
+                for j in 0..D {
+                    o[j] += w * c[k][j];
+                }
+            }
+        });
     };
     let apply_at = |lam: &[f64], out: &mut [Vector<D>]| {
         let mu: Vec<Vector<D>> = kmap
-            .iter()
+            .par_iter()
+            .with_min_len(64)
             .map(|r| {
                 let mut m = Vector::<D>::zeros();
                 for &(ci, w) in r {
@@ -239,8 +268,8 @@ pub fn solve<const D: usize>(
                 m
             })
             .collect();
-        for (e, &(ri, t, dx, vol, k)) in coef.iter().enumerate() {
-            let base = ri * (D + D * D);
+        out.par_iter_mut().zip(coef.par_iter()).with_min_len(256).for_each(|(o, &(ri, t, dx, vol, k))| {
+            let base = ri * per;
             let mut u = Vector::<D>::zeros();
             for j in 0..D {
                 u[j] = t * lam[base + j];
@@ -248,8 +277,8 @@ pub fn solve<const D: usize>(
                     u[j] += dx[d] * lam[base + D + d * D + j];
                 }
             }
-            out[e] = u + mu[k] * vol;
-        }
+            *o = u + mu[k] * vol;
+        });
     };
     let residual_before = rhs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     // CGLS: conjugate gradients on the normal equations AᵀA δ = Aᵀr, started
