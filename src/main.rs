@@ -78,10 +78,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             .map_err(|e| Error::invalid("--threads", e.to_string()))?;
     }
     match cli.command {
-        None => {
-            let scene = scene::default_scene();
-            run_scene(&scene, cli.out, &scene::RunOptions::default())
-        }
+        None => run_scene(scene::default_scene().build()?, cli.out, &scene::RunOptions::default()),
         Some(Command::Run { scene, checkpoint_every, until_step, resume }) => {
             if checkpoint_every == Some(0) {
                 return Err(Error::invalid("--checkpoint-every", "must be at least 1"));
@@ -97,11 +94,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 (None, o) => o,
             };
             let options = scene::RunOptions { checkpoint_every, until_step, resume: resume.is_some() };
-            run_scene(&Scene::from_file(&scene)?, out, &options)
+            let (_, runner) = Scene::build_file(&scene)?;
+            run_scene(runner, out, &options)
         }
         Some(Command::Check { scene }) => {
-            let s = Scene::from_file(&scene)?;
-            let r = s.build()?;
+            let (_, r) = Scene::build_file(&scene)?;
             describe(&*r);
             println!("{}: ok", scene.display());
             Ok(())
@@ -180,8 +177,7 @@ fn describe(r: &dyn Runner) {
     println!("  active: {}", r.active_effects().join(", "));
 }
 
-fn run_scene(scene: &Scene, out: Option<PathBuf>, options: &scene::RunOptions) -> Result<(), Error> {
-    let mut r = scene.build()?;
+fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunOptions) -> Result<(), Error> {
     describe(&*r);
     let out = out.unwrap_or_else(|| scene::execute::default_out(&*r));
     let bar = indicatif::ProgressBar::new(r.total_steps());

@@ -32,6 +32,15 @@ fn a_bad_scene_is_refused_with_its_position_and_no_output() {
     assert!(!ok);
     assert!(err.contains(&format!("bad.toml:{line}:1: `materials.copper.density`: must be positive")), "{err}");
     assert!(!out.exists(), "a refused scene must not create its output folder");
+    // An error found only when building is placed in the file too.
+    let text = text.replace("density = -1.0", "density = 8960.0").replace("courant = 0.2", "courant = 0.2\ndt = 1.0");
+    std::fs::write(&scene, &text).unwrap();
+    let line = text.lines().position(|l| l.starts_with("dt = 1.0")).unwrap() + 1;
+    let (ok, _, err) = mpmsph(&["check", scene.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains(&format!("bad.toml:{line}:1: `numerics.dt`")) && err.contains("stability limit"),
+        "{err}"
+    );
     let (ok, _, err) = mpmsph(&["run", dir.join("missing.toml").to_str().unwrap()]);
     assert!(!ok && err.contains("missing.toml"), "{err}");
     std::fs::remove_dir_all(&dir).ok();

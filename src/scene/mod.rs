@@ -586,14 +586,19 @@ impl Scene {
             let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
             Error::Scene { file: file.into(), line, column: col, message: e.message().to_string() }
         })?;
-        scene.validate().map_err(|e| match e {
-            Error::InvalidParameter { path, reason } => {
-                let (line, column) = locate(text, &path);
-                Error::Scene { file: file.into(), line, column, message: format!("`{path}`: {reason}") }
-            }
-            other => other,
-        })?;
+        scene.validate().map_err(|e| located(e, text, file))?;
         Ok(scene)
+    }
+
+    /// Read, parse and build a scene file; an error found only when building
+    /// (a selection that selects nothing, overlapping bodies, a body off the
+    /// grid, a time step above the limit) is located in the file too.
+    pub fn build_file(path: &std::path::Path) -> Result<(Self, Box<dyn Runner>), Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let file = path.display().to_string();
+        let scene = Self::from_toml(&text, &file)?;
+        let runner = scene.build().map_err(|e| located(e, &text, &file))?;
+        Ok((scene, runner))
     }
 
     /// Read and parse a scene file.
@@ -901,6 +906,17 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 /// Where a validated field sits in the text: the span of the deepest part of
 /// its path that toml can find (a table, an array element, a key).
+/// A parameter error, placed at its field in the file.
+fn located(e: Error, text: &str, file: &str) -> Error {
+    match e {
+        Error::InvalidParameter { path, reason } => {
+            let (line, column) = locate(text, &path);
+            Error::Scene { file: file.into(), line, column, message: format!("`{path}`: {reason}") }
+        }
+        other => other,
+    }
+}
+
 fn locate(text: &str, path: &str) -> (usize, usize) {
     use toml::de::{DeTable, DeValue};
     let Ok(root) = DeTable::parse(text) else { return (0, 0) };

@@ -315,6 +315,7 @@ where
         .collect::<Result<_, _>>()?;
     let default_scheme: Scheme = scene.default_scheme.into();
     let mut solids: Vec<geometry::Solid<D>> = Vec::new();
+    let mut ranges: Vec<std::ops::Range<usize>> = Vec::new();
     for ((i, body), solid) in scene.bodies.iter().enumerate().zip(body_solids) {
         let filled = geometry::fill(&solid, body.spacing, body.conforming);
         if filled.is_empty() {
@@ -341,9 +342,10 @@ where
                     Idealisation::PlaneStress => LinearElastic::plane_stress(*young, *poisson),
                     Idealisation::Solid => LinearElastic::solid(*young, *poisson),
                 }?;
-                b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?;
+                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
             }
             MaterialSpec::Custom { name, density, params } => {
+                let before = b.particles_where(|_| true).len();
                 let new = NewBody {
                     builder: &mut b,
                     points: &pts,
@@ -356,6 +358,7 @@ where
                     name,
                 };
                 lib.add_body(name, new)?;
+                ranges.push(before..b.particles_where(|_| true).len());
             }
         }
         solids.push(solid);
@@ -428,7 +431,18 @@ where
         };
         initial.push((particles, geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine));
     }
-    let mut sim = b.build(scene.numerics.integrator, scene.numerics.courant)?;
+    let mut sim = b.build(scene.numerics.integrator, scene.numerics.courant).map_err(|e| match e {
+        Error::ParticleOutsideGrid { particle, position, .. } => {
+            let body = ranges.iter().position(|r| r.contains(&particle)).unwrap_or(0);
+            Error::invalid(
+                format!("bodies[{body}]"),
+                format!(
+                    "particle {particle} at {position:?} is advanced by MPM but its shape function reaches outside the grid (widen grid.lo/grid.hi or grid.pad_cells)"
+                ),
+            )
+        }
+        e => e,
+    })?;
     if !initial.is_empty() {
         let st = sim.state_mut();
         for (particles, velocity, sine) in initial {
@@ -442,7 +456,10 @@ where
         sim.set_courant(scene.numerics.courant)?;
     }
     if let Some(dt) = scene.numerics.dt {
-        sim.set_dt(dt)?;
+        sim.set_dt(dt).map_err(|e| match e {
+            e @ Error::TimeStepTooLarge { .. } => Error::invalid("numerics.dt", e.to_string()),
+            e => e,
+        })?;
     }
     Ok(sim)
 }

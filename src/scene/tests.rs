@@ -82,7 +82,7 @@ fn impossible_scenes_are_refused_when_built() {
     let mut s = base.clone();
     s.numerics.dt = Some(1e-3);
     let e = s.build().err().unwrap().to_string();
-    assert!(e.contains("stability limit"), "{e}");
+    assert!(e.contains("numerics.dt") && e.contains("stability limit"), "{e}");
     // A selection that selects nothing.
     let mut s = base.clone();
     s.particle_velocity[0].select = SelectSpec::Shape(ShapeSpec::Box { lo: vec![5.0, 5.0], hi: vec![6.0, 6.0] });
@@ -93,7 +93,8 @@ fn impossible_scenes_are_refused_when_built() {
     s.grid.lo = Some(vec![0.0, 0.0]);
     s.grid.hi = Some(vec![0.05, 0.05]);
     s.grid.pad_cells = None;
-    assert!(s.build().is_err());
+    let e = s.build().err().unwrap().to_string();
+    assert!(e.contains("bodies[0]") && e.contains("outside the grid"), "{e}");
     // Two bodies in the same place.
     let mut s = base.clone();
     s.bodies.push(s.bodies[0].clone());
