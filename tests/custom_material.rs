@@ -8,6 +8,7 @@ use mpmsph::prelude::*;
 use mpmsph::scene::{self, MaterialLibrary, MaterialSpec, NewBody, RunOptions, Scene};
 use std::collections::BTreeMap;
 
+// ANCHOR: law
 /// Plane-stress Hooke's law written from the Lamé constants, independently
 /// of mpmsph's own `LinearElastic`.
 #[derive(Clone, Copy)]
@@ -52,6 +53,7 @@ impl MaterialLibrary for Library {
         }
     }
 }
+// ANCHOR_END: law
 
 fn plate(steps: u64) -> Scene {
     let mut s = scene::default_scene();
