@@ -114,3 +114,23 @@ fn a_run_that_goes_non_finite_keeps_its_frames_and_writes_the_last_finite_state(
     assert!(pvd.contains(&format!("particles_{step:06}_last_finite.vtu")) && pvd.contains("particles_000000.vtu"));
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn a_resumed_plastic_run_carries_the_material_history() {
+    // The elastic-plastic bar yields during its load ramp: a checkpoint that
+    // lost the plastic strains would resume a different bar.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/bar_plastic.toml");
+    let mut scene = Scene::from_file(Path::new(path)).unwrap();
+    scene.run.end_time = None;
+    scene.run.steps = Some(4000);
+    scene.output.vtk_every = Some(2000);
+    scene.output.probe.clear();
+    let (a, b) = (dir("plastic-whole"), dir("plastic-parts"));
+    run(&scene, &a, &RunOptions::default()).unwrap();
+    run(&scene, &b, &RunOptions { checkpoint_every: Some(1500), until_step: Some(1500), resume: false }).unwrap();
+    run(&scene, &b, &RunOptions { resume: true, ..Default::default() }).unwrap();
+    let frame = "particles_004000.vtu";
+    assert!(std::fs::read(a.join(frame)).unwrap() == std::fs::read(b.join(frame)).unwrap(), "{frame} differs");
+    std::fs::remove_dir_all(&a).ok();
+    std::fs::remove_dir_all(&b).ok();
+}

@@ -128,6 +128,37 @@ pub fn apply_variant<S: ShapeFn<1>>(
     Ok(())
 }
 
+/// The elastic–plastic compression bar as a scene file (`scenes/bar_plastic.toml`).
+pub const PLASTIC_SCENE: &str = include_str!("../../scenes/bar_plastic.toml");
+
+/// The elastic–plastic bar's scene for a method (`scenes/bar_plastic.toml` edited).
+pub fn plastic_scene(method: Method) -> Result<Scene, Error> {
+    Ok(with_method(embedded(PLASTIC_SCENE, "scenes/bar_plastic.toml")?, method))
+}
+
+/// The closed-form strain of the elastic–plastic bar at rest under its
+/// load: −(σ_y/E + (|σ| − σ_y)/E_t), E_t = EH/(E + H), from the scene's
+/// material and traction.
+pub fn plastic_strain_analytic(scene: &Scene) -> Result<f64, Error> {
+    let Some(crate::scene::MaterialSpec::J2Plastic { young, yield_stress, hardening, .. }) =
+        scene.materials.values().next()
+    else {
+        return Err(Error::invalid("materials", "the plastic bar needs a j2_plastic material"));
+    };
+    let m = crate::material::J2Plastic::new(crate::material::LinearElastic::bar(*young)?, *yield_stress, *hardening)?;
+    let load = scene.traction.first().map(|t| t.stress).unwrap_or(0.0);
+    // Uniaxial: the closed-form curve inverted for the stress at rest.
+    let e = *young;
+    let et = e * hardening / (e + hardening);
+    let strain = if load.abs() <= *yield_stress {
+        load / e
+    } else {
+        load.signum() * (yield_stress / e + (load.abs() - yield_stress) / et)
+    };
+    debug_assert!((m.uniaxial_stress(strain) - load).abs() <= 1e-9 * load.abs());
+    Ok(strain)
+}
+
 /// The compression bar as a scene file (`scenes/bar_compression.toml`).
 pub const COMPRESSION_SCENE: &str = include_str!("../../scenes/bar_compression.toml");
 /// The reversibility bar as a scene file (`scenes/bar_reversibility.toml`).

@@ -54,6 +54,12 @@ pub const CASES: &[Case] = &[
         run: bar_compression,
     },
     Case {
+        name: "bar-plastic",
+        about: "1-D bar, J2 plasticity (yield 0.6 MPa, H = E/10) under 1 MPa, SPH / MPM / coupled: interior strain against the closed-form elastic-plastic strain, stress against the load",
+        example: "bar_compression_1d",
+        run: bar_plastic,
+    },
+    Case {
         name: "bar-reversibility",
         about: "1-D bar vibrating, leapfrog run forward and back: initial velocity and energy recovered",
         example: "bar_reversibility_1d",
@@ -108,6 +114,41 @@ fn bar_compression() -> Result<Vec<Measure>, Error> {
         bar::compression(Method::Mpm, Linear, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1)?;
     let r = bar::run_compression(&mut sim, 40.0)?;
     out.push(Measure::at_most("MPM linear hats traction: worst interior strain error", r.rel_error_worst, 1e-3));
+    Ok(out)
+}
+
+fn bar_plastic() -> Result<Vec<Measure>, Error> {
+    let mut out = Vec::new();
+    for m in Method::ALL {
+        let scene = bar::plastic_scene(m)?;
+        let want = bar::plastic_strain_analytic(&scene)?;
+        let load = scene.traction[0].stress;
+        let mut sim = crate::scene::simulation(&scene, crate::kernel::CubicSpline, Gimp)?;
+        sim.run(scene.run.total_steps(sim.dt()), |_| {})?;
+        let st = sim.state();
+        let ids = bar::interior(&sim);
+        let strain = ids.iter().map(|&p| (st.strain[p][(0, 0)] / want - 1.0).abs()).fold(0.0, f64::max);
+        let stress = ids.iter().map(|&p| (st.stress[p][(0, 0)] / load - 1.0).abs()).fold(0.0, f64::max);
+        // At rest the stress is the load everywhere (statically determinate):
+        // 2e-3 (pure SPH settles 1.1e-3 off, five times its elastic bar: the
+        // particles yield by different amounts, and uncorrected SPH is not
+        // exact on the spacing that leaves). The strain target is that
+        // stress target seen through the plastic tangent, (σ/E_t)/ε times it.
+        let et = {
+            let crate::scene::MaterialSpec::J2Plastic { young, hardening, .. } = scene.materials["copper"] else {
+                unreachable!("the plastic scene's material")
+            };
+            young * hardening / (young + hardening)
+        };
+        let stress_target = 2e-3;
+        let strain_target = stress_target * (load / et / want).abs();
+        out.push(Measure::at_most(
+            format!("{}: worst interior strain error (plastic)", m.name()),
+            strain,
+            strain_target,
+        ));
+        out.push(Measure::at_most(format!("{}: worst interior stress error", m.name()), stress, stress_target));
+    }
     Ok(out)
 }
 

@@ -6,9 +6,12 @@
 //! stores the model's history for that body's particles and is called once per
 //! body and stage (never through a virtual call per particle).
 
+pub mod harness;
+mod j2;
 mod linear_elastic;
 
-pub use linear_elastic::LinearElastic;
+pub use j2::{J2History, J2Plastic};
+pub use linear_elastic::{ElasticKind, LinearElastic};
 
 use crate::math::{Matrix, sym};
 use rayon::prelude::*;

@@ -182,6 +182,25 @@ pub enum MaterialSpec {
         #[serde(default)]
         idealisation: Option<Idealisation>,
     },
+    /// J2 (von Mises) plasticity with linear isotropic hardening on top of
+    /// linear elasticity (bar, plane strain or solid; not plane stress).
+    J2Plastic {
+        /// Young's modulus (Pa).
+        young: f64,
+        /// Poisson's ratio, in (−1, 0.5); ignored by the 1-D bar.
+        #[serde(default)]
+        poisson: f64,
+        /// Density (kg/m³).
+        density: f64,
+        /// `bar`, `plane_strain` or `solid`; by default the one of the dimension.
+        #[serde(default)]
+        idealisation: Option<Idealisation>,
+        /// Initial yield stress in uniaxial terms (Pa).
+        yield_stress: f64,
+        /// Hardening modulus H = dσ_y/dē_p (Pa); 0 for perfect plasticity.
+        #[serde(default)]
+        hardening: f64,
+    },
     /// A model the program running the scene provides (a downstream crate's
     /// own law), looked up by `name` in the [`MaterialLibrary`] given to
     /// [`Scene::build_with`]; `mpmsph` itself knows none.
@@ -200,7 +219,9 @@ impl MaterialSpec {
     /// Density (kg/m³).
     pub fn density(&self) -> f64 {
         match self {
-            MaterialSpec::LinearElastic { density, .. } | MaterialSpec::Custom { density, .. } => *density,
+            MaterialSpec::LinearElastic { density, .. }
+            | MaterialSpec::J2Plastic { density, .. }
+            | MaterialSpec::Custom { density, .. } => *density,
         }
     }
 }
@@ -642,6 +663,17 @@ impl Scene {
             positive(&format!("{p}.density"), m.density())?;
             let (young, poisson, idealisation) = match m {
                 MaterialSpec::LinearElastic { young, poisson, idealisation, .. } => (young, poisson, idealisation),
+                MaterialSpec::J2Plastic { young, poisson, idealisation, yield_stress, hardening, .. } => {
+                    positive(&format!("{p}.yield_stress"), *yield_stress)?;
+                    non_negative(&format!("{p}.hardening"), *hardening)?;
+                    if *idealisation == Some(Idealisation::PlaneStress) {
+                        return Err(Error::invalid(
+                            format!("{p}.idealisation"),
+                            "J2 plasticity supports bar, plane_strain and solid, not plane_stress",
+                        ));
+                    }
+                    (young, poisson, idealisation)
+                }
                 MaterialSpec::Custom { params, .. } => {
                     if let Some((k, v)) = params.iter().find(|(_, v)| !v.is_finite()) {
                         return Err(Error::invalid(format!("{p}.params.{k}"), format!("must be finite, got {v}")));

@@ -6,7 +6,7 @@ use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, ShapeFnName
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
-use crate::material::{Constitutive, LinearElastic};
+use crate::material::{Constitutive, J2Plastic, LinearElastic};
 use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
 use crate::particles::{Scheme, Shape};
@@ -218,6 +218,25 @@ where
     Ok(Box::new(SceneSim { scene: scene.clone(), sim, total }))
 }
 
+/// Linear elasticity in an idealisation (by default the dimension's own).
+fn elastic<const D: usize>(
+    young: f64,
+    poisson: f64,
+    idealisation: Option<Idealisation>,
+) -> Result<LinearElastic, Error> {
+    let ideal = idealisation.unwrap_or(match D {
+        1 => Idealisation::Bar,
+        2 => Idealisation::PlaneStrain,
+        _ => Idealisation::Solid,
+    });
+    match ideal {
+        Idealisation::Bar => LinearElastic::bar(young),
+        Idealisation::PlaneStrain => LinearElastic::plane_strain(young, poisson),
+        Idealisation::PlaneStress => LinearElastic::plane_stress(young, poisson),
+        Idealisation::Solid => LinearElastic::solid(young, poisson),
+    }
+}
+
 /// Lattice cells in a solid's bounding box: an upper bound on its particles.
 fn particle_bound<const D: usize>(solid: &geometry::Solid<D>, spacing: f64) -> f64 {
     let (l, h) = solid.bounds();
@@ -331,17 +350,11 @@ where
         let scheme_at = |x: &Vector<D>| regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s);
         match &scene.materials[&body.material] {
             MaterialSpec::LinearElastic { young, poisson, density, idealisation } => {
-                let ideal = idealisation.unwrap_or(match D {
-                    1 => Idealisation::Bar,
-                    2 => Idealisation::PlaneStrain,
-                    _ => Idealisation::Solid,
-                });
-                let mat = match ideal {
-                    Idealisation::Bar => LinearElastic::bar(*young),
-                    Idealisation::PlaneStrain => LinearElastic::plane_strain(*young, *poisson),
-                    Idealisation::PlaneStress => LinearElastic::plane_stress(*young, *poisson),
-                    Idealisation::Solid => LinearElastic::solid(*young, *poisson),
-                }?;
+                let mat = elastic::<D>(*young, *poisson, *idealisation)?;
+                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
+            }
+            MaterialSpec::J2Plastic { young, poisson, density, idealisation, yield_stress, hardening } => {
+                let mat = J2Plastic::new(elastic::<D>(*young, *poisson, *idealisation)?, *yield_stress, *hardening)?;
                 ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
             }
             MaterialSpec::Custom { name, density, params } => {

@@ -2,6 +2,7 @@
 //! symmetry, with a tolerance whose origin the test states.
 
 mod bar_compression;
+mod bar_plastic;
 mod bar_reversibility;
 mod biaxial;
 mod conservation;
