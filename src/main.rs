@@ -110,8 +110,8 @@ fn run(cli: Cli) -> Result<(), Error> {
         Some(Command::Cases) => {
             for c in validate::CASES {
                 println!(
-                    "{:<18} {}\n{:<18} full figures: cargo run --release --example {}",
-                    c.name, c.about, "", c.example
+                    "{:<18} {}\n{:<18} full figures: {}",
+                    c.name, c.about, "", c.figures
                 );
             }
             Ok(())

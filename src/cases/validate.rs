@@ -39,8 +39,8 @@ pub struct Case {
     pub name: &'static str,
     /// What it checks, against what.
     pub about: &'static str,
-    /// The example with the full figures.
-    pub example: &'static str,
+    /// How to get the full figures (an example, or the scene to run).
+    pub figures: &'static str,
     /// Run it.
     pub run: fn() -> Result<Vec<Measure>, Error>,
 }
@@ -50,43 +50,43 @@ pub const CASES: &[Case] = &[
     Case {
         name: "bar-compression",
         about: "1-D bar under 1 MPa, SPH / MPM / coupled, traction and the paper's layer loading: interior strain against -σ/E",
-        example: "bar_compression_1d",
+        figures: "cargo run --release --example bar_compression_1d",
         run: bar_compression,
     },
     Case {
         name: "bar-plastic",
         about: "1-D bar, J2 plasticity (yield 0.6 MPa, H = E/10) under 1 MPa, SPH / MPM / coupled: interior strain against the closed-form elastic-plastic strain, stress against the load",
-        example: "bar_compression_1d",
+        figures: "cargo run --release -- run scenes/bar_plastic.toml",
         run: bar_plastic,
     },
     Case {
         name: "bar-reversibility",
         about: "1-D bar vibrating, leapfrog run forward and back: initial velocity and energy recovered",
-        example: "bar_reversibility_1d",
+        figures: "cargo run --release --example bar_reversibility_1d",
         run: bar_reversibility,
     },
     Case {
         name: "bar-second-order",
         about: "1-D bar, predictor-corrector: error ratio when the step is halved (4 for second order)",
-        example: "bar_reversibility_1d",
+        figures: "cargo run --release --example bar_reversibility_1d",
         run: bar_second_order,
     },
     Case {
         name: "biaxial-2d",
         about: "2-D plate under 1 MPa on every edge (cell 0.1 m): stress, shear and strain on the centre lines",
-        example: "biaxial_compression",
+        figures: "cargo run --release --example biaxial_compression",
         run: biaxial_2d,
     },
     Case {
         name: "biaxial-3d",
         about: "3-D cube under 1 MPa on every face (cell 0.125 m): stress, shear and strain on the centre lines",
-        example: "biaxial_compression",
+        figures: "cargo run --release --example biaxial_compression",
         run: biaxial_3d,
     },
     Case {
         name: "plate-hole",
         about: "plate with a hole in tension, 10 particles per radius: SCF against Howland's 3.14, no step at the band",
-        example: "plate_with_hole_2d",
+        figures: "cargo run --release --example plate_with_hole_2d",
         run: plate_hole_coarse,
     },
 ];
