@@ -109,10 +109,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Some(Command::Cases) => {
             for c in validate::CASES {
-                println!(
-                    "{:<18} {}\n{:<18} full figures: {}",
-                    c.name, c.about, "", c.figures
-                );
+                println!("{:<18} {}\n{:<18} full figures: {}", c.name, c.about, "", c.figures);
             }
             Ok(())
         }

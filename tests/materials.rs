@@ -115,3 +115,29 @@ fn bad_plastic_constants_are_refused() {
     assert!(J2Plastic::new(el, SY, -1.0).is_err());
     assert!(J2Plastic::new(LinearElastic::plane_stress(E, NU).unwrap(), SY, H).is_err());
 }
+
+#[test]
+fn with_the_jaumann_rate_a_rigidly_spinning_pre_stress_turns_with_the_body() {
+    use mpmsph::material::Jaumann;
+    let el = LinearElastic::plane_strain(E, NU).unwrap();
+    let (omega, angle) = (10.0, 1.0f64);
+    let w = Matrix::<2>::new(0.0, omega, -omega, 0.0);
+    let s0 = Matrix::<2>::new(1.0e8, 3.0e7, 3.0e7, -5.0e7);
+    // σ̇ = Wσ − σW integrates to R σ₀ Rᵀ with R = exp(W t).
+    let (c, s) = (angle.cos(), angle.sin());
+    let r = Matrix::<2>::new(c, s, -s, c);
+    let exact = r * s0 * r.transpose();
+    let turned = harness::drive_from::<2, _>(&Jaumann(el), s0, |_| w, angle / omega, 2000);
+    let last = turned.last().unwrap().stress;
+    let err = (last - exact).amax() / s0.amax();
+    assert!(err < 1e-6, "Jaumann: {err:e} from R σ₀ Rᵀ");
+    // Invariants stay: trace and determinant.
+    assert!((last.trace() - s0.trace()).abs() < 1e-6 * s0.amax());
+    assert!((last.determinant() / s0.determinant() - 1.0).abs() < 1e-6);
+    // Without it the stress does not turn (off by the rotation itself).
+    let fixed = harness::drive_from::<2, _>(&el, s0, |_| w, angle / omega, 2000);
+    let off = (fixed.last().unwrap().stress - exact).amax() / s0.amax();
+    assert!(off > 0.1, "a non-objective rate should not follow the rotation ({off})");
+    // And from zero stress a rigid rotation still makes none.
+    assert_eq!(harness::rigid_rotation_stress::<2, _>(&Jaumann(el), omega, angle, SY), 0.0);
+}

@@ -32,7 +32,8 @@ pub struct PointState<const D: usize, H> {
 
 /// Integrate `model` from zero stress and default history along the
 /// velocity gradient `l(t)` over [0, `t_end`] in `steps` equal steps:
-/// σ += Δt σ̇(σ, L(t + Δt/2)), then the return mapping, as in the solver.
+/// the stress rate at L(t + Δt/2) through the step (midpoint rule), then the
+/// return mapping, as in the solver.
 /// Returns the start and every step.
 pub fn drive<const D: usize, M: Constitutive<D>>(
     model: &M,
@@ -40,13 +41,26 @@ pub fn drive<const D: usize, M: Constitutive<D>>(
     t_end: f64,
     steps: usize,
 ) -> Vec<PointState<D, M::History>> {
+    drive_from(model, Matrix::zeros(), l, t_end, steps)
+}
+
+/// [`drive`] from an initial stress `stress0`. Each step is the midpoint
+/// rule (the rate at the half-step stress), second order, so a stress
+/// turned by an objective rate is followed to O(Δt²).
+pub fn drive_from<const D: usize, M: Constitutive<D>>(
+    model: &M,
+    stress0: Matrix<D>,
+    l: impl Fn(f64) -> Matrix<D>,
+    t_end: f64,
+    steps: usize,
+) -> Vec<PointState<D, M::History>> {
     let dt = t_end / steps as f64;
-    let mut s =
-        PointState { time: 0.0, strain: Matrix::zeros(), stress: Matrix::zeros(), history: M::History::default() };
+    let mut s = PointState { time: 0.0, strain: Matrix::zeros(), stress: stress0, history: M::History::default() };
     let mut out = vec![s.clone()];
     for k in 0..steps {
         let lk = l((k as f64 + 0.5) * dt);
-        s.stress += model.stress_rate(&s.stress, &lk, &s.history) * dt;
+        let half = s.stress + model.stress_rate(&s.stress, &lk, &s.history) * (0.5 * dt);
+        s.stress += model.stress_rate(&half, &lk, &s.history) * dt;
         model.project(&mut s.stress, &mut s.history);
         s.strain += strain_rate(&lk) * dt;
         s.time = (k + 1) as f64 * dt;

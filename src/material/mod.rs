@@ -8,9 +8,11 @@
 
 pub mod harness;
 mod j2;
+mod jaumann;
 mod linear_elastic;
 
 pub use j2::{J2History, J2Plastic};
+pub use jaumann::Jaumann;
 pub use linear_elastic::{ElasticKind, LinearElastic};
 
 use crate::math::{Matrix, sym};
