@@ -186,6 +186,14 @@ fn with_method(mut scene: Scene, method: Method) -> Scene {
     scene
 }
 
+/// An embedded bar scene with a method, integrator and Courant number.
+fn edited(text: &str, name: &str, method: Method, integrator: IntegratorKind, courant: f64) -> Result<Scene, Error> {
+    let mut s = with_method(embedded(text, name)?, method);
+    s.numerics.integrator = integrator;
+    s.numerics.courant = courant;
+    Ok(s)
+}
+
 /// The paper's loading as a scene edit: the stress `stress`·I prescribed on
 /// the two outermost particle layers of every face of the box [0, size]^D
 /// (on top of the balancing tractions the scene has).
@@ -210,9 +218,7 @@ pub fn compression_scene(
     ramp_transits: f64,
     courant: f64,
 ) -> Result<Scene, Error> {
-    let mut s = with_method(embedded(COMPRESSION_SCENE, "scenes/bar_compression.toml")?, method);
-    s.numerics.integrator = integrator;
-    s.numerics.courant = courant;
+    let mut s = edited(COMPRESSION_SCENE, "scenes/bar_compression.toml", method, integrator, courant)?;
     let ramp = RampSpec { rise: ramp_transits * transit_time(), hold: None };
     for t in &mut s.traction {
         t.ramp = ramp;
@@ -234,9 +240,7 @@ pub fn reversibility_scene(
     amplitude: f64,
     courant: f64,
 ) -> Result<Scene, Error> {
-    let mut s = with_method(embedded(REVERSIBILITY_SCENE, "scenes/bar_reversibility.toml")?, method);
-    s.numerics.integrator = integrator;
-    s.numerics.courant = courant;
+    let mut s = edited(REVERSIBILITY_SCENE, "scenes/bar_reversibility.toml", method, integrator, courant)?;
     for v in &mut s.initial_velocity {
         v.velocity = vec![amplitude * wave_speed()];
         if let Some(sine) = &mut v.sine {
