@@ -104,6 +104,12 @@ pub fn ddot<const D: usize>(a: &Matrix<D>, b: &Matrix<D>) -> f64 {
 /// von Mises equivalent stress of an in-plane (or 1-D, or 3-D) stress tensor,
 /// with the out-of-plane normal stress `szz` given separately in 2-D.
 pub fn von_mises<const D: usize>(s: &Matrix<D>, szz: f64) -> f64 {
+    von_mises_3(&full_stress(s, szz))
+}
+
+/// The 3×3 stress of a D-dimensional one: zero-padded, with the
+/// out-of-plane normal stress `szz` in 2-D.
+pub fn full_stress<const D: usize>(s: &Matrix<D>, szz: f64) -> nalgebra::Matrix3<f64> {
     let mut full = nalgebra::Matrix3::<f64>::zeros();
     for i in 0..D {
         for j in 0..D {
@@ -113,6 +119,11 @@ pub fn von_mises<const D: usize>(s: &Matrix<D>, szz: f64) -> f64 {
     if D == 2 {
         full[(2, 2)] = szz;
     }
+    full
+}
+
+/// von Mises equivalent stress √(3/2 s:s) of a 3×3 stress.
+pub fn von_mises_3(full: &nalgebra::Matrix3<f64>) -> f64 {
     let dev = full - nalgebra::Matrix3::identity() * (full.trace() / 3.0);
     (1.5 * dev.component_mul(&dev).sum()).sqrt()
 }

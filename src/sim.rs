@@ -1235,6 +1235,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         Ok(range)
     }
 
+    /// Particles added so far.
+    pub fn particle_count(&self) -> usize {
+        self.x.len()
+    }
     /// Indices of the particles added so far that satisfy a predicate on position.
     pub fn particles_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
         (0..self.x.len()).filter(|&p| pred(&self.x[p])).collect()

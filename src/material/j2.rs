@@ -15,7 +15,7 @@
 
 use super::{Constitutive, ElasticKind, LinearElastic};
 use crate::error::Error;
-use crate::math::Matrix;
+use crate::math::{Matrix, full_stress, von_mises_3};
 use nalgebra::Matrix3;
 
 /// J2 plasticity with linear isotropic hardening.
@@ -67,16 +67,8 @@ impl J2Plastic {
 
     /// The 3×3 stress of a D-dimensional one and its history.
     fn full<const D: usize>(&self, s: &Matrix<D>, h: &J2History) -> Matrix3<f64> {
-        let mut f = Matrix3::zeros();
-        for i in 0..D {
-            for j in 0..D {
-                f[(i, j)] = s[(i, j)];
-            }
-        }
-        if D == 2 {
-            f[(2, 2)] = self.elastic.poisson * s.trace() - self.elastic.young * h[1];
-        }
-        f
+        let szz = if D == 2 { self.elastic.poisson * s.trace() - self.elastic.young * h[1] } else { 0.0 };
+        full_stress(s, szz)
     }
 
     /// Distance of a state outside the yield surface, f = q − σ_y − H ē_p
@@ -86,9 +78,7 @@ impl J2Plastic {
         if self.elastic.kind == ElasticKind::Bar {
             return stress[(0, 0)].abs() - limit;
         }
-        let f = self.full(stress, h);
-        let dev = f - Matrix3::identity() * (f.trace() / 3.0);
-        (1.5 * dev.component_mul(&dev).sum()).sqrt() - limit
+        von_mises_3(&self.full(stress, h)) - limit
     }
 }
 
@@ -106,21 +96,25 @@ impl<const D: usize> Constitutive<D> for J2Plastic {
         <LinearElastic as Constitutive<D>>::wave_speed(&self.elastic, density)
     }
     fn project(&self, stress: &mut Matrix<D>, h: &mut J2History) {
-        let f = self.yield_function(stress, h);
-        if f <= 0.0 {
-            return;
-        }
         let (e, hard, mu) = (self.elastic.young, self.hardening, self.elastic.mu);
+        let limit = self.yield_stress + hard * h[0];
         if self.elastic.kind == ElasticKind::Bar {
-            let dg = f / (e + hard);
-            stress[(0, 0)] -= stress[(0, 0)].signum() * e * dg;
-            h[0] += dg;
+            let f = stress[(0, 0)].abs() - limit;
+            if f > 0.0 {
+                let dg = f / (e + hard);
+                stress[(0, 0)] -= stress[(0, 0)].signum() * e * dg;
+                h[0] += dg;
+            }
             return;
         }
         let full = self.full(stress, h);
+        let q = von_mises_3(&full);
+        let f = q - limit;
+        if f <= 0.0 {
+            return;
+        }
         let p = full.trace() / 3.0;
         let dev = full - Matrix3::identity() * p;
-        let q = (1.5 * dev.component_mul(&dev).sum()).sqrt();
         let dg = f / (3.0 * mu + hard);
         let shrink = 1.0 - 3.0 * mu * dg / q;
         let returned = dev * shrink + Matrix3::identity() * p;

@@ -358,7 +358,7 @@ where
                 ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
             }
             MaterialSpec::Custom { name, density, params } => {
-                let before = b.particles_where(|_| true).len();
+                let before = b.particle_count();
                 let new = NewBody {
                     builder: &mut b,
                     points: &pts,
@@ -371,7 +371,7 @@ where
                     name,
                 };
                 lib.add_body(name, new)?;
-                ranges.push(before..b.particles_where(|_| true).len());
+                ranges.push(before..b.particle_count());
             }
         }
         solids.push(solid);
@@ -440,7 +440,7 @@ where
         let path = format!("initial_velocity[{i}]");
         let particles = match &v.select {
             Some(sel) => select(&b, sel, &path)?,
-            None => b.particles_where(|_| true),
+            None => (0..b.particle_count()).collect(),
         };
         initial.push((particles, geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine));
     }
