@@ -13,8 +13,8 @@
 //! rounded on the way.
 
 use crate::error::Error;
-use crate::math::{Matrix, Vector};
 use crate::state::State;
+use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -45,14 +45,12 @@ pub struct Checkpoint {
 impl Checkpoint {
     /// The fields of `state` in checkpoint form.
     pub fn fields_of<const D: usize>(state: &State<D>) -> [Vec<f64>; 6] {
-        let vec = |v: &[Vector<D>]| -> Vec<f64> { v.iter().flat_map(|a| a.iter().copied()).collect() };
-        let mat = |m: &[Matrix<D>]| -> Vec<f64> { m.iter().flat_map(|a| a.iter().copied()).collect() };
         [
-            vec(&state.x),
-            vec(&state.v),
+            flatten(&state.x),
+            flatten(&state.v),
             state.density.clone(),
-            mat(&state.stress),
-            mat(&state.strain),
+            flatten(&state.stress),
+            flatten(&state.strain),
             state.work.clone(),
         ]
     }
@@ -77,17 +75,25 @@ impl Checkpoint {
                 ));
             }
         }
-        let vecs = |f: &[f64]| f.chunks_exact(D).map(Vector::<D>::from_column_slice).collect();
-        let mats = |f: &[f64]| f.chunks_exact(D * D).map(Matrix::<D>::from_column_slice).collect();
         Ok(State {
-            x: vecs(&self.fields[0]),
-            v: vecs(&self.fields[1]),
+            x: unflatten(&self.fields[0]),
+            v: unflatten(&self.fields[1]),
             density: self.fields[2].clone(),
-            stress: mats(&self.fields[3]),
-            strain: mats(&self.fields[4]),
+            stress: unflatten(&self.fields[3]),
+            strain: unflatten(&self.fields[4]),
             work: self.fields[5].clone(),
         })
     }
+}
+
+/// Fixed-size vectors or matrices as one list of numbers (column-major).
+pub fn flatten<const R: usize, const C: usize>(v: &[SMatrix<f64, R, C>]) -> Vec<f64> {
+    v.iter().flat_map(|a| a.iter().copied()).collect()
+}
+
+/// The inverse of [`flatten`] (the length must be a multiple of R·C).
+pub fn unflatten<const R: usize, const C: usize>(f: &[f64]) -> Vec<SMatrix<f64, R, C>> {
+    f.chunks_exact(R * C).map(SMatrix::<f64, R, C>::from_column_slice).collect()
 }
 
 /// Encode any serde value exactly (postcard) and write it atomically.

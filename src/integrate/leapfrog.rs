@@ -113,7 +113,7 @@ impl<const D: usize> Integrator<D> for Leapfrog<D> {
     }
 
     fn save(&self) -> Vec<f64> {
-        if self.cached { self.accel.iter().flat_map(|a| a.iter().copied()).collect() } else { Vec::new() }
+        if self.cached { crate::checkpoint::flatten(&self.accel) } else { Vec::new() }
     }
 
     fn restore(&mut self, saved: &[f64], n: usize) -> Result<(), Error> {
@@ -127,7 +127,7 @@ impl<const D: usize> Integrator<D> for Leapfrog<D> {
                 format!("{} acceleration components saved, {} expected", saved.len(), n * D),
             ));
         }
-        self.accel = saved.chunks_exact(D).map(nalgebra::SVector::<f64, D>::from_column_slice).collect();
+        self.accel = crate::checkpoint::unflatten(saved);
         self.r = Rates::zeros(n);
         self.cached = true;
         Ok(())
