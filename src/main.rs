@@ -80,9 +80,6 @@ fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         None => run_scene(scene::default_scene().build()?, cli.out, &scene::RunOptions::default()),
         Some(Command::Run { scene, checkpoint_every, until_step, resume }) => {
-            if checkpoint_every == Some(0) {
-                return Err(Error::invalid("--checkpoint-every", "must be at least 1"));
-            }
             let out = match (&resume, cli.out) {
                 (Some(r), Some(o)) if *r != o => {
                     return Err(Error::invalid(

@@ -86,6 +86,9 @@ pub fn execute(
     options: &RunOptions,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<RunSummary, Error> {
+    if options.checkpoint_every == Some(0) {
+        return Err(Error::invalid("--checkpoint-every", "must be at least 1"));
+    }
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), source })?;
     let total = runner.total_steps();
     let every = runner.scene().output.vtk_every;
