@@ -185,8 +185,11 @@ fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunO
         bar.set_message(format!("t = {:.3e} s", step as f64 * dt));
     });
     bar.finish_and_clear();
-    let summary = summary
-        .inspect_err(|_| eprintln!("the frames written so far and the last finite state are in {}", out.display()))?;
+    let summary = summary.inspect_err(|e| {
+        if matches!(e, Error::NonFinite { .. } | Error::ParticleOutsideGrid { .. }) {
+            eprintln!("the frames written so far and the last finite state are in {}", out.display())
+        }
+    })?;
     if let Some(why) = &summary.stopped {
         println!("stopped: {why}");
     }
