@@ -58,15 +58,40 @@ pub fn drive_from<const D: usize, M: Constitutive<D>>(
     let mut s = PointState { time: 0.0, strain: Matrix::zeros(), stress: stress0, history: M::History::default() };
     let mut out = vec![s.clone()];
     for k in 0..steps {
-        let lk = l((k as f64 + 0.5) * dt);
-        let half = s.stress + model.stress_rate(&s.stress, &lk, &s.history) * (0.5 * dt);
-        s.stress += model.stress_rate(&half, &lk, &s.history) * dt;
-        model.project(&mut s.stress, &mut s.history);
-        s.strain += strain_rate(&lk) * dt;
+        step(model, &mut s, &l((k as f64 + 0.5) * dt), dt);
         s.time = (k + 1) as f64 * dt;
         out.push(s.clone());
     }
     out
+}
+
+/// One step of the driver: the stress rate at the half-step stress with the
+/// velocity gradient `l` for `dt`, then the return mapping.
+pub fn step<const D: usize, M: Constitutive<D>>(model: &M, s: &mut PointState<D, M::History>, l: &Matrix<D>, dt: f64) {
+    let half = s.stress + model.stress_rate(&s.stress, l, &s.history) * (0.5 * dt);
+    s.stress += model.stress_rate(&half, l, &s.history) * dt;
+    model.project(&mut s.stress, &mut s.history);
+    s.strain += strain_rate(l) * dt;
+}
+
+/// How far the law's [`Constitutive::tangent`] at `state` is from the
+/// finite difference (σ(ε + h dε) − σ(ε))/h of one driver step with the
+/// strain increment h·`dstrain`, relative to the largest component of the
+/// tangent's dσ; `None` if the law gives no tangent. One-sided, because on
+/// a yield surface the response to dε and −dε differ (loading and
+/// unloading): the error is O(h), so pick h a small fraction of the strain
+/// to yield (the round-off part is ~1e-16 σ/(E h)).
+pub fn tangent_error<const D: usize, M: Constitutive<D>>(
+    model: &M,
+    state: &PointState<D, M::History>,
+    dstrain: &Matrix<D>,
+    h: f64,
+) -> Option<f64> {
+    let d = model.tangent(&state.stress, &state.history, dstrain)?;
+    let mut moved = state.clone();
+    step(model, &mut moved, dstrain, h);
+    let fd = (moved.stress - state.stress) / h;
+    Some((fd - d).amax() / d.amax())
 }
 
 /// Largest stress a rigid rotation (a constant skew velocity gradient with

@@ -13,9 +13,10 @@
 //! Plane strain keeps ε_zz = 0 with plastic flow: the out-of-plane stress is
 //! σ_zz = ν(σ_xx + σ_yy) − E ε^p_zz, so the history carries ε^p_zz beside ē_p.
 
+use super::plastic::{ON_SURFACE, PlasticHistory, embed, in_plane, write_back};
 use super::{Constitutive, ElasticKind, LinearElastic};
 use crate::error::Error;
-use crate::math::{Matrix, full_stress, von_mises_3};
+use crate::math::{Matrix, ddot, von_mises_3};
 use nalgebra::Matrix3;
 
 /// J2 plasticity with linear isotropic hardening.
@@ -31,7 +32,7 @@ pub struct J2Plastic {
 
 /// History of a J2 particle: [equivalent plastic strain ē_p, plastic ε_zz
 /// (plane strain; zero otherwise)].
-pub type J2History = [f64; 2];
+pub type J2History = PlasticHistory;
 
 impl J2Plastic {
     /// A J2 model on top of an elastic one; plane stress is not supported
@@ -65,12 +66,6 @@ impl J2Plastic {
         }
     }
 
-    /// The 3×3 stress of a D-dimensional one and its history.
-    fn full<const D: usize>(&self, s: &Matrix<D>, h: &J2History) -> Matrix3<f64> {
-        let szz = if D == 2 { self.elastic.poisson * s.trace() - self.elastic.young * h[1] } else { 0.0 };
-        full_stress(s, szz)
-    }
-
     /// Distance of a state outside the yield surface, f = q − σ_y − H ē_p
     /// (≤ 0 on or inside it).
     pub fn yield_function<const D: usize>(&self, stress: &Matrix<D>, h: &J2History) -> f64 {
@@ -78,7 +73,7 @@ impl J2Plastic {
         if self.elastic.kind == ElasticKind::Bar {
             return stress[(0, 0)].abs() - limit;
         }
-        von_mises_3(&self.full(stress, h)) - limit
+        von_mises_3(&embed(&self.elastic, stress, h)) - limit
     }
 }
 
@@ -107,7 +102,7 @@ impl<const D: usize> Constitutive<D> for J2Plastic {
             }
             return;
         }
-        let full = self.full(stress, h);
+        let full = embed(&self.elastic, stress, h);
         let q = von_mises_3(&full);
         let f = q - limit;
         if f <= 0.0 {
@@ -117,19 +112,36 @@ impl<const D: usize> Constitutive<D> for J2Plastic {
         let dev = full - Matrix3::identity() * p;
         let dg = f / (3.0 * mu + hard);
         let shrink = 1.0 - 3.0 * mu * dg / q;
-        let returned = dev * shrink + Matrix3::identity() * p;
-        for i in 0..D {
-            for j in 0..D {
-                stress[(i, j)] = returned[(i, j)];
-            }
-        }
+        write_back(stress, &(dev * shrink + Matrix3::identity() * p));
         h[0] += dg;
         if D == 2 {
             // Flow direction n = (3/2) s/q; its zz part is the plastic ε_zz.
             h[1] += dg * 1.5 * dev[(2, 2)] / q;
         }
     }
+    /// The continuum elastic–plastic tangent: on the yield surface and
+    /// loading, C − 6μ²/(3μ + H) N⊗N with N = s/|s| (in the bar, E_t = EH/(E + H));
+    /// Hooke's law otherwise.
+    fn tangent(&self, stress: &Matrix<D>, h: &J2History, dstrain: &Matrix<D>) -> Option<Matrix<D>> {
+        let elastic = <LinearElastic as Constitutive<D>>::stress_rate(&self.elastic, stress, dstrain, &());
+        let limit = self.yield_stress + self.hardening * h[0];
+        if self.yield_function(stress, h) < -ON_SURFACE * limit {
+            return Some(elastic);
+        }
+        if self.elastic.kind == ElasticKind::Bar {
+            let e = self.elastic.young;
+            let loading = stress[(0, 0)] * dstrain[(0, 0)] > 0.0;
+            return Some(if loading { elastic * (self.hardening / (e + self.hardening)) } else { elastic });
+        }
+        let full = embed(&self.elastic, stress, h);
+        let dev = full - Matrix3::identity() * (full.trace() / 3.0);
+        // In-plane part of N; dε has no zz part (plane strain), so N:dε is in-plane.
+        let n = in_plane::<D>(&(dev / dev.norm()));
+        let load = ddot(&n, dstrain);
+        let mu = self.elastic.mu;
+        Some(if load > 0.0 { elastic - n * (6.0 * mu * mu / (3.0 * mu + self.hardening) * load) } else { elastic })
+    }
     fn out_of_plane_stress(&self, stress: &Matrix<D>, h: &J2History) -> f64 {
-        if D == 2 { self.full(stress, h)[(2, 2)] } else { 0.0 }
+        if D == 2 { embed(&self.elastic, stress, h)[(2, 2)] } else { 0.0 }
     }
 }

@@ -29,6 +29,11 @@ impl<const D: usize, M: Constitutive<D>> Constitutive<D> for Jaumann<M> {
     fn project(&self, stress: &mut Matrix<D>, history: &mut Self::History) {
         self.0.project(stress, history)
     }
+    /// The law's own: a symmetric strain increment has no spin.
+    #[inline]
+    fn tangent(&self, stress: &Matrix<D>, history: &Self::History, dstrain: &Matrix<D>) -> Option<Matrix<D>> {
+        self.0.tangent(stress, history, dstrain)
+    }
     #[inline]
     fn out_of_plane_stress(&self, stress: &Matrix<D>, history: &Self::History) -> f64 {
         self.0.out_of_plane_stress(stress, history)

@@ -106,6 +106,10 @@ impl<const D: usize> Constitutive<D> for LinearElastic {
         ((self.lambda + 2.0 * self.mu) / density).sqrt()
     }
     #[inline]
+    fn tangent(&self, stress: &Matrix<D>, _: &(), dstrain: &Matrix<D>) -> Option<Matrix<D>> {
+        Some(<Self as Constitutive<D>>::stress_rate(self, stress, dstrain, &()))
+    }
+    #[inline]
     fn out_of_plane_stress(&self, stress: &Matrix<D>, _: &()) -> f64 {
         LinearElastic::out_of_plane_stress(self, stress)
     }

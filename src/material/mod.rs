@@ -6,14 +6,18 @@
 //! stores the model's history for that body's particles and is called once per
 //! body and stage (never through a virtual call per particle).
 
+mod drucker_prager;
 pub mod harness;
 mod j2;
 mod jaumann;
 mod linear_elastic;
+mod plastic;
 
+pub use drucker_prager::{DruckerPrager, DruckerPragerHistory};
 pub use j2::{J2History, J2Plastic};
 pub use jaumann::Jaumann;
 pub use linear_elastic::{ElasticKind, LinearElastic};
+pub use plastic::PlasticHistory;
 
 use crate::math::{Matrix, sym};
 use rayon::prelude::*;
@@ -33,6 +37,16 @@ pub trait Constitutive<const D: usize>: Send + Sync + 'static {
     /// Return mapping after a completed step; elastic models keep this default.
     #[inline]
     fn project(&self, _stress: &mut Matrix<D>, _history: &mut Self::History) {}
+    /// The tangent stiffness applied to a strain increment: the stress
+    /// change dσ = C : dε that a small strain increment `dstrain` (symmetric)
+    /// makes from this state through one step, return mapping included. A
+    /// plastic law on its yield surface gives its elastic–plastic tangent for
+    /// loading. `None` (the default) when the law does not provide one;
+    /// [`harness::tangent_error`] checks it against finite differences.
+    #[inline]
+    fn tangent(&self, _stress: &Matrix<D>, _history: &Self::History, _dstrain: &Matrix<D>) -> Option<Matrix<D>> {
+        None
+    }
     /// Normal stress out of the modelled plane (2-D plane strain), for von Mises;
     /// zero by default (plane stress, 1-D, 3-D).
     #[inline]
