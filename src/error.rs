@@ -82,4 +82,20 @@ impl Error {
     pub fn invalid(path: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::InvalidParameter { path: path.into(), reason: reason.into() }
     }
+
+    /// The same error with a parameter path under `from` moved under `to`
+    /// (a model constructor's `material.cohesion` becomes the scene's
+    /// `materials.sand.cohesion`); other errors unchanged.
+    pub fn rebase(self, from: &str, to: &str) -> Self {
+        match self {
+            Error::InvalidParameter { path, reason } => {
+                let path = match path.strip_prefix(from) {
+                    Some(rest) => format!("{to}{rest}"),
+                    None => path,
+                };
+                Error::InvalidParameter { path, reason }
+            }
+            e => e,
+        }
+    }
 }

@@ -197,13 +197,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         )
     }
 
-    /// von Mises equivalent stress of every particle (with each material's
-    /// out-of-plane stress in 2-D).
-    pub fn von_mises(&self, state: &State<D>) -> Vec<f64> {
+    /// The out-of-plane normal stress of every particle as its material
+    /// gives it (2-D plane strain; zero otherwise).
+    pub fn out_of_plane_stress(&self, state: &State<D>) -> Vec<f64> {
         let mut szz = vec![0.0; state.len()];
         for b in &self.bodies {
             b.material.out_of_plane_stress(&state.stress[b.range.clone()], &mut szz[b.range.clone()]);
         }
+        szz
+    }
+
+    /// von Mises equivalent stress of every particle (with each material's
+    /// out-of-plane stress in 2-D).
+    pub fn von_mises(&self, state: &State<D>) -> Vec<f64> {
+        let szz = self.out_of_plane_stress(state);
         state.stress.iter().zip(&szz).map(|(s, z)| crate::math::von_mises(s, *z)).collect()
     }
 

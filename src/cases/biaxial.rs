@@ -187,3 +187,94 @@ pub fn run<const D: usize, S: ShapeFn<D>>(
     sim.run(steps, |_| {})?;
     Ok(measure(sim, spec))
 }
+
+/// The plastic 2-D case as a scene file (`scenes/biaxial_plastic_2d.toml`).
+pub const PLASTIC_SCENE_2D: &str = include_str!("../../scenes/biaxial_plastic_2d.toml");
+
+/// The plastic 2-D case's scene with its body made of `material` (`metal`,
+/// J2, or `soil`, Drucker–Prager).
+pub fn plastic_scene(material: &str) -> Result<Scene, Error> {
+    let mut s = embedded(PLASTIC_SCENE_2D, "scenes/biaxial_plastic_2d.toml")?;
+    if !s.materials.contains_key(material) {
+        return Err(Error::invalid("material", format!("the plastic biaxial scene has no material `{material}`")));
+    }
+    s.bodies[0].material = material.into();
+    Ok(s)
+}
+
+/// Closed form of a plane-strain square under equal biaxial compression p
+/// (σ_xx = σ_yy = −p at rest), for the body's plastic law.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct PlasticReference {
+    /// Out-of-plane stress σ_zz (Pa).
+    pub stress_zz: f64,
+    /// In-plane normal strain ε_xx = ε_yy.
+    pub strain: f64,
+    /// Plastic ε_zz.
+    pub plastic_zz: f64,
+}
+
+/// The closed form for the scene's body material under its traction p: the
+/// stress is −p in the plane, and ε_zz = 0 makes σ_zz = −2νp − E ε^p_zz. The
+/// flow is out of the plane and deviatoric (J2; Drucker–Prager with ψ = 0),
+/// ε^p_xx = ε^p_yy = −ε^p_zz/2, and with linear hardening the yield
+/// condition is linear in ε^p_zz: ε^p_zz = f_el / (E + H) for J2 (f_el =
+/// p(1 − 2ν) − σ_y) and f_el / (E(1/√3 + η/3) + √3ξ²H) for Drucker–Prager
+/// (f_el = (1/√3 + η/3) σ_zz,el + p(1/√3 − 2η/3) − ξc). Zero if f_el ≤ 0.
+pub fn plastic_reference(scene: &Scene) -> Result<PlasticReference, Error> {
+    use crate::scene::MaterialSpec;
+    let p = -scene.traction[0].stress;
+    let sqrt3 = 3f64.sqrt();
+    let (young, poisson, plastic_zz) = match &scene.materials[&scene.bodies[0].material] {
+        MaterialSpec::J2Plastic { young, poisson, yield_stress, hardening, .. } => {
+            let f_el = p * (1.0 - 2.0 * poisson) - yield_stress;
+            (*young, *poisson, f_el.max(0.0) / (young + hardening))
+        }
+        MaterialSpec::DruckerPrager {
+            young, poisson, cohesion, friction_angle, dilatancy_angle, hardening, ..
+        } => {
+            if *dilatancy_angle != 0.0 {
+                return Err(Error::invalid("dilatancy_angle", "the closed form is for ψ = 0 (deviatoric flow)"));
+            }
+            let el = crate::material::LinearElastic::plane_strain(*young, *poisson)?;
+            let m = crate::material::DruckerPrager::new(el, *cohesion, *friction_angle, 0.0, *hardening)?;
+            let a = 1.0 / sqrt3 + m.eta / 3.0;
+            let f_el = a * (-2.0 * poisson * p) + p * (1.0 / sqrt3 - 2.0 * m.eta / 3.0) - m.xi * cohesion;
+            (*young, *poisson, f_el.max(0.0) / (young * a + sqrt3 * m.xi * m.xi * hardening))
+        }
+        _ => return Err(Error::invalid("materials", "the plastic biaxial case needs a j2_plastic or drucker_prager body")),
+    };
+    let stress_zz = -2.0 * poisson * p - young * plastic_zz;
+    let strain = (-p - poisson * (-p + stress_zz)) / young - 0.5 * plastic_zz;
+    Ok(PlasticReference { stress_zz, strain, plastic_zz })
+}
+
+/// Errors of a settled plastic square along its centre lines.
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct PlasticResult {
+    /// The elastic part of [`BiaxialResult`] (in-plane stress, shear); its
+    /// strain error is against the elastic strain, so not used.
+    pub elastic: BiaxialResult,
+    /// Largest |σ_zz / σ_zz,ref − 1| on the centre lines.
+    pub stress_zz_error_rel: f64,
+    /// Largest |ε_dd / ε_ref − 1| on the centre lines.
+    pub strain_error_rel: f64,
+}
+
+/// Run the plastic scene to its end time and measure against [`plastic_reference`].
+pub fn run_plastic(scene: &Scene) -> Result<(PlasticResult, PlasticReference), Error> {
+    let want = plastic_reference(scene)?;
+    let mut sim = simulation::<2, _, _>(scene, CubicSpline, crate::shape::Gimp)?;
+    sim.run(scene.run.total_steps(sim.dt()), |_| {})?;
+    let spec = BiaxialSpec::paper(scene.grid.cell);
+    let st = sim.state();
+    let ids = centre_lines(&st.x, &spec);
+    let szz = sim.model.out_of_plane_stress(st);
+    let zz = ids.iter().map(|&p| (szz[p] / want.stress_zz - 1.0).abs()).fold(0.0, f64::max);
+    let strain = ids
+        .iter()
+        .flat_map(|&p| (0..2).map(move |d| (p, d)))
+        .map(|(p, d)| (st.strain[p][(d, d)] / want.strain - 1.0).abs())
+        .fold(0.0, f64::max);
+    Ok((PlasticResult { elastic: measure(&sim, &spec), stress_zz_error_rel: zz, strain_error_rel: strain }, want))
+}

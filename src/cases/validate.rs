@@ -78,6 +78,12 @@ pub const CASES: &[Case] = &[
         run: biaxial_2d,
     },
     Case {
+        name: "biaxial-plastic-2d",
+        about: "2-D plane-strain square past yield, J2 (metal) and Drucker–Prager (soil), coupled: out-of-plane stress and in-plane strain against the closed form",
+        figures: "cargo run --release -- run scenes/biaxial_plastic_2d.toml",
+        run: biaxial_plastic_2d,
+    },
+    Case {
         name: "biaxial-3d",
         about: "3-D cube under 1 MPa on every face (cell 0.125 m): stress, shear and strain on the centre lines",
         figures: "cargo run --release --example biaxial_compression",
@@ -223,6 +229,20 @@ fn biaxial_2d() -> Result<Vec<Measure>, Error> {
         let transits = if loading == Loading::LayerStress { 240.0 } else { 30.0 };
         let r = biaxial::run(&mut sim, &spec, transits)?;
         out.extend(biaxial_measures(&r, &format!("2-D {}", loading.name())));
+    }
+    Ok(out)
+}
+
+fn biaxial_plastic_2d() -> Result<Vec<Measure>, Error> {
+    let mut out = Vec::new();
+    for material in ["metal", "soil"] {
+        let scene = biaxial::plastic_scene(material)?;
+        let (r, _) = biaxial::run_plastic(&scene)?;
+        let what = format!("2-D {material}");
+        out.push(Measure::at_most(format!("{what}: normal stress error"), r.elastic.max_stress_error_rel, 5e-3));
+        out.push(Measure::at_most(format!("{what}: shear / 1 MPa"), r.elastic.max_shear_rel, 5e-3));
+        out.push(Measure::at_most(format!("{what}: out-of-plane stress error"), r.stress_zz_error_rel, 5e-3));
+        out.push(Measure::at_most(format!("{what}: strain error (plastic)"), r.strain_error_rel, 5e-3));
     }
     Ok(out)
 }

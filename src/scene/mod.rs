@@ -201,6 +201,31 @@ pub enum MaterialSpec {
         #[serde(default)]
         hardening: f64,
     },
+    /// Drucker–Prager plasticity (soils) with linear cohesion hardening and
+    /// its own dilatancy angle, on top of linear elasticity (bar, plane strain
+    /// or solid; not plane stress).
+    DruckerPrager {
+        /// Young's modulus (Pa).
+        young: f64,
+        /// Poisson's ratio, in (−1, 0.5); ignored by the 1-D bar.
+        #[serde(default)]
+        poisson: f64,
+        /// Density (kg/m³).
+        density: f64,
+        /// `bar`, `plane_strain` or `solid`; by default the one of the dimension.
+        #[serde(default)]
+        idealisation: Option<Idealisation>,
+        /// Cohesion c₀ (Pa).
+        cohesion: f64,
+        /// Friction angle φ (degrees, in [0, 90)).
+        friction_angle: f64,
+        /// Dilatancy angle ψ (degrees, in [0, φ]); 0 by default (no dilatancy).
+        #[serde(default)]
+        dilatancy_angle: f64,
+        /// Cohesion hardening modulus H = dc/dē_p (Pa); 0 for perfect plasticity.
+        #[serde(default)]
+        hardening: f64,
+    },
     /// A model the program running the scene provides (a downstream crate's
     /// own law), looked up by `name` in the [`MaterialLibrary`] given to
     /// [`Scene::build_with`]; `mpmsph` itself knows none.
@@ -221,9 +246,20 @@ impl MaterialSpec {
         match self {
             MaterialSpec::LinearElastic { density, .. }
             | MaterialSpec::J2Plastic { density, .. }
+            | MaterialSpec::DruckerPrager { density, .. }
             | MaterialSpec::Custom { density, .. } => *density,
         }
     }
+}
+
+/// An elastic part of the given idealisation for checking a plastic model's
+/// own constants (its elastic constants are checked separately).
+fn probe_elastic(idealisation: Option<Idealisation>) -> crate::material::LinearElastic {
+    let probe = match idealisation {
+        Some(Idealisation::PlaneStress) => crate::material::LinearElastic::plane_stress(1.0, 0.0),
+        _ => crate::material::LinearElastic::solid(1.0, 0.0),
+    };
+    probe.expect("unit constants are valid")
 }
 
 /// How a linear-elastic material is idealised in D dimensions.
@@ -664,14 +700,29 @@ impl Scene {
             let (young, poisson, idealisation) = match m {
                 MaterialSpec::LinearElastic { young, poisson, idealisation, .. } => (young, poisson, idealisation),
                 MaterialSpec::J2Plastic { young, poisson, idealisation, yield_stress, hardening, .. } => {
-                    positive(&format!("{p}.yield_stress"), *yield_stress)?;
-                    non_negative(&format!("{p}.hardening"), *hardening)?;
-                    if *idealisation == Some(Idealisation::PlaneStress) {
-                        return Err(Error::invalid(
-                            format!("{p}.idealisation"),
-                            "J2 plasticity supports bar, plane_strain and solid, not plane_stress",
-                        ));
-                    }
+                    // The model's constructor is where its constants are checked.
+                    crate::material::J2Plastic::new(probe_elastic(*idealisation), *yield_stress, *hardening)
+                        .map_err(|e| e.rebase("material", &p))?;
+                    (young, poisson, idealisation)
+                }
+                MaterialSpec::DruckerPrager {
+                    young,
+                    poisson,
+                    idealisation,
+                    cohesion,
+                    friction_angle,
+                    dilatancy_angle,
+                    hardening,
+                    ..
+                } => {
+                    crate::material::DruckerPrager::new(
+                        probe_elastic(*idealisation),
+                        *cohesion,
+                        *friction_angle,
+                        *dilatancy_angle,
+                        *hardening,
+                    )
+                    .map_err(|e| e.rebase("material", &p))?;
                     (young, poisson, idealisation)
                 }
                 MaterialSpec::Custom { params, .. } => {

@@ -6,7 +6,7 @@ use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, ShapeFnName
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
-use crate::material::{Constitutive, J2Plastic, LinearElastic};
+use crate::material::{Constitutive, DruckerPrager, J2Plastic, LinearElastic};
 use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
 use crate::particles::{Scheme, Shape};
@@ -355,6 +355,20 @@ where
             }
             MaterialSpec::J2Plastic { young, poisson, density, idealisation, yield_stress, hardening } => {
                 let mat = J2Plastic::new(elastic::<D>(*young, *poisson, *idealisation)?, *yield_stress, *hardening)?;
+                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
+            }
+            MaterialSpec::DruckerPrager {
+                young,
+                poisson,
+                density,
+                idealisation,
+                cohesion,
+                friction_angle,
+                dilatancy_angle,
+                hardening,
+            } => {
+                let el = elastic::<D>(*young, *poisson, *idealisation)?;
+                let mat = DruckerPrager::new(el, *cohesion, *friction_angle, *dilatancy_angle, *hardening)?;
                 ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
             }
             MaterialSpec::Custom { name, density, params } => {

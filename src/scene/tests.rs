@@ -53,6 +53,19 @@ fn errors_name_file_line_column_and_field() {
 }
 
 #[test]
+fn plastic_constants_are_checked_by_their_models_and_named_by_their_scene_path() {
+    let scene = crate::cases::biaxial::PLASTIC_SCENE_2D;
+    let e = err(&scene.replace("friction_angle = 5.0", "friction_angle = 95.0"));
+    assert!(e.contains("materials.soil.friction_angle") && e.contains("[0, 90)"), "{e}");
+    let e = err(&scene.replace("dilatancy_angle = 0.0", "dilatancy_angle = 10.0"));
+    assert!(e.contains("materials.soil.dilatancy_angle"), "{e}");
+    let e = err(&scene.replace("yield_stress = 5.0e4", "yield_stress = -5.0e4"));
+    assert!(e.contains("materials.metal.yield_stress"), "{e}");
+    let e = err(&scene.replace("hardening = 1.28e9", "hardening = 1.28e9\nidealisation = \"plane_stress\""));
+    assert!(e.contains("materials.metal.idealisation") && e.contains("plane stress"), "{e}");
+}
+
+#[test]
 fn layers_select_the_same_rows_at_every_resolution() {
     for factor in [1.0, 2.0] {
         let scene = default_scene().refined(factor);

@@ -5,6 +5,7 @@ mod bar_compression;
 mod bar_plastic;
 mod bar_reversibility;
 mod biaxial;
+mod biaxial_plastic;
 mod conservation;
 mod coupling;
 mod determinism;
