@@ -13,7 +13,7 @@
 //! - One code path for every dimension: everything is generic over `const D: usize`
 //!   ([`math::Vector`], [`math::Matrix`]); D = 1, 2, 3 run the same functions.
 //! - Pluggable [`kernel::Kernel`], [`shape::ShapeFn`], [`material::Constitutive`],
-//!   [`coupling::Coupling`] and [`integrate::Integrator`], all implementable
+//!   [`effect::Effect`], [`coupling::Coupling`] and [`integrate::Integrator`], all implementable
 //!   from another crate.
 //! - Structure-of-arrays particle data, rayon-parallel gathers, results that do
 //!   not depend on the thread count.
@@ -43,6 +43,7 @@ pub mod bc;
 pub mod cases;
 pub mod checkpoint;
 pub mod coupling;
+pub mod effect;
 pub mod error;
 pub mod grid;
 pub mod integrate;
@@ -63,6 +64,7 @@ pub mod state;
 pub mod prelude {
     pub use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
     pub use crate::coupling::{Blended, Consistent, Coupling, Paper, Uncoupled};
+    pub use crate::effect::Effect;
     pub use crate::error::Error;
     pub use crate::grid::Grid;
     pub use crate::integrate::{Integrator, IntegratorKind, Leapfrog, PredictorCorrector, System};

@@ -12,6 +12,7 @@ use crate::adjoint::{self, ForceInput, Hourglass, SphRows};
 use crate::band::{self, BandCorrection, BandInput};
 use crate::bc::ParticleBcs;
 use crate::coupling::{AdjointForm, Consistent, Coupling};
+use crate::effect::Effect;
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::{Integrator, IntegratorKind, System};
@@ -155,6 +156,8 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub reference: Vec<Vector<D>>,
     /// Uniform body acceleration (m/s²).
     pub gravity: Option<Vector<D>>,
+    /// Effects added by the program (see [`crate::effect`]); empty by default.
+    pub effects: Vec<Box<dyn Effect<D>>>,
     /// Prescribed nodal velocities.
     pub node_bcs: Vec<NodeVelocity>,
     /// Particle boundary conditions.
@@ -890,6 +893,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
                 out.v[p] -= state.v[p] * c;
             }
         }
+        for e in &self.effects {
+            e.accelerate(t, state, &self.particles, &mut out.v);
+        }
         for ls in &self.bcs.layer_stress {
             let rate = ls.stress * ls.ramp.rate(t);
             for &p in &ls.particles {
@@ -988,6 +994,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         self.model.coupling = coupling;
         self.model.ws.alpha.clear();
         self.model.ws.band = None;
+        self.integrator.invalidate();
+    }
+    /// Add an effect of the program's own (see [`crate::effect`]) before or
+    /// between steps (invalidates the integrator's cache).
+    pub fn add_effect(&mut self, effect: impl Effect<D> + 'static) {
+        self.model.effects.push(Box::new(effect));
         self.integrator.invalidate();
     }
     /// Time step (s).
@@ -1147,6 +1159,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     hourglass: Option<Hourglass>,
     artificial_stress: Option<ArtificialStress>,
     gravity: Option<Vector<D>>,
+    effects: Vec<Box<dyn Effect<D>>>,
     node_bcs: Vec<NodeVelocity>,
     bcs: ParticleBcs<D>,
     spacing: f64,
@@ -1170,6 +1183,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             hourglass: None,
             artificial_stress: None,
             gravity: None,
+            effects: Vec::new(),
             node_bcs: Vec::new(),
             bcs: ParticleBcs::default(),
             spacing: f64::INFINITY,
@@ -1297,7 +1311,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.hourglass = Some(hg);
         self
     }
-    /// Uniform body acceleration.
+    /// Add an effect of the program's own (see [`crate::effect`]).
+    pub fn effect(mut self, effect: impl Effect<D> + 'static) -> Self {
+        self.effects.push(Box::new(effect));
+        self
+    }
+
+    /// A uniform body acceleration (m/s²).
     pub fn gravity(mut self, g: Vector<D>) -> Self {
         self.gravity = Some(g);
         self
@@ -1377,6 +1397,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             sym_eigen: <Const<D> as Dim<D>>::sym_eigen,
             reference: state.x.clone(),
             gravity: self.gravity,
+            effects: self.effects,
             node_bcs: self.node_bcs,
             bcs: self.bcs,
             spacing: self.spacing,

@@ -242,7 +242,12 @@ pub fn plastic_reference(scene: &Scene) -> Result<PlasticReference, Error> {
             let f_el = a * (-2.0 * poisson * p) + p * (1.0 / sqrt3 - 2.0 * m.eta / 3.0) - m.xi * cohesion;
             (*young, *poisson, f_el.max(0.0) / (young * a + sqrt3 * m.xi * m.xi * hardening))
         }
-        _ => return Err(Error::invalid("materials", "the plastic biaxial case needs a j2_plastic or drucker_prager body")),
+        _ => {
+            return Err(Error::invalid(
+                "materials",
+                "the plastic biaxial case needs a j2_plastic or drucker_prager body",
+            ));
+        }
     };
     let stress_zz = -2.0 * poisson * p - young * plastic_zz;
     let strain = (-p - poisson * (-p + stress_zz)) / young - 0.5 * plastic_zz;

@@ -26,7 +26,7 @@ mod runner;
 pub use execute::{RunOptions, RunSummary, execute};
 pub use geometry::{ShapeSpec, Solid};
 pub use runner::{
-    BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody, Runner, StepReport, simulation,
+    BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody, Runner, StepReport, runner, simulation,
     simulation_with,
 };
 

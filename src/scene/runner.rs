@@ -213,9 +213,22 @@ fn boxed<const D: usize, K: Kernel<D> + 'static, S: ShapeFn<D> + 'static>(
 where
     Const<D>: Dim<D>,
 {
-    let sim = simulation_with::<D, K, S>(scene, kernel, shape, lib)?;
+    Ok(runner(scene, simulation_with::<D, K, S>(scene, kernel, shape, lib)?))
+}
+
+/// A [`Runner`] (for [`super::execute`]: frames, checkpoints, summary) around
+/// a simulation built from `scene` and then changed by the program: a kernel
+/// or shape function of its own, effects added ([`Simulation::add_effect`]).
+/// The scene is still what its run, output and checkpoints follow.
+pub fn runner<const D: usize, K: Kernel<D> + 'static, S: ShapeFn<D> + 'static>(
+    scene: &Scene,
+    sim: Simulation<D, K, S>,
+) -> Box<dyn Runner>
+where
+    Const<D>: Dim<D>,
+{
     let total = scene.run.total_steps(sim.dt());
-    Ok(Box::new(SceneSim { scene: scene.clone(), sim, total }))
+    Box::new(SceneSim { scene: scene.clone(), sim, total })
 }
 
 /// Linear elasticity in an idealisation (by default the dimension's own).
@@ -528,10 +541,10 @@ where
         let mut v = Vec::new();
         let (sph, mpm) = self.scheme_counts();
         if sph > 0 {
-            v.push("sph".to_string());
+            v.push(format!("sph ({} kernel)", m.kernel.name()));
         }
         if mpm > 0 || m.coupling.adjoint().is_some() && sph > 0 {
-            v.push(format!("mpm ({} shape)", self.scene.numerics.shape_function.name()));
+            v.push(format!("mpm ({} shape)", m.shape.name()));
         }
         if sph > 0 && mpm > 0 {
             v.push(format!("coupling `{}`", m.coupling.name()));
@@ -551,6 +564,7 @@ where
         if m.gravity.is_some() {
             v.push("gravity".into());
         }
+        v.extend(m.effects.iter().map(|e| e.name().to_string()));
         let bcs = &m.bcs;
         for (n, what) in [
             (bcs.tractions.len(), "traction"),

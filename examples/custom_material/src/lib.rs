@@ -1,0 +1,162 @@
+//! A crate that extends mpmsph from outside, with nothing but its public API:
+//!
+//! - [`Maxwell`], a viscoelastic law mpmsph does not have, in rate form
+//!   (`mpmsph::material::Constitutive`), with the scene name `maxwell`
+//!   through [`Library`] (`mpmsph::scene::MaterialLibrary`);
+//! - [`WendlandC4`], an SPH kernel (`mpmsph::kernel::Kernel`);
+//! - [`Foundation`], an effect (`mpmsph::effect::Effect`): every particle
+//!   tied to where it started by a spring, a Winkler foundation.
+//!
+//! Its tests run mpmsph's material harness on the law and scenes with all
+//! three; its example runs a scene file with the law through
+//! `mpmsph::scene::execute`, frames and summary included.
+
+use mpmsph::effect::Effect;
+use mpmsph::error::Error;
+use mpmsph::kernel::Kernel;
+use mpmsph::material::{Constitutive, LinearElastic};
+use mpmsph::math::{Dim, Matrix, Vector};
+use mpmsph::particles::Particles;
+use mpmsph::scene::{MaterialLibrary, NewBody};
+use mpmsph::shape::ShapeFn;
+use mpmsph::state::State;
+use nalgebra::Const;
+
+// ANCHOR: maxwell
+/// A Maxwell viscoelastic solid: Hooke's law in series with a dashpot on
+/// the deviatoric stress, σ̇ = C : D − dev(σ)/τ, with dev(σ) = σ − (tr σ/D) I
+/// in D = 2, 3 (the volume stays elastic) and the whole stress in the 1-D
+/// bar, σ̇ = E ε̇ − σ/τ. Under a held stress it creeps at the rate σ/(Eτ);
+/// held at a strain, its stress relaxes as e^(−t/τ).
+#[derive(Clone, Copy, Debug)]
+pub struct Maxwell {
+    /// The elastic spring (its idealisation is the law's).
+    pub elastic: LinearElastic,
+    /// Relaxation time τ = η/E (s).
+    pub relaxation_time: f64,
+}
+
+impl Maxwell {
+    /// A Maxwell solid; τ must be positive.
+    pub fn new(elastic: LinearElastic, relaxation_time: f64) -> Result<Self, Error> {
+        if !(relaxation_time > 0.0 && relaxation_time.is_finite()) {
+            return Err(Error::invalid("material.relaxation_time", format!("must be positive, got {relaxation_time}")));
+        }
+        Ok(Self { elastic, relaxation_time })
+    }
+}
+
+impl<const D: usize> Constitutive<D> for Maxwell {
+    type History = ();
+    fn name(&self) -> &str {
+        "maxwell"
+    }
+    fn stress_rate(&self, stress: &Matrix<D>, vel_grad: &Matrix<D>, _: &()) -> Matrix<D> {
+        let spring = <LinearElastic as Constitutive<D>>::stress_rate(&self.elastic, stress, vel_grad, &());
+        let relaxing = if D == 1 { *stress } else { stress - Matrix::<D>::identity() * (stress.trace() / D as f64) };
+        spring - relaxing / self.relaxation_time
+    }
+    fn wave_speed(&self, density: f64) -> f64 {
+        <LinearElastic as Constitutive<D>>::wave_speed(&self.elastic, density)
+    }
+}
+// ANCHOR_END: maxwell
+
+// ANCHOR: library
+/// The laws this crate adds to scene files: `model = "custom"`,
+/// `name = "maxwell"`, `params = { young, poisson, relaxation_time }`
+/// (`poisson` not needed by a 1-D bar).
+pub struct Library;
+
+impl MaterialLibrary for Library {
+    fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+        &self,
+        name: &str,
+        body: NewBody<'_, D, K, S>,
+    ) -> Result<(), Error>
+    where
+        Const<D>: Dim<D>,
+    {
+        match name {
+            "maxwell" => {
+                let young = body.param("young")?;
+                let elastic = match D {
+                    1 => LinearElastic::bar(young)?,
+                    2 => LinearElastic::plane_strain(young, body.param("poisson")?)?,
+                    _ => LinearElastic::solid(young, body.param("poisson")?)?,
+                };
+                let law = Maxwell::new(elastic, body.param("relaxation_time")?)
+                    .map_err(|e| e.rebase("material", body.path()))?;
+                body.fill_with(law)
+            }
+            _ => Err(body.unknown(&["maxwell"])),
+        }
+    }
+}
+// ANCHOR_END: library
+
+// ANCHOR: kernel
+/// Wendland's C4 kernel in the support-radius convention (W = 0 for r ≥ h):
+/// (1 − q)⁵(8q² + 5q + 1) in 1-D, (1 − q)⁶(35q² + 18q + 3) in 2-D and 3-D,
+/// q = r/h, normalised to unit integral.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WendlandC4;
+
+impl<const D: usize> Kernel<D> for WendlandC4 {
+    fn name(&self) -> &'static str {
+        "wendland-c4"
+    }
+    fn support(&self) -> f64 {
+        1.0
+    }
+    fn w(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        let s = 1.0 - q;
+        match D {
+            1 => 1.5 / h * s.powi(5) * (8.0 * q * q + 5.0 * q + 1.0),
+            2 => 3.0 / (std::f64::consts::PI * h * h) * s.powi(6) * (35.0 * q * q + 18.0 * q + 3.0),
+            _ => 165.0 / (32.0 * std::f64::consts::PI * h.powi(3)) * s.powi(6) * (35.0 * q * q + 18.0 * q + 3.0),
+        }
+    }
+    fn dw_dr(&self, r: f64, h: f64) -> f64 {
+        let q = r / h;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        let s = 1.0 - q;
+        // d/dq of the polynomials above, then d/dr = (1/h) d/dq.
+        match D {
+            1 => -1.5 / (h * h) * 14.0 * q * s.powi(4) * (4.0 * q + 1.0),
+            2 => -3.0 / (std::f64::consts::PI * h.powi(3)) * 56.0 * q * s.powi(5) * (5.0 * q + 1.0),
+            _ => -165.0 / (32.0 * std::f64::consts::PI * h.powi(4)) * 56.0 * q * s.powi(5) * (5.0 * q + 1.0),
+        }
+    }
+}
+// ANCHOR_END: kernel
+
+// ANCHOR: effect
+/// A Winkler foundation: every particle is pulled back to its initial
+/// position by a spring per unit mass, dv/dt −= ω² (x − X). A body moving
+/// rigidly on it oscillates at ω, with no strain.
+pub struct Foundation<const D: usize> {
+    /// Angular frequency ω of the rigid oscillation (rad/s).
+    pub omega: f64,
+    /// The anchor points X (the particles' initial positions).
+    pub anchors: Vec<Vector<D>>,
+}
+
+impl<const D: usize> Effect<D> for Foundation<D> {
+    fn name(&self) -> &str {
+        "winkler foundation"
+    }
+    fn accelerate(&self, _t: f64, state: &State<D>, _: &Particles<D>, accel: &mut [Vector<D>]) {
+        let k = self.omega * self.omega;
+        for ((a, x), x0) in accel.iter_mut().zip(&state.x).zip(&self.anchors) {
+            *a -= (x - x0) * k;
+        }
+    }
+}
+// ANCHOR_END: effect

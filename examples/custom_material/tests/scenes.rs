@@ -1,0 +1,133 @@
+//! This crate's law, kernel and effect in mpmsph simulations built from
+//! scene files, through the public API only.
+
+use mpmsph::kernel::Kernel;
+use mpmsph::math::{Matrix, Vector};
+use mpmsph::scene::{self, Scene};
+use mpmsph::shape::Gimp;
+use mpmsph_custom_material::{Foundation, Library, WendlandC4};
+use std::path::Path;
+
+fn crate_scene(name: &str) -> Scene {
+    Scene::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)).unwrap()
+}
+
+/// Interior particles of the 1-D bar on [0, 1]: all but two layers at each end.
+fn interior(x: &[Vector<1>]) -> Vec<usize> {
+    (0..x.len()).filter(|&p| x[p][0] > 0.1 && x[p][0] < 0.9).collect()
+}
+
+#[test]
+fn the_maxwell_bar_creeps_as_the_closed_form() {
+    let s = crate_scene("creep_bar.toml");
+    let mut sim = scene::simulation_with::<1, _, _>(&s, mpmsph::kernel::CubicSpline, Gimp, &Library).unwrap();
+    let steps = s.run.total_steps(sim.dt());
+    sim.run(steps, |_| {}).unwrap();
+    let (young, tau) = (1.28e11, 40.0 * 2.6457513110645906e-4);
+    let rise = s.traction[0].ramp.rise;
+    let load = -s.traction[0].stress;
+    // Quasi-static creep after the ramp: ε = −(σ/E)(1 + (t − t_rise/2)/τ).
+    let want = -load / young * (1.0 + (sim.time - 0.5 * rise) / tau);
+    let st = sim.state();
+    let ids = interior(&st.x);
+    let worst = ids.iter().map(|&p| (st.strain[p][(0, 0)] / want - 1.0).abs()).fold(0.0, f64::max);
+    let stress = ids.iter().map(|&p| (st.stress[p][(0, 0)] / -load - 1.0).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "creep at {:.4e} s: strain {want:.5e}, worst interior error {worst:.3e}, stress error {stress:.3e}",
+        sim.time
+    );
+    // Four times the elastic strain has crept in; the bar is as close to
+    // the closed form as the elastic bar is to −σ/E (1e-3).
+    assert!(want / (-load / young) > 3.9);
+    assert!(worst < 1e-3 && stress < 1e-3, "strain error {worst:e}, stress error {stress:e}");
+}
+
+#[test]
+fn an_unknown_law_is_refused_with_the_names_this_library_has() {
+    let mut s = crate_scene("creep_bar.toml");
+    if let scene::MaterialSpec::Custom { name, .. } = s.materials.get_mut("copper").unwrap() {
+        *name = "kelvin".into();
+    }
+    let e = s.build_with(&Library).err().expect("refused").to_string();
+    assert!(e.contains("materials.copper.name") && e.contains("maxwell"), "{e}");
+    let mut s = crate_scene("creep_bar.toml");
+    if let scene::MaterialSpec::Custom { params, .. } = s.materials.get_mut("copper").unwrap() {
+        params.insert("relaxation_time".into(), -1.0);
+    }
+    let e = s.build_with(&Library).err().expect("refused").to_string();
+    assert!(e.contains("materials.copper.relaxation_time"), "{e}");
+}
+
+/// ∫W dV by a radial midpoint rule, and ∇W against central differences.
+fn kernel_checks<const D: usize>() -> (f64, f64) {
+    let (k, h, n) = (WendlandC4, 0.37, 100_000);
+    let dr = h / n as f64;
+    let integral: f64 = (0..n)
+        .map(|i| {
+            let r = (i as f64 + 0.5) * dr;
+            let shell = [2.0, 2.0 * std::f64::consts::PI * r, 4.0 * std::f64::consts::PI * r * r][D - 1];
+            <WendlandC4 as Kernel<D>>::w(&k, r, h) * shell * dr
+        })
+        .sum();
+    let worst = (1..50)
+        .map(|i| {
+            let r = i as f64 / 50.0 * h;
+            let e = 1e-6 * h;
+            let fd =
+                (<WendlandC4 as Kernel<D>>::w(&k, r + e, h) - <WendlandC4 as Kernel<D>>::w(&k, r - e, h)) / (2.0 * e);
+            (fd - <WendlandC4 as Kernel<D>>::dw_dr(&k, r, h)).abs() * h.powi(D as i32 + 1)
+        })
+        .fold(0.0, f64::max);
+    (integral, worst)
+}
+
+#[test]
+fn the_wendland_c4_kernel_is_normalised_and_its_derivative_is_right() {
+    for (d, (integral, worst)) in [(1, kernel_checks::<1>()), (2, kernel_checks::<2>()), (3, kernel_checks::<3>())] {
+        assert!((integral - 1.0).abs() < 1e-8, "{d}-D: ∫W = {integral}");
+        assert!(worst < 1e-7, "{d}-D: dW/dr off finite differences by {worst:e} (in units of h^-(D+1))");
+    }
+}
+
+#[test]
+fn the_compression_bar_with_the_wendland_kernel_settles_at_minus_sigma_over_e() {
+    let s = Scene::from_toml(mpmsph::cases::bar::COMPRESSION_SCENE, "bar_compression.toml").unwrap();
+    let mut sim = scene::simulation::<1, _, _>(&s, WendlandC4, Gimp).unwrap();
+    sim.run(s.run.total_steps(sim.dt()), |_| {}).unwrap();
+    let want = mpmsph::cases::bar::STRAIN_ANALYTIC;
+    let st = sim.state();
+    let worst = interior(&st.x).iter().map(|&p| (st.strain[p][(0, 0)] / want - 1.0).abs()).fold(0.0, f64::max);
+    eprintln!("Wendland C4 bar: worst interior strain error {worst:.3e}");
+    // The bar case's target for the built-in kernels.
+    assert!(worst < 1e-3, "worst interior strain error {worst:e}");
+}
+
+#[test]
+fn a_block_on_the_foundation_oscillates_rigidly_at_omega_without_strain() {
+    let s = crate_scene("foundation_block.toml");
+    let mut sim = scene::simulation::<2, _, _>(&s, WendlandC4, Gimp).unwrap();
+    let omega = 2.0 * std::f64::consts::PI * 200.0;
+    let anchors = sim.state().x.clone();
+    sim.add_effect(Foundation { omega, anchors: anchors.clone() });
+    let v0 = Vector::<2>::new(s.initial_velocity[0].velocity[0], s.initial_velocity[0].velocity[1]);
+    let steps = s.run.total_steps(sim.dt());
+    sim.run(steps, |_| {}).unwrap();
+    // x − X = (v0/ω) sin ωt for every particle. The predictor–corrector
+    // (Heun's method on this oscillator) lags in phase by (ωΔt)²/6 per
+    // radian: the error after ωt radians is (ωΔt)² ωt / 6 of the amplitude.
+    let t = sim.time;
+    let want = v0 * ((omega * t).sin() / omega);
+    let st = sim.state();
+    let amp = v0.norm() / omega;
+    let worst = st.x.iter().zip(&anchors).map(|(x, x0)| (x - x0 - want).norm() / amp).fold(0.0, f64::max);
+    let c = 4385.3; // plane-strain dilatational wave speed of the copper
+    let stress = st.stress.iter().map(Matrix::amax).fold(0.0, f64::max) / (8960.0 * c * v0.norm());
+    eprintln!(
+        "foundation: {} steps to t = {t:.4e} s, displacement error {worst:.3e} of the amplitude, stress {stress:.3e} of ρcv",
+        steps
+    );
+    let bound = 1.1 * (omega * sim.dt()).powi(2) * omega * t / 6.0;
+    assert!(worst < bound, "displacement error {worst:e} of the amplitude (bound {bound:e})");
+    assert!(stress < 1e-9, "a rigid motion made stress: {stress:e} of ρcv");
+    assert!(scene::runner(&s, sim).active_effects().iter().any(|e| e == "winkler foundation"));
+}
