@@ -996,6 +996,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         self.model.ws.band = None;
         self.integrator.invalidate();
     }
+    /// Replace the integrator (one of the program's own, say) before or
+    /// between steps; the step size stays.
+    pub fn set_integrator(&mut self, integrator: Box<dyn Integrator<D>>) {
+        self.integrator = integrator;
+    }
     /// Add an effect of the program's own (see [`crate::effect`]) before or
     /// between steps (invalidates the integrator's cache).
     pub fn add_effect(&mut self, effect: impl Effect<D> + 'static) {

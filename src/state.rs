@@ -150,4 +150,20 @@ impl<const D: usize> Rates<D> {
             work: vec![0.0; n],
         }
     }
+
+    /// `self += a·other` for every field (for integrators that combine
+    /// several stages, as Runge–Kutta methods do).
+    pub fn add_scaled(&mut self, a: f64, other: &Rates<D>) {
+        fn axpy<T: Copy + std::ops::AddAssign + std::ops::Mul<f64, Output = T>>(o: &mut [T], a: f64, r: &[T]) {
+            for (o, r) in o.iter_mut().zip(r) {
+                *o += *r * a;
+            }
+        }
+        axpy(&mut self.x, a, &other.x);
+        axpy(&mut self.v, a, &other.v);
+        axpy(&mut self.density, a, &other.density);
+        axpy(&mut self.stress, a, &other.stress);
+        axpy(&mut self.strain, a, &other.strain);
+        axpy(&mut self.work, a, &other.work);
+    }
 }

@@ -5,7 +5,9 @@
 //!   through [`Library`] (`mpmsph::scene::MaterialLibrary`);
 //! - [`WendlandC4`], an SPH kernel (`mpmsph::kernel::Kernel`);
 //! - [`Foundation`], an effect (`mpmsph::effect::Effect`): every particle
-//!   tied to where it started by a spring, a Winkler foundation.
+//!   tied to where it started by a spring, a Winkler foundation;
+//! - [`RungeKutta4`], an integrator (`mpmsph::integrate::Integrator`): the
+//!   classical fourth-order Runge–Kutta method.
 //!
 //! Its tests run mpmsph's material harness on the law and scenes with all
 //! three; its example runs a scene file with the law through
@@ -13,13 +15,14 @@
 
 use mpmsph::effect::Effect;
 use mpmsph::error::Error;
+use mpmsph::integrate::{Integrator, System};
 use mpmsph::kernel::Kernel;
 use mpmsph::material::{Constitutive, LinearElastic};
 use mpmsph::math::{Dim, Matrix, Vector};
 use mpmsph::particles::Particles;
 use mpmsph::scene::{MaterialLibrary, NewBody};
 use mpmsph::shape::ShapeFn;
-use mpmsph::state::State;
+use mpmsph::state::{Rates, State};
 use nalgebra::Const;
 
 // ANCHOR: maxwell
@@ -160,3 +163,43 @@ impl<const D: usize> Effect<D> for Foundation<D> {
     }
 }
 // ANCHOR_END: effect
+
+// ANCHOR: integrator
+/// The classical fourth-order Runge–Kutta method: four rate evaluations per
+/// step, y⁽ⁿ⁺¹⁾ = yⁿ + Δt/6 (k₁ + 2k₂ + 2k₃ + k₄), the constraints applied
+/// at every stage as mpmsph's own integrators do.
+#[derive(Debug, Default)]
+pub struct RungeKutta4<const D: usize> {
+    y0: State<D>,
+    k: Rates<D>,
+    sum: Rates<D>,
+}
+
+impl<const D: usize> Integrator<D> for RungeKutta4<D> {
+    fn name(&self) -> &'static str {
+        "runge-kutta-4"
+    }
+    fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error> {
+        let n = state.len();
+        if self.k.x.len() != n {
+            self.k = Rates::zeros(n);
+        }
+        self.y0.clone_from(state);
+        sys.rates(state, t, &mut self.k)?;
+        self.sum.clone_from(&self.k);
+        // k₂ and k₃ at the half step from the previous stage, k₄ at the end.
+        for (stage, weight) in [(0.5, 2.0), (0.5, 2.0), (1.0, 1.0)] {
+            state.set_axpy(&self.y0, stage * dt, &self.k);
+            sys.constrain(state, t + stage * dt);
+            sys.rates(state, t + stage * dt, &mut self.k)?;
+            self.sum.add_scaled(weight, &self.k);
+        }
+        state.set_axpy(&self.y0, dt / 6.0, &self.sum);
+        sys.constrain(state, t + dt);
+        Ok(())
+    }
+    fn last_evaluations(&self) -> usize {
+        4
+    }
+}
+// ANCHOR_END: integrator

@@ -5,7 +5,7 @@ use mpmsph::kernel::Kernel;
 use mpmsph::math::{Matrix, Vector};
 use mpmsph::scene::{self, Scene};
 use mpmsph::shape::Gimp;
-use mpmsph_custom_material::{Foundation, Library, WendlandC4};
+use mpmsph_custom_material::{Foundation, Library, RungeKutta4, WendlandC4};
 use std::path::Path;
 
 fn crate_scene(name: &str) -> Scene {
@@ -130,4 +130,37 @@ fn a_block_on_the_foundation_oscillates_rigidly_at_omega_without_strain() {
     assert!(worst < bound, "displacement error {worst:e} of the amplitude (bound {bound:e})");
     assert!(stress < 1e-9, "a rigid motion made stress: {stress:e} of ρcv");
     assert!(scene::runner(&s, sim).active_effects().iter().any(|e| e == "winkler foundation"));
+}
+
+/// Largest |x − X − (v0/ω) sin ωt| over the amplitude after 1.5 periods of
+/// a block on a foundation of frequency `hz`, at a Courant number, with
+/// mpmsph's predictor–corrector or this crate's Runge–Kutta method.
+fn foundation_error(hz: f64, courant: f64, rk4: bool) -> f64 {
+    let mut s = crate_scene("foundation_block.toml");
+    s.numerics.courant = courant;
+    let mut sim = scene::simulation::<2, _, _>(&s, WendlandC4, Gimp).unwrap();
+    if rk4 {
+        sim.set_integrator(Box::new(RungeKutta4::default()));
+    }
+    let omega = 2.0 * std::f64::consts::PI * hz;
+    let anchors = sim.state().x.clone();
+    sim.add_effect(Foundation { omega, anchors: anchors.clone() });
+    let steps = (1.5 / hz / sim.dt()).round() as u64;
+    sim.run(steps, |_| {}).unwrap();
+    let v0 = Vector::<2>::new(s.initial_velocity[0].velocity[0], s.initial_velocity[0].velocity[1]);
+    let want = v0 * ((omega * sim.time).sin() / omega);
+    let amp = v0.norm() / omega;
+    sim.state().x.iter().zip(&anchors).map(|(x, x0)| (x - x0 - want).norm() / amp).fold(0.0, f64::max)
+}
+
+#[test]
+fn a_runge_kutta_integrator_from_outside_converges_at_fourth_order() {
+    // A 10 kHz foundation makes ωΔt ≈ 0.07 at Courant 0.1: large enough for
+    // the error to stand well above round-off at both step sizes.
+    let (coarse, fine) = (foundation_error(1.0e4, 0.1, true), foundation_error(1.0e4, 0.05, true));
+    let order = (coarse / fine).log2();
+    let pc = foundation_error(1.0e4, 0.1, false);
+    eprintln!("RK4: error {coarse:.3e} -> {fine:.3e} (order {order:.2}); predictor-corrector {pc:.3e}");
+    assert!((order - 4.0).abs() < 0.3, "observed order {order}");
+    assert!(coarse < 1e-3 * pc, "RK4 {coarse:e} against the predictor-corrector {pc:e}");
 }
