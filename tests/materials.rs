@@ -294,6 +294,7 @@ fn every_return_mapping_stays_on_its_surface_and_plane_strain_is_the_3d_law_with
     assert!(worst < 1e-6 * SY, "J2: plane strain differs from 3-D by {worst:e} Pa");
 }
 
+// ANCHOR: tangent_check
 /// The tangent against finite differences at every plastic state of a path
 /// and in several directions: loading ones take the plastic branch,
 /// unloading ones the elastic.
@@ -337,6 +338,7 @@ fn check_tangent<const D: usize, M: Constitutive<D>>(
     }
     (worst, plastic_states)
 }
+// ANCHOR_END: tangent_check
 
 #[test]
 fn every_tangent_matches_finite_differences() {

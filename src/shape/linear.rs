@@ -2,6 +2,7 @@
 
 use super::{ShapeFn, hat};
 
+// ANCHOR: shape
 /// Linear hat N_i(x) = 1 − |x − x_i|/dx on |x − x_i| < dx (particle size ignored).
 /// Its gradient jumps when a point crosses a node line (cell-crossing noise).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -20,3 +21,4 @@ impl<const D: usize> ShapeFn<D> for Linear {
         hat(xi, dx)
     }
 }
+// ANCHOR_END: shape
