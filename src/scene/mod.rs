@@ -241,6 +241,34 @@ pub enum MaterialSpec {
 }
 
 impl MaterialSpec {
+    /// The plastic law of a `j2_plastic` material on top of `elastic`
+    /// (whose constants are its own); `None` for another model.
+    pub fn j2_plastic(
+        &self,
+        elastic: crate::material::LinearElastic,
+    ) -> Option<Result<crate::material::J2Plastic, Error>> {
+        match self {
+            MaterialSpec::J2Plastic { yield_stress, hardening, .. } => {
+                Some(crate::material::J2Plastic::new(elastic, *yield_stress, *hardening))
+            }
+            _ => None,
+        }
+    }
+
+    /// The plastic law of a `drucker_prager` material on top of `elastic`;
+    /// `None` for another model.
+    pub fn drucker_prager(
+        &self,
+        elastic: crate::material::LinearElastic,
+    ) -> Option<Result<crate::material::DruckerPrager, Error>> {
+        match self {
+            MaterialSpec::DruckerPrager { cohesion, friction_angle, dilatancy_angle, hardening, .. } => Some(
+                crate::material::DruckerPrager::new(elastic, *cohesion, *friction_angle, *dilatancy_angle, *hardening),
+            ),
+            _ => None,
+        }
+    }
+
     /// Density (kg/m³).
     pub fn density(&self) -> f64 {
         match self {
@@ -699,30 +727,15 @@ impl Scene {
             positive(&format!("{p}.density"), m.density())?;
             let (young, poisson, idealisation) = match m {
                 MaterialSpec::LinearElastic { young, poisson, idealisation, .. } => (young, poisson, idealisation),
-                MaterialSpec::J2Plastic { young, poisson, idealisation, yield_stress, hardening, .. } => {
+                MaterialSpec::J2Plastic { young, poisson, idealisation, .. }
+                | MaterialSpec::DruckerPrager { young, poisson, idealisation, .. } => {
                     // The model's constructor is where its constants are checked.
-                    crate::material::J2Plastic::new(probe_elastic(*idealisation), *yield_stress, *hardening)
-                        .map_err(|e| e.rebase("material", &p))?;
-                    (young, poisson, idealisation)
-                }
-                MaterialSpec::DruckerPrager {
-                    young,
-                    poisson,
-                    idealisation,
-                    cohesion,
-                    friction_angle,
-                    dilatancy_angle,
-                    hardening,
-                    ..
-                } => {
-                    crate::material::DruckerPrager::new(
-                        probe_elastic(*idealisation),
-                        *cohesion,
-                        *friction_angle,
-                        *dilatancy_angle,
-                        *hardening,
-                    )
-                    .map_err(|e| e.rebase("material", &p))?;
+                    let probe = probe_elastic(*idealisation);
+                    let checked = match m.j2_plastic(probe) {
+                        Some(j2) => j2.map(|_| ()),
+                        None => m.drucker_prager(probe).expect("a Drucker–Prager material").map(|_| ()),
+                    };
+                    checked.map_err(|e| e.rebase("material", &p))?;
                     (young, poisson, idealisation)
                 }
                 MaterialSpec::Custom { params, .. } => {

@@ -6,7 +6,7 @@ use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, ShapeFnName
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
-use crate::material::{Constitutive, DruckerPrager, J2Plastic, LinearElastic};
+use crate::material::{Constitutive, LinearElastic};
 use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
 use crate::particles::{Scheme, Shape};
@@ -366,23 +366,16 @@ where
                 let mat = elastic::<D>(*young, *poisson, *idealisation)?;
                 ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
             }
-            MaterialSpec::J2Plastic { young, poisson, density, idealisation, yield_stress, hardening } => {
-                let mat = J2Plastic::new(elastic::<D>(*young, *poisson, *idealisation)?, *yield_stress, *hardening)?;
-                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
-            }
-            MaterialSpec::DruckerPrager {
-                young,
-                poisson,
-                density,
-                idealisation,
-                cohesion,
-                friction_angle,
-                dilatancy_angle,
-                hardening,
-            } => {
+            spec @ (MaterialSpec::J2Plastic { young, poisson, density, idealisation, .. }
+            | MaterialSpec::DruckerPrager { young, poisson, density, idealisation, .. }) => {
                 let el = elastic::<D>(*young, *poisson, *idealisation)?;
-                let mat = DruckerPrager::new(el, *cohesion, *friction_angle, *dilatancy_angle, *hardening)?;
-                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
+                ranges.push(match spec.j2_plastic(el) {
+                    Some(j2) => b.body_with_fractions(&pts, &frac, body.spacing, *density, j2?, scheme_at)?,
+                    None => {
+                        let dp = spec.drucker_prager(el).expect("a Drucker–Prager material")?;
+                        b.body_with_fractions(&pts, &frac, body.spacing, *density, dp, scheme_at)?
+                    }
+                });
             }
             MaterialSpec::Custom { name, density, params } => {
                 let before = b.particle_count();
