@@ -33,6 +33,10 @@ use std::ops::Range;
 /// explicit update is unstable for both SPH and MPM on the particle spacing.
 pub const MAX_COURANT: f64 = 1.0;
 
+/// How far (as a factor) a Courant-set step may sit above its target before
+/// it is cut; it grows back at this factor squared below.
+pub const DT_MARGIN: f64 = 1.05;
+
 /// One body: a contiguous range of particles sharing a material.
 pub struct BodySlot<const D: usize> {
     /// The particles of the body.
@@ -190,14 +194,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// Largest stable time step at Courant number 1 for a state, with the length
     /// and speed it came from.
     pub fn stable_dt(&self, state: &State<D>) -> (f64, String) {
-        let mut c = vec![0.0; state.len()];
-        self.wave_speeds(&state.density, &mut c);
+        let (limit, len, speed) = self.stable_dt_with(state, &mut Vec::new());
+        (limit, format!("length {len} m (min of particle spacing and cell), speed max(c + |v|) = {speed:.6e} m/s"))
+    }
+
+    /// [`Model::stable_dt`] with the wave speeds in a buffer the caller
+    /// keeps (no allocation once it has grown): (limit, length, speed).
+    fn stable_dt_with(&self, state: &State<D>, c: &mut Vec<f64>) -> (f64, f64, f64) {
+        c.resize(state.len(), 0.0);
+        self.wave_speeds(&state.density, c);
         let speed = c.iter().zip(&state.v).map(|(c, v)| c + v.norm()).fold(0.0, f64::max);
         let len = self.spacing.min(self.grid.dx);
-        (
-            len / speed,
-            format!("length {len} m (min of particle spacing and cell), speed max(c + |v|) = {speed:.6e} m/s"),
-        )
+        (len / speed, len, speed)
     }
 
     /// The out-of-plane normal stress of every particle as its material
@@ -976,6 +984,10 @@ pub struct Simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// Completed steps.
     pub step: u64,
     dt: f64,
+    /// The Courant number the step follows (`None`: a fixed step, only checked).
+    courant: Option<f64>,
+    /// Wave speeds, kept for the step-size check of every step.
+    speeds: Vec<f64>,
 }
 
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
@@ -1022,6 +1034,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         }
         let (limit, _) = self.model.stable_dt(&self.state);
         self.dt = courant * limit;
+        self.courant = Some(courant);
         Ok(self.dt)
     }
     /// Set the time step explicitly; refused above the stability limit.
@@ -1035,6 +1048,37 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             return Err(Error::TimeStepTooLarge { dt, limit, why });
         }
         self.dt = dt;
+        self.courant = None;
+        Ok(())
+    }
+
+    /// Before every step: a step set by a Courant number follows the
+    /// stability limit as the velocities (and densities) change, shrinking as
+    /// soon as it is more than [`DT_MARGIN`] above C × limit and growing back
+    /// once it is [`DT_MARGIN`]² below (the hysteresis keeps a run near rest
+    /// at one step, bit for bit); a fixed step that the motion has made
+    /// unstable stops the run with the limit.
+    fn follow_stability_limit(&mut self) -> Result<(), Error> {
+        let (limit, len, speed) = self.model.stable_dt_with(&self.state, &mut self.speeds);
+        match self.courant {
+            Some(c) => {
+                let target = c * limit;
+                if self.dt > target * DT_MARGIN || self.dt * DT_MARGIN * DT_MARGIN < target {
+                    self.dt = target;
+                }
+            }
+            None if self.dt > MAX_COURANT * limit => {
+                return Err(Error::TimeStepTooLarge {
+                    dt: self.dt,
+                    limit: MAX_COURANT * limit,
+                    why: format!(
+                        "at step {}: length {len} m, speed max(c + |v|) = {speed:.6e} m/s; give a Courant number instead of a fixed step",
+                        self.step + 1
+                    ),
+                });
+            }
+            None => {}
+        }
         Ok(())
     }
     /// Impose the prescribed velocities and stresses on the current state at
@@ -1050,6 +1094,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// Advance one step. A non-finite field stops the run with the step,
     /// particle and field named; the state is left as it was before the step.
     pub fn advance(&mut self) -> Result<(), Error> {
+        self.follow_stability_limit()?;
         // Kept to restore on failure; a copy into a buffer that lives with the
         // simulation, so no step allocates for it.
         self.backup.clone_from(&self.state);
@@ -1430,6 +1475,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             time: 0.0,
             step: 0,
             dt: 0.0,
+            courant: None,
+            speeds: Vec::new(),
         };
         sim.set_courant(courant)?;
         Ok(sim)

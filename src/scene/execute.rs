@@ -122,13 +122,20 @@ pub fn execute(
         write_frame(runner, &mut frames, "")?;
     }
     let t0 = Instant::now();
-    let stop = options.until_step.map_or(total, |u| u.min(total));
     // Steps between progress calls: often enough to watch, rarely enough to
     // cost nothing; a chunk never passes the next frame or checkpoint.
     let chunk = (total / 200).max(1);
     let next = |step: u64, k: Option<u64>| k.map_or(u64::MAX, |k| k - step % k);
     let mut stopped = None;
-    while runner.step() < stop {
+    // The total is counted again each time: a step that follows the
+    // stability limit changes the steps left to the end time.
+    let (mut total, mut stop);
+    loop {
+        total = runner.total_steps();
+        stop = options.until_step.map_or(total, |u| u.min(total));
+        if runner.step() >= stop {
+            break;
+        }
         let step = runner.step();
         let n = chunk.min(next(step, every)).min(next(step, options.checkpoint_every)).min(stop - step);
         if let Err(e) = runner.advance(n) {

@@ -2,7 +2,7 @@
 //! function are chosen at run time and fixed in the types from there on, so
 //! the time loop is the same monomorphised code a hand-written program gets.
 
-use super::{Idealisation, KernelName, MaterialSpec, RampSpec, Scene, ShapeFnName, geometry};
+use super::{Idealisation, KernelName, MaterialSpec, RampSpec, RunSpec, Scene, ShapeFnName, geometry};
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
@@ -81,6 +81,22 @@ struct SceneSim<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     scene: Scene,
     sim: Simulation<D, K, S>,
     total: u64,
+    /// The step `total` was counted with.
+    total_dt: f64,
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SceneSim<D, K, S> {
+    /// After the step size has followed the stability limit, the steps
+    /// still to take to the scene's end time are counted again.
+    fn recount(&mut self) {
+        if self.sim.dt() != self.total_dt {
+            self.total_dt = self.sim.dt();
+            if self.scene.run.steps.is_none() {
+                let rest = RunSpec { end_time: self.scene.run.end_time.map(|t| t - self.sim.time), steps: None };
+                self.total = self.sim.step + rest.total_steps(self.total_dt);
+            }
+        }
+    }
 }
 
 /// Where the `custom` materials of a scene come from: a program that links
@@ -216,7 +232,7 @@ where
     Ok(runner(scene, simulation_with::<D, K, S>(scene, kernel, shape, lib)?))
 }
 
-/// A [`Runner`] (for [`super::execute`]: frames, checkpoints, summary) around
+/// A [`Runner`] (for [`super::execute()`]: frames, checkpoints, summary) around
 /// a simulation built from `scene` and then changed by the program: a kernel
 /// or shape function of its own, effects added ([`Simulation::add_effect`]).
 /// The scene is still what its run, output and checkpoints follow.
@@ -228,7 +244,7 @@ where
     Const<D>: Dim<D>,
 {
     let total = scene.run.total_steps(sim.dt());
-    Box::new(SceneSim { scene: scene.clone(), sim, total })
+    Box::new(SceneSim { scene: scene.clone(), total_dt: sim.dt(), sim, total })
 }
 
 /// Linear elasticity in an idealisation (by default the dimension's own).
@@ -572,13 +588,17 @@ where
         v
     }
     fn advance(&mut self, n: u64) -> Result<(), Error> {
-        self.sim.run(n, |_| {})
+        let res = self.sim.run(n, |_| {});
+        self.recount();
+        res
     }
     fn checkpoint(&self) -> crate::checkpoint::Checkpoint {
         self.sim.checkpoint()
     }
     fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error> {
-        self.sim.restore(cp)
+        self.sim.restore(cp)?;
+        self.recount();
+        Ok(())
     }
     fn report(&self) -> StepReport {
         let d = self.sim.diagnostics();
