@@ -10,6 +10,7 @@ mod conservation;
 mod coupling;
 mod determinism;
 mod errors;
+mod hard;
 mod patch;
 mod plate;
 mod translation;
