@@ -96,3 +96,118 @@ fn undamped_runs_of_a_hundred_thousand_steps_keep_energy_within_the_integrators_
         }
     }
 }
+
+fn hard_scene(name: &str) -> mpmsph::scene::Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard").join(name);
+    mpmsph::scene::Scene::from_file(&path).unwrap()
+}
+
+#[test]
+fn an_impact_on_a_rigid_wall_stays_bounded_loses_energy_and_lets_no_particle_through() {
+    // `scenes/hard/impact_2d.toml`: 100 m/s into the wall nodes at x ≥ 0.7 m.
+    let mut end_energy = Vec::new();
+    for viscosity in [true, false] {
+        let mut s = hard_scene("impact_2d.toml");
+        if !viscosity {
+            s.effects.artificial_viscosity = None;
+        }
+        let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+        let e0 = sim.diagnostics().energy();
+        let (mut rise, mut xmax, mut vmax) = (0.0f64, 0.0f64, 0.0f64);
+        sim.run(s.run.total_steps(sim.dt()), |s| {
+            rise = rise.max(s.diagnostics().energy() / e0 - 1.0);
+            xmax = s.state().x.iter().map(|x| x[0]).fold(xmax, f64::max);
+            vmax = s.state().v.iter().map(|v| v.norm()).fold(vmax, f64::max);
+        })
+        .unwrap();
+        let d = sim.diagnostics();
+        let mean_vx = sim.state().v.iter().map(|v| v[0]).sum::<f64>() / sim.state().len() as f64;
+        eprintln!(
+            "impact, viscosity {viscosity}: energy rise ≤ {rise:.2e}, end {:.4} of start, x ≤ {xmax:.4} m, |v| ≤ {vmax:.1} m/s, rebound {mean_vx:.1} m/s",
+            d.energy() / e0
+        );
+        // The wall and the viscosity only take energy out; what is left is the
+        // predictor–corrector's own growth over 205 steps.
+        let allowed = if viscosity { 1e-5 } else { 1e-4 };
+        assert!(rise < allowed, "energy rose by {rise:e}");
+        assert!(xmax < 0.7, "a particle passed the wall: x = {xmax}");
+        assert!(vmax < 1.5 * 100.0, "speed reached {vmax} m/s");
+        assert!(mean_vx < -20.0, "the block did not bounce back ({mean_vx} m/s)");
+        end_energy.push(d.energy() / e0);
+    }
+    assert!(end_energy[0] < end_energy[1] - 1e-3, "the viscosity took no energy: {end_energy:?}");
+}
+
+#[test]
+fn a_block_of_two_materials_a_thousand_fold_apart_one_nearly_incompressible_stays_bounded() {
+    // `scenes/hard/stiff_contrast_2d.toml`: ν = 0.49 rubber beside copper, 1 MPa
+    // ramped on the copper end, the rubber end on rollers, damped. Bounded
+    // means: finite, and the energy in the body never more than the work the
+    // load has done on it (the damping only removes; the rollers do no work).
+    let s = hard_scene("stiff_contrast_2d.toml");
+    let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+    let t = &s.traction[0];
+    let loaded: Vec<usize> = (0..sim.state().len()).filter(|&p| sim.state().x[p][0] > 0.95).collect();
+    let face = s.bodies[1].spacing; // face length per loaded particle (thickness 1 m)
+    let force = |time: f64| {
+        let r = if time < t.ramp.rise { 0.5 * (1.0 - (std::f64::consts::PI * time / t.ramp.rise).cos()) } else { 1.0 };
+        t.stress * r * face // along +x (normal [1, 0]); compressive: negative
+    };
+    let power = |sim: &Simulation<2, CubicSpline, Gimp>| {
+        loaded.iter().map(|&p| force(sim.time) * sim.state().v[p][0]).sum::<f64>()
+    };
+    let (mut work, mut p_prev, mut worst) = (0.0f64, power(&sim), 0.0f64);
+    let dt0 = sim.dt();
+    sim.run(s.run.total_steps(sim.dt()), |s| {
+        let p = power(s);
+        work += 0.5 * (p + p_prev) * s.dt();
+        p_prev = p;
+        worst = worst.max(s.diagnostics().energy() - work);
+    })
+    .unwrap();
+    let vmax = sim.state().v.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    eprintln!("stiff contrast: work {work:.3e} J, energy − work ≤ {worst:.3e} J, |v| ≤ {vmax:.3} m/s, dt {dt0:.3e} s");
+    assert!(work > 0.0);
+    // 1e-3 of the work: the trapezoidal rule on the power and the integrator.
+    assert!(worst < 1e-3 * work, "the body holds {worst:e} J more than the load gave it ({work:e} J)");
+    // The step follows copper, the stiffest wave.
+    let c = (1.28e11 * 0.7 / (1.3 * 0.4) / 8960.0f64).sqrt();
+    assert!((dt0 / (0.2 * 0.05 / c) - 1.0).abs() < 1e-3, "dt {dt0:e}");
+}
+
+#[test]
+fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_up() {
+    // `scenes/hard/small_mass_2d.toml`: the block's outer points reach the next
+    // node line by 1e-4 m (nodal masses ~1e-8 of full ones), and a lone point
+    // sits in a cell of its own; undamped, leapfrog. Against the same block on
+    // the lattice (no tail-touched nodes): the same energy error (the
+    // leapfrog's bounded O((ωΔt)²) oscillation at Courant 0.2) and speeds.
+    let run = |shifted: bool| {
+        let mut s = hard_scene("small_mass_2d.toml");
+        s.numerics.integrator = IntegratorKind::Leapfrog;
+        if !shifted {
+            s.bodies[0].shape = mpmsph::scene::ShapeSpec::Box { lo: vec![0.2, 0.2], hi: vec![0.6, 0.6] };
+        }
+        let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+        let lone = sim.state().len() - 1;
+        let v_lone = sim.state().v[lone];
+        let e0 = sim.diagnostics().energy();
+        let (mut de, mut vmax) = (0.0f64, 0.0f64);
+        sim.run(s.run.total_steps(sim.dt()), |s| {
+            de = de.max((s.diagnostics().energy() / e0 - 1.0).abs());
+            vmax = s.state().v.iter().map(|v| v.norm()).fold(vmax, f64::max);
+        })
+        .unwrap();
+        let lone_dv = (sim.state().v[lone] - v_lone).norm() / v_lone.norm();
+        (de, vmax, lone_dv, sim.state().stress[lone].amax())
+    };
+    let (de, vmax, lone_dv, lone_stress) = run(true);
+    let (de_ref, vmax_ref, _, _) = run(false);
+    eprintln!(
+        "small mass: energy {de:.3e} (on the lattice {de_ref:.3e}), |v| ≤ {vmax:.4} ({vmax_ref:.4}), lone point Δv {lone_dv:.1e}, σ {lone_stress:.1e}"
+    );
+    assert!(de < 1e-3 && (de - de_ref).abs() < 0.05 * de_ref, "energy error {de:e} against {de_ref:e} on the lattice");
+    assert!((vmax / vmax_ref - 1.0).abs() < 0.02, "largest speed {vmax} against {vmax_ref}");
+    // The lone point moves rigidly: nothing acts on it.
+    assert!(lone_dv < 1e-12 && lone_stress < 1e-6, "lone point: Δv/v {lone_dv:e}, stress {lone_stress:e} Pa");
+}
