@@ -172,7 +172,7 @@ pub(crate) fn embedded(text: &str, name: &str) -> Result<Scene, Error> {
 /// A method as an edit of a bar scene: the pure methods drop the regions
 /// and use the one-way `paper` path (plain SPH or plain MPM when only one
 /// scheme is present); the coupled bar keeps the file's regions and coupling.
-fn with_method(mut scene: Scene, method: Method) -> Scene {
+pub(crate) fn with_method(mut scene: Scene, method: Method) -> Scene {
     let pure = |s: &mut Scene, scheme| {
         s.regions.clear();
         s.default_scheme = scheme;

@@ -6,4 +6,5 @@ pub mod biaxial;
 pub mod block;
 pub mod coupling;
 pub mod plate_hole;
+pub mod stability;
 pub mod validate;

@@ -211,3 +211,18 @@ fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_
     // The lone point moves rigidly: nothing acts on it.
     assert!(lone_dv < 1e-12 && lone_stress < 1e-6, "lone point: Δv/v {lone_dv:e}, stress {lone_stress:e} Pa");
 }
+
+#[test]
+fn the_leapfrog_is_stable_to_the_largest_courant_number_and_the_predictor_corrector_is_not() {
+    use mpmsph::cases::stability::is_stable;
+    // The symplectic leapfrog is stable while ω_max Δt ≤ 2, which the
+    // Courant limit ℓ/(c + |v|) keeps; the explicit midpoint rule multiplies
+    // a mode's energy by 1 + (ωΔt)⁴/4 per step, so undamped SPH, whose
+    // fastest modes reach ωΔt ~ 2C, grows past 1.5× within 20 transits at
+    // C = 1 and stays bounded at the default C = 0.2.
+    for method in Method::ALL {
+        assert!(is_stable(1, method, IntegratorKind::Leapfrog, 1.0).unwrap(), "{} leapfrog at C = 1", method.name());
+    }
+    assert!(!is_stable(1, Method::Sph, IntegratorKind::PredictorCorrector, 1.0).unwrap());
+    assert!(is_stable(1, Method::Sph, IntegratorKind::PredictorCorrector, 0.2).unwrap());
+}
