@@ -4,6 +4,7 @@
 //!   (`mpmsph::material::Constitutive`), with the scene name `maxwell`
 //!   through [`Library`] (`mpmsph::scene::MaterialLibrary`);
 //! - [`WendlandC4`], an SPH kernel (`mpmsph::kernel::Kernel`);
+//! - [`QuadraticBSpline`], an MPM shape function (`mpmsph::shape::ShapeFn`);
 //! - [`Foundation`], an effect (`mpmsph::effect::Effect`): every particle
 //!   tied to where it started by a spring, a Winkler foundation;
 //! - [`RungeKutta4`], an integrator (`mpmsph::integrate::Integrator`): the
@@ -139,6 +140,33 @@ impl<const D: usize> Kernel<D> for WendlandC4 {
     }
 }
 // ANCHOR_END: kernel
+
+// ANCHOR: shape
+/// The quadratic B-spline of MPM (Steffen, Kirby & Berzins 2008): C¹,
+/// support 1.5 cells, whatever the particle's size; q = |x_p − x_i|/dx,
+/// N = 3/4 − q² for q < ½ and (3/2 − q)²/2 for ½ ≤ q < 3/2.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct QuadraticBSpline;
+
+impl<const D: usize> ShapeFn<D> for QuadraticBSpline {
+    fn name(&self) -> &'static str {
+        "quadratic-b-spline"
+    }
+    fn radius(&self, dx: f64, _lp: f64) -> f64 {
+        1.5 * dx
+    }
+    fn weight_1d(&self, xi: f64, dx: f64, _lp: f64) -> (f64, f64) {
+        let q = xi.abs() / dx;
+        if q < 0.5 {
+            (0.75 - q * q, -2.0 * xi / (dx * dx))
+        } else if q < 1.5 {
+            (0.5 * (1.5 - q).powi(2), -xi.signum() * (1.5 - q) / dx)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+}
+// ANCHOR_END: shape
 
 // ANCHOR: effect
 /// A Winkler foundation: every particle is pulled back to its initial

@@ -5,7 +5,7 @@ use mpmsph::kernel::Kernel;
 use mpmsph::math::{Matrix, Vector};
 use mpmsph::scene::{self, Scene};
 use mpmsph::shape::Gimp;
-use mpmsph_custom_material::{Foundation, Library, RungeKutta4, WendlandC4};
+use mpmsph_custom_material::{Foundation, Library, QuadraticBSpline, RungeKutta4, WendlandC4};
 use std::path::Path;
 
 fn crate_scene(name: &str) -> Scene {
@@ -163,4 +163,61 @@ fn a_runge_kutta_integrator_from_outside_converges_at_fourth_order() {
     eprintln!("RK4: error {coarse:.3e} -> {fine:.3e} (order {order:.2}); predictor-corrector {pc:.3e}");
     assert!((order - 4.0).abs() < 0.3, "observed order {order}");
     assert!(coarse < 1e-3 * pc, "RK4 {coarse:e} against the predictor-corrector {pc:e}");
+}
+
+#[test]
+fn the_quadratic_b_spline_is_a_partition_of_unity_and_settles_the_mpm_bar_at_minus_sigma_over_e() {
+    use mpmsph::shape::ShapeFn;
+    // Σ N = 1 and Σ N′ = 0 wherever the particle is, and N′ is the derivative of N.
+    let (dx, k) = (0.1, QuadraticBSpline);
+    for i in 0..200 {
+        let x = 0.3 + i as f64 * 0.0013;
+        let nodes = (0..10).map(|n| x - n as f64 * dx);
+        let (sum, dsum) = nodes.clone().fold((0.0, 0.0), |(s, d), xi| {
+            let (w, dw) = <QuadraticBSpline as ShapeFn<1>>::weight_1d(&k, xi, dx, 0.0);
+            (s + w, d + dw)
+        });
+        assert!((sum - 1.0).abs() < 1e-14 && dsum.abs() < 1e-12, "at {x}: ΣN = {sum}, ΣN′ = {dsum}");
+        for xi in nodes {
+            let e = 1e-7;
+            let fd = (<QuadraticBSpline as ShapeFn<1>>::weight_1d(&k, xi + e, dx, 0.0).0
+                - <QuadraticBSpline as ShapeFn<1>>::weight_1d(&k, xi - e, dx, 0.0).0)
+                / (2.0 * e);
+            assert!((fd - <QuadraticBSpline as ShapeFn<1>>::weight_1d(&k, xi, dx, 0.0).1).abs() < 1e-6);
+        }
+    }
+    // The compression bar as pure MPM with the B-spline (two cells of padding
+    // for its wider support).
+    let mut s = mpmsph::cases::bar::compression_scene(
+        mpmsph::cases::bar::Method::Mpm,
+        mpmsph::integrate::IntegratorKind::PredictorCorrector,
+        mpmsph::cases::bar::Loading::Traction,
+        5.0,
+        0.1,
+    )
+    .unwrap();
+    s.grid.pad_cells = Some(2.0);
+    let mut sim = scene::simulation::<1, _, _>(&s, mpmsph::kernel::CubicSpline, QuadraticBSpline).unwrap();
+    sim.run(s.run.total_steps(sim.dt()), |_| {}).unwrap();
+    let want = mpmsph::cases::bar::STRAIN_ANALYTIC;
+    let st = sim.state();
+    let worst = interior(&st.x).iter().map(|&p| (st.strain[p][(0, 0)] / want - 1.0).abs()).fold(0.0, f64::max);
+    let ids = interior(&st.x);
+    let mean = ids.iter().map(|&p| st.strain[p][(0, 0)]).sum::<f64>() / ids.len() as f64 / want - 1.0;
+    let inner = ids
+        .iter()
+        .filter(|&&p| st.x[p][0] > 0.3 && st.x[p][0] < 0.7)
+        .map(|&p| (st.strain[p][(0, 0)] / want - 1.0).abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "B-spline MPM bar: worst interior strain error {worst:.3e}, beyond 3 cells of the ends {inner:.3e}, mean {mean:.3e}"
+    );
+    // Not the 1e-3 of GIMP: a B-spline node near a free end has part of its
+    // support outside the body, and the spline's gradient kinks at cell
+    // centres, between a cell's two points, so the two-point quadrature is not
+    // exact there. The error lives within its 1.5-cell support of the ends
+    // (0.93 % at the second particle) and is 0.13 % beyond 3 cells;
+    // the mean strain, set by the load, is within 1e-3.
+    assert!(mean.abs() < 1e-3, "mean interior strain error {mean:e}");
+    assert!(worst < 1e-2 && inner < 2e-3, "worst interior strain error {worst:e}, inner {inner:e}");
 }
