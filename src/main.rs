@@ -51,6 +51,19 @@ enum Command {
     DefaultScene,
     /// List the validation cases.
     Cases,
+    /// A study: `accuracy-cost` runs each case at `--levels` resolutions for a
+    /// baseline and each choice changed from it (method, shape function,
+    /// kernel, integrator) and writes the error, wall time, particle steps
+    /// per second, peak memory and observed orders as CSV, markdown and PNG.
+    Study {
+        /// The study (`accuracy-cost`).
+        study: String,
+        /// Cases (all if none): bar-compression, wave, biaxial-2d.
+        cases: Vec<String>,
+        /// Resolution levels, each halving the cell.
+        #[arg(long, default_value_t = 4)]
+        levels: usize,
+    },
     /// Run validation cases (all if none named) against their analytic
     /// references; prints a pass/fail table, exits non-zero on a failure.
     Validate {
@@ -111,7 +124,40 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Some(Command::Validate { cases }) => run_validation(&cases),
+        Some(Command::Study { study, cases, levels }) => run_study(&study, cases, levels, cli.out),
     }
+}
+
+fn run_study(study: &str, cases: Vec<String>, levels: usize, out: Option<PathBuf>) -> Result<(), Error> {
+    use mpmsph::cases::study;
+    if study != "accuracy-cost" {
+        return Err(Error::invalid("study", format!("unknown study `{study}` (known: accuracy-cost)")));
+    }
+    if levels < 2 {
+        return Err(Error::invalid(
+            "--levels",
+            format!("an order of convergence needs at least 2 levels, got {levels}"),
+        ));
+    }
+    let cases = if cases.is_empty() { study::CASES.iter().map(|c| c.to_string()).collect() } else { cases };
+    let out = out.unwrap_or_else(|| PathBuf::from("out/accuracy-cost"));
+    std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), source })?;
+    println!(
+        "{:<16} {:<44} {:>9} {:>9} {:>10} {:>9} {:>11}",
+        "case", "configuration", "cell", "particles", "error", "wall (s)", "p-steps/s"
+    );
+    let rows = study::accuracy_cost(&cases, levels, |r| {
+        println!(
+            "{:<16} {:<44} {:>9.4} {:>9} {:>10.3e} {:>9.3} {:>11.3e}",
+            r.case, r.config, r.cell, r.particles, r.error, r.wall_s, r.particle_steps_per_s
+        );
+    })?;
+    for (case, config, p) in study::orders(&rows) {
+        println!("{case:<16} {config:<44} observed order {p:.2}");
+    }
+    let files = study::write(&rows, &out)?;
+    println!("wrote {} in {}", files.join(", "), out.display());
+    Ok(())
 }
 
 fn run_validation(names: &[String]) -> Result<(), Error> {

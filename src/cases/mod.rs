@@ -7,4 +7,5 @@ pub mod block;
 pub mod coupling;
 pub mod plate_hole;
 pub mod stability;
+pub mod study;
 pub mod validate;

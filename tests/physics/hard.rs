@@ -226,3 +226,24 @@ fn the_leapfrog_is_stable_to_the_largest_courant_number_and_the_predictor_correc
     assert!(!is_stable(1, Method::Sph, IntegratorKind::PredictorCorrector, 1.0).unwrap());
     assert!(is_stable(1, Method::Sph, IntegratorKind::PredictorCorrector, 0.2).unwrap());
 }
+
+#[test]
+fn the_free_wave_is_right_in_sph_and_the_coupled_one_needs_hourglass_control() {
+    use mpmsph::cases::study::{Config, run};
+    // The free bar's first mode after one period (`mpmsph study
+    // accuracy-cost wave`). Pure SPH, on its regular lattice, is within
+    // 1e-4 of the amplitude at every resolution (7e-7 to 5e-5 measured).
+    let sph = Config { method: Method::Sph, ..Config::BASELINE };
+    let e: Vec<f64> = (0..4).map(|l| run("wave", &sph, l).unwrap().error).collect();
+    eprintln!("wave, SPH: {e:?}");
+    assert!(e.iter().all(|&x| x < 1e-4), "SPH wave errors {e:?}");
+    // The coupled bar without hourglass control: the band excites the
+    // zero-energy odd–even mode and the error grows with the resolution;
+    // with it (coefficient 0.1) the error falls.
+    let bare: Vec<f64> = (1..4).map(|l| run("wave", &Config::BASELINE, l).unwrap().error).collect();
+    let hg = Config { hourglass: true, ..Config::BASELINE };
+    let held: Vec<f64> = (1..4).map(|l| run("wave", &hg, l).unwrap().error).collect();
+    eprintln!("wave, coupled: bare {bare:?}, with hourglass control {held:?}");
+    assert!(bare[2] > bare[0], "the bare coupled wave should not converge: {bare:?}");
+    assert!(held[2] < 0.25 * held[0] && held[2] < 1e-2, "with hourglass control: {held:?}");
+}
