@@ -140,6 +140,9 @@ fn run_study(study: &str, cases: Vec<String>, levels: usize, out: Option<PathBuf
         ));
     }
     let cases = if cases.is_empty() { study::CASES.iter().map(|c| c.to_string()).collect() } else { cases };
+    if let Some(c) = cases.iter().find(|c| !study::CASES.contains(&c.as_str())) {
+        return Err(Error::invalid("study case", format!("unknown case `{c}` (known: {:?})", study::CASES)));
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("out/accuracy-cost"));
     std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), source })?;
     println!(

@@ -111,3 +111,26 @@ fn a_run_stopped_at_a_step_resumes_from_its_checkpoint() {
     assert_eq!(summary["end"]["step"].as_u64(), Some(40));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_accuracy_cost_study_writes_its_tables_and_refuses_what_it_cannot_do() {
+    let dir = std::env::temp_dir().join(format!("mpmsph-study-{}", std::process::id()));
+    let (ok, out, err) = mpmsph(&["study", "accuracy-cost", "wave", "--levels", "2", "--out", dir.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(out.contains("observed order"), "{out}");
+    let csv = std::fs::read_to_string(dir.join("accuracy_cost.csv")).unwrap();
+    // A header and 7 configurations × 2 levels, every error finite.
+    assert_eq!(csv.lines().count(), 1 + 7 * 2, "{csv}");
+    for line in csv.lines().skip(1) {
+        let error: f64 = line.split(',').nth(6).unwrap().parse().unwrap();
+        assert!(error.is_finite() && error >= 0.0, "{line}");
+    }
+    assert!(dir.join("wave_error_vs_cell.png").exists() && dir.join("accuracy_cost.md").exists());
+    let (ok, _, err) = mpmsph(&["study", "speed", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("unknown study"), "{err}");
+    let (ok, _, err) = mpmsph(&["study", "accuracy-cost", "plate", "--levels", "2", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("unknown case"), "{err}");
+    let (ok, _, err) = mpmsph(&["study", "accuracy-cost", "--levels", "1", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("--levels"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
