@@ -182,12 +182,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// Dilatational wave speed of every particle at the given densities.
     fn wave_speeds(&self, density: &[f64], out: &mut [f64]) {
         for b in &self.bodies {
-            let m = &b.material;
-            out[b.range.clone()]
-                .par_iter_mut()
-                .zip(density[b.range.clone()].par_iter())
-                .with_min_len(crate::PAR_MIN_LEN)
-                .for_each(|(c, &rho)| *c = m.wave_speed(rho));
+            b.material.wave_speeds(&density[b.range.clone()], &mut out[b.range.clone()]);
         }
     }
 

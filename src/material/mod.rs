@@ -105,8 +105,9 @@ pub trait MaterialBatch<const D: usize>: Send + Sync {
     fn name(&self) -> &str;
     /// Stress rates for the body's particles (`out` has the body's length).
     fn stress_rates(&self, stress: &[Matrix<D>], vel_grad: &[Matrix<D>], out: &mut [Matrix<D>]);
-    /// Wave speed at a density.
-    fn wave_speed(&self, density: f64) -> f64;
+    /// Wave speeds of the body's particles at their densities (`out` has the
+    /// body's length): one call per body, the law's own function inside.
+    fn wave_speeds(&self, density: &[f64], out: &mut [f64]);
     /// Return mapping after a step.
     fn project(&mut self, stress: &mut [Matrix<D>]);
     /// Out-of-plane normal stress of the body's particles.
@@ -143,8 +144,11 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
             .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(o, (s, (l, h)))| *o = self.model.stress_rate(s, l, h));
     }
-    fn wave_speed(&self, density: f64) -> f64 {
-        self.model.wave_speed(density)
+    fn wave_speeds(&self, density: &[f64], out: &mut [f64]) {
+        out.par_iter_mut()
+            .zip(density.par_iter())
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(c, &rho)| *c = self.model.wave_speed(rho));
     }
     fn project(&mut self, stress: &mut [Matrix<D>]) {
         for (s, h) in stress.iter_mut().zip(self.history.iter_mut()) {
