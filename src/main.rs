@@ -133,34 +133,7 @@ fn run_study(study: &str, cases: Vec<String>, levels: usize, out: Option<PathBuf
     if study != "accuracy-cost" {
         return Err(Error::invalid("study", format!("unknown study `{study}` (known: accuracy-cost)")));
     }
-    if levels < 2 {
-        return Err(Error::invalid(
-            "--levels",
-            format!("an order of convergence needs at least 2 levels, got {levels}"),
-        ));
-    }
-    let cases = if cases.is_empty() { study::CASES.iter().map(|c| c.to_string()).collect() } else { cases };
-    if let Some(c) = cases.iter().find(|c| !study::CASES.contains(&c.as_str())) {
-        return Err(Error::invalid("study case", format!("unknown case `{c}` (known: {:?})", study::CASES)));
-    }
-    let out = out.unwrap_or_else(|| PathBuf::from("out/accuracy-cost"));
-    std::fs::create_dir_all(&out).map_err(|source| Error::Io { path: out.clone(), source })?;
-    println!(
-        "{:<16} {:<44} {:>9} {:>9} {:>10} {:>9} {:>11}",
-        "case", "configuration", "cell", "particles", "error", "wall (s)", "p-steps/s"
-    );
-    let rows = study::accuracy_cost(&cases, levels, |r| {
-        println!(
-            "{:<16} {:<44} {:>9.4} {:>9} {:>10.3e} {:>9.3} {:>11.3e}",
-            r.case, r.config, r.cell, r.particles, r.error, r.wall_s, r.particle_steps_per_s
-        );
-    })?;
-    for (case, config, p) in study::orders(&rows) {
-        println!("{case:<16} {config:<44} observed order {p:.2}");
-    }
-    let files = study::write(&rows, &out)?;
-    println!("wrote {} in {}", files.join(", "), out.display());
-    Ok(())
+    study::report(&cases, levels, &out.unwrap_or_else(|| PathBuf::from("out/accuracy-cost"))).map(|_| ())
 }
 
 fn run_validation(names: &[String]) -> Result<(), Error> {

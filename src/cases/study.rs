@@ -343,3 +343,38 @@ pub fn write(rows: &[Row], out: &std::path::Path) -> Result<Vec<String>, Error> 
     }
     Ok(files)
 }
+
+/// The study as the command and the example run it: check the cases
+/// (all of [`CASES`] if none) and `levels` (at least 2, for an order)
+/// before anything is written, print every run and the observed orders,
+/// and [`write`] the tables and plots into `out`.
+pub fn report(cases: &[String], levels: usize, out: &std::path::Path) -> Result<Vec<Row>, Error> {
+    if levels < 2 {
+        return Err(Error::invalid(
+            "--levels",
+            format!("an order of convergence needs at least 2 levels, got {levels}"),
+        ));
+    }
+    let cases: Vec<String> =
+        if cases.is_empty() { CASES.iter().map(|c| c.to_string()).collect() } else { cases.to_vec() };
+    if let Some(c) = cases.iter().find(|c| !CASES.contains(&c.as_str())) {
+        return Err(Error::invalid("study case", format!("unknown case `{c}` (known: {CASES:?})")));
+    }
+    std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), source })?;
+    println!(
+        "{:<16} {:<48} {:>9} {:>9} {:>10} {:>9} {:>11}",
+        "case", "configuration", "cell", "particles", "error", "wall (s)", "p-steps/s"
+    );
+    let rows = accuracy_cost(&cases, levels, |r| {
+        println!(
+            "{:<16} {:<48} {:>9.4} {:>9} {:>10.3e} {:>9.3} {:>11.3e}",
+            r.case, r.config, r.cell, r.particles, r.error, r.wall_s, r.particle_steps_per_s
+        );
+    })?;
+    for (case, config, p) in orders(&rows) {
+        println!("{case:<16} {config:<48} observed order {p:.2}");
+    }
+    let files = write(&rows, out)?;
+    println!("wrote {} in {}", files.join(", "), out.display());
+    Ok(rows)
+}
