@@ -300,8 +300,13 @@ pub fn compression<S: ShapeFn<1>>(
 /// Indices of the interior particles of the compression bar: all but the two
 /// outermost layers at each end (the layers the paper's loading prescribes).
 pub fn interior(sim: &Simulation<1, CubicSpline, impl ShapeFn<1>>) -> Vec<usize> {
-    let x = &sim.state().x;
-    (0..x.len()).filter(|&p| x[p][0] > 2.0 * SPACING && x[p][0] < LENGTH - 2.0 * SPACING).collect()
+    interior_of(&sim.state().x, SPACING)
+}
+
+/// [`interior`] of positions on a lattice of any `spacing` (a refined bar),
+/// along the first axis.
+pub fn interior_of<const D: usize>(x: &[crate::math::Vector<D>], spacing: f64) -> Vec<usize> {
+    (0..x.len()).filter(|&p| x[p][0] > 2.0 * spacing && x[p][0] < LENGTH - 2.0 * spacing).collect()
 }
 
 /// Result of a compression run.

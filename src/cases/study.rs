@@ -163,13 +163,10 @@ fn measure<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let st = sim.state();
     let spacing = scene.bodies[0].spacing;
     let error = match case {
-        "bar-compression" => {
-            st.x.iter()
-                .zip(&st.strain)
-                .filter(|(x, _)| x[0] > 2.0 * spacing && x[0] < bar::LENGTH - 2.0 * spacing)
-                .map(|(_, e)| (e[(0, 0)] / bar::STRAIN_ANALYTIC - 1.0).abs())
-                .fold(0.0, f64::max)
-        }
+        "bar-compression" => bar::interior_of(&st.x, spacing)
+            .iter()
+            .map(|&p| (st.strain[p][(0, 0)] / bar::STRAIN_ANALYTIC - 1.0).abs())
+            .fold(0.0, f64::max),
         "wave" => {
             // One period later the mode is back where it started.
             let amp = v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));

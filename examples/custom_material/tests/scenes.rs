@@ -14,7 +14,7 @@ fn crate_scene(name: &str) -> Scene {
 
 /// Interior particles of the 1-D bar on [0, 1]: all but two layers at each end.
 fn interior(x: &[Vector<1>]) -> Vec<usize> {
-    (0..x.len()).filter(|&p| x[p][0] > 0.1 && x[p][0] < 0.9).collect()
+    mpmsph::cases::bar::interior_of(x, mpmsph::cases::bar::SPACING)
 }
 
 #[test]
