@@ -344,7 +344,7 @@ pub fn write(rows: &[Row], out: &std::path::Path) -> Result<Vec<String>, Error> 
 /// The study as the command and the example run it: check the cases
 /// (all of [`CASES`] if none) and `levels` (at least 2, for an order)
 /// before anything is written, print every run and the observed orders,
-/// and [`write`] the tables and plots into `out`.
+/// and [`write()`] the tables and plots into `out`.
 pub fn report(cases: &[String], levels: usize, out: &std::path::Path) -> Result<Vec<Row>, Error> {
     if levels < 2 {
         return Err(Error::invalid(
