@@ -54,6 +54,7 @@ pub mod mpm;
 pub mod neighbors;
 pub mod output;
 pub mod particles;
+pub mod scatter;
 pub mod scene;
 pub mod shape;
 pub mod sim;

@@ -15,10 +15,12 @@
 //!
 //! Writing MPM as rates lets every integrator (predictor–corrector, leapfrog)
 //! advance MPM, SPH and coupled runs with one time discretisation. Sums over
-//! particles are done in particle order, so they do not depend on threads.
+//! particles are formed in one fixed order (see [`crate::scatter`]), so they
+//! do not depend on threads.
 
 use crate::grid::Grid;
 use crate::math::{Matrix, Vector};
+use crate::scatter::Bins;
 use crate::shape::{ShapeFn, Stencil};
 use rayon::prelude::*;
 
@@ -48,6 +50,36 @@ pub struct GridState<const D: usize> {
     pub accel: Vec<Vector<D>>,
     /// Nodes touched by a material point.
     pub active: Vec<bool>,
+    /// The particles binned for the parallel sums (see [`crate::scatter`]).
+    bins: Bins<D>,
+    sums: Vec<NodeSums<D>>,
+    sum_patches: Vec<Vec<NodeSums<D>>>,
+    weight_patches: Vec<Vec<f64>>,
+    weights: Vec<f64>,
+    vector_patches: Vec<Vec<Vector<D>>>,
+}
+
+/// What P2G adds into a node: mass, momentum, force.
+#[derive(Clone, Copy, Debug)]
+struct NodeSums<const D: usize> {
+    mass: f64,
+    momentum: Vector<D>,
+    force: Vector<D>,
+}
+
+impl<const D: usize> Default for NodeSums<D> {
+    fn default() -> Self {
+        Self { mass: 0.0, momentum: Vector::zeros(), force: Vector::zeros() }
+    }
+}
+
+impl<const D: usize> std::ops::AddAssign for NodeSums<D> {
+    #[inline]
+    fn add_assign(&mut self, o: Self) {
+        self.mass += o.mass;
+        self.momentum += o.momentum;
+        self.force += o.force;
+    }
 }
 
 impl<const D: usize> GridState<D> {
@@ -65,6 +97,13 @@ impl<const D: usize> GridState<D> {
         self.accel.resize(n, Vector::zeros());
         self.active.clear();
         self.active.resize(n, false);
+    }
+
+    /// Bin the particles at `x` for the sums of this evaluation (call after
+    /// [`GridState::reset`], before [`mark_active`], [`p2g`] and
+    /// [`route_through_grid`]).
+    pub fn bin(&mut self, grid: &Grid<D>, x: &[Vector<D>]) {
+        self.bins.build(grid, x);
     }
 }
 
@@ -84,7 +123,7 @@ pub fn stencils<const D: usize, S: ShapeFn<D>>(
         .with_min_len(crate::PAR_MIN_LEN)
         .map(|(p, st)| {
             if !wanted[p] {
-                st.len = 0;
+                st.clear();
                 return None;
             }
             let complete = shape.stencil(grid, &x[p], &half_size[p], st);
@@ -95,15 +134,12 @@ pub fn stencils<const D: usize, S: ShapeFn<D>>(
 
 /// Mark the nodes the given particles touch with a non-zero weight.
 pub fn mark_active<const D: usize>(grid: &mut GridState<D>, stencils: &[Stencil<D>], who: &[bool]) {
-    for (p, st) in stencils.iter().enumerate() {
-        if who[p] {
-            for (n, w, _) in st.iter() {
-                if w > 0.0 {
-                    grid.active[n] = true;
-                }
-            }
-        }
-    }
+    let GridState { bins, weight_patches, weights, active, .. } = grid;
+    weights.clear();
+    weights.resize(active.len(), 0.0);
+    // Weights are never negative: a node is touched iff its weight sum is positive.
+    bins.scatter(0.0, stencils, weight_patches, weights, |p| who[p].then_some(()), |_, w, _| w);
+    active.par_iter_mut().zip(&*weights).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &w)| *a |= w > 0.0);
 }
 
 /// True if a stencil touches an active node with non-zero weight.
@@ -132,26 +168,37 @@ pub struct P2gInput<'a, const D: usize> {
     pub grid_share: Option<&'a [f64]>,
 }
 
-/// Particle-to-grid (eqs 3.2–3.5, internal and body forces).
+/// Particle-to-grid (eqs 3.2–3.5, internal and body forces), added to the
+/// nodal sums (in parallel, in an order independent of threads).
 pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
-    for p in 0..inp.mass.len() {
-        if !inp.scatter[p] {
-            continue;
-        }
-        let m = inp.mass[p];
-        let share = inp.grid_share.map_or(1.0, |s| s[p]);
-        let vs = inp.stress[p] * (inp.volume[p] * share);
-        for (n, w, g) in inp.stencils[p].iter() {
-            grid.mass[n] += m * w;
-            grid.momentum[n] += inp.v[p] * (m * w);
-            if share != 0.0 {
-                grid.force[n] -= vs * g;
-                if let Some(b) = inp.body_accel {
-                    grid.force[n] += b * (m * w * share);
-                }
+    let GridState { bins, sums, sum_patches, mass, momentum, force, .. } = grid;
+    sums.clear();
+    sums.resize(mass.len(), NodeSums::default());
+    bins.scatter(
+        NodeSums::default(),
+        inp.stencils,
+        sum_patches,
+        sums,
+        |p| {
+            if !inp.scatter[p] {
+                return None;
             }
-        }
-    }
+            let m = inp.mass[p];
+            let share = inp.grid_share.map_or(1.0, |s| s[p]);
+            let body = inp.body_accel.map_or(Vector::zeros(), |b| b * (m * share));
+            Some((m, inp.v[p] * m, inp.stress[p] * (inp.volume[p] * share), body))
+        },
+        |&(m, mv, vs, body), w, g| NodeSums { mass: m * w, momentum: mv * w, force: body * w - vs * g },
+    );
+    mass.par_iter_mut()
+        .zip(momentum.par_iter_mut().zip(force.par_iter_mut()))
+        .zip(&*sums)
+        .with_min_len(crate::PAR_MIN_LEN)
+        .for_each(|((m, (p, f)), s)| {
+            *m += s.mass;
+            *p += s.momentum;
+            *f += s.force;
+        });
 }
 
 /// Nodal velocities and accelerations (eqs 3.6–3.7), then velocity boundary
@@ -164,7 +211,7 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
 /// cut-off is zero and no nodal force, hence no momentum, is ever dropped; a
 /// positive cut-off drops the force of lighter nodes.
 pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
-    let GridState { mass, momentum, force, velocity, accel, active } = grid;
+    let GridState { mass, momentum, force, velocity, accel, active, .. } = grid;
     velocity.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, v)| {
         let m = mass[n];
         *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
@@ -239,11 +286,11 @@ pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive
 /// (the same cut-off and velocity conditions as [`solve`]), and every
 /// scattering particle receives Σᵢ Sᵢₚ aᵢ in `accel` (overwritten). This is the
 /// adjoint of reading a particle's grid velocity Σᵢ Sᵢₚ vᵢ. `node_force` and
-/// `node_accel` are work buffers. Sums run in particle order, so they do not
-/// depend on threads.
+/// `node_accel` are work buffers. Sums run in the fixed order of
+/// [`crate::scatter`], so they do not depend on threads.
 #[allow(clippy::too_many_arguments)]
 pub fn route_through_grid<const D: usize>(
-    grid: &GridState<D>,
+    grid: &mut GridState<D>,
     stencils: &[Stencil<D>],
     scatter: &[bool],
     force: &[Vector<D>],
@@ -255,13 +302,14 @@ pub fn route_through_grid<const D: usize>(
 ) {
     node_force.clear();
     node_force.resize(grid.mass.len(), Vector::zeros());
-    for p in 0..force.len() {
-        if scatter[p] {
-            for (n, w, _) in stencils[p].iter() {
-                node_force[n] += force[p] * w;
-            }
-        }
-    }
+    grid.bins.scatter(
+        Vector::zeros(),
+        stencils,
+        &mut grid.vector_patches,
+        node_force,
+        |p| scatter[p].then(|| force[p]),
+        |f, w, _| f * w,
+    );
     node_accel.resize(grid.mass.len(), Vector::zeros());
     accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, node_accel);
     let a: &[Vector<D>] = node_accel;

@@ -354,11 +354,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 position: state.x[p].iter().copied().collect(),
             });
         }
+        ws.grid.bin(&self.grid, &state.x);
         mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.mpm);
-        for p in 0..state.len() {
-            let touches = mpm::touches_active(&ws.grid, &ws.stencils[p]);
-            ws.scatter[p] = self.coupling.scatters(self.particles.scheme[p], touches);
-        }
+        let (grid, stencils, scheme, coupling) = (&ws.grid, &ws.stencils, &self.particles.scheme, &self.coupling);
+        ws.scatter.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, sc)| {
+            *sc = coupling.scatters(scheme[p], mpm::touches_active(grid, &stencils[p]));
+        });
         mpm::p2g(
             &mut ws.grid,
             &P2gInput {
@@ -442,11 +443,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         if let Some(p) = outside {
             return Err(Error::ParticleOutsideGrid { step: 0, particle: p, position: x[p].iter().copied().collect() });
         }
+        ws.grid.bin(&self.grid, x);
         mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.grid_row);
-        for p in 0..x.len() {
-            ws.scatter[p] = mpm::touches_active(&ws.grid, &ws.stencils[p]);
-            ws.grid_share[p] = if ws.scatter[p] { 1.0 - ws.alpha[p] } else { 0.0 };
-        }
+        let (grid, stencils, alpha) = (&ws.grid, &ws.stencils, &ws.alpha);
+        ws.scatter
+            .par_iter_mut()
+            .zip(ws.grid_share.par_iter_mut())
+            .enumerate()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(p, (sc, share))| {
+                *sc = mpm::touches_active(grid, &stencils[p]);
+                *share = if *sc { 1.0 - alpha[p] } else { 0.0 };
+            });
         Ok(())
     }
 
@@ -600,7 +608,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 };
             }
             mpm::route_through_grid(
-                &ws.grid,
+                &mut ws.grid,
                 &ws.stencils,
                 &ws.scatter,
                 &ws.f_route,

@@ -17,8 +17,6 @@ use crate::math::Vector;
 
 /// Most nodes per axis a shape function may touch (support below 1.5 cells).
 pub const MAX_PER_AXIS: usize = 3;
-/// Most nodes a stencil may hold in 3-D.
-pub const MAX_STENCIL: usize = 27;
 
 /// A 1-D node function profile, extended to `D` dimensions by tensor product.
 ///
@@ -38,16 +36,14 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     /// gradients. Returns `false` if part of the support falls outside the grid
     /// (the nodes inside are still listed).
     fn stencil(&self, grid: &Grid<D>, xp: &Vector<D>, lp: &Vector<D>, out: &mut Stencil<D>) -> bool {
-        let mut axis_node = [[0usize; MAX_PER_AXIS]; D];
-        let mut axis_w = [[0.0; MAX_PER_AXIS]; D];
-        let mut axis_dw = [[0.0; MAX_PER_AXIS]; D];
-        let mut axis_len = [0usize; D];
         let mut complete = true;
+        let mut stride = 1;
         for d in 0..D {
             let r = self.radius(grid.dx, lp[d]);
             let s = (xp[d] - grid.origin[d]) / grid.dx;
-            let lo = (s - r / grid.dx).floor() as i64;
-            let hi = (s + r / grid.dx).ceil() as i64;
+            let lo = floor_i64(s - r / grid.dx);
+            let hi = ceil_i64(s + r / grid.dx);
+            let mut len = 0;
             for i in lo..=hi {
                 let xi = xp[d] - (grid.origin[d] + i as f64 * grid.dx);
                 if xi.abs() >= r {
@@ -58,73 +54,167 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
                     continue;
                 }
                 let (w, dw) = self.weight_1d(xi, grid.dx, lp[d]);
-                let k = axis_len[d];
-                debug_assert!(k < MAX_PER_AXIS, "shape function support exceeds 1.5 cells");
-                axis_node[d][k] = i as usize;
-                axis_w[d][k] = w;
-                axis_dw[d][k] = dw;
-                axis_len[d] = k + 1;
-            }
-        }
-        out.len = 0;
-        let total: usize = axis_len.iter().product();
-        for c in 0..total {
-            let mut rem = c;
-            let mut pick = [0usize; D];
-            for d in 0..D {
-                pick[d] = rem % axis_len[d];
-                rem /= axis_len[d];
-            }
-            let mut multi = [0usize; D];
-            let mut w = 1.0;
-            for d in 0..D {
-                multi[d] = axis_node[d][pick[d]];
-                w *= axis_w[d][pick[d]];
-            }
-            let mut g = Vector::<D>::zeros();
-            for d in 0..D {
-                let mut gd = axis_dw[d][pick[d]];
-                for e in 0..D {
-                    if e != d {
-                        gd *= axis_w[e][pick[e]];
-                    }
+                debug_assert!(len < MAX_PER_AXIS, "shape function support exceeds 1.5 cells");
+                // Nodes inside the support are consecutive, so the first one fixes the rest.
+                if len == 0 {
+                    out.start[d] = i as u32;
                 }
-                g[d] = gd;
+                out.w[d][len] = w;
+                out.dw[d][len] = dw;
+                len += 1;
             }
-            let k = out.len;
-            out.node[k] = grid.index(multi);
-            out.w[k] = w;
-            out.grad[k] = g;
-            out.len = k + 1;
+            out.len[d] = len as u8;
+            out.stride[d] = stride as u32;
+            stride *= grid.dims[d];
         }
         complete
     }
 }
 
-/// The nodes one particle touches, with weights and weight gradients.
+/// The nodes one particle touches, with weights and weight gradients, kept as
+/// the D one-dimensional factors of the tensor product (a few dozen numbers,
+/// not 3^D expanded entries): the transfers expand them on the fly, which costs
+/// less than reading the expanded form back from memory.
 #[derive(Clone, Copy, Debug)]
 pub struct Stencil<const D: usize> {
-    /// Number of valid entries.
-    pub len: usize,
-    /// Node indices.
-    pub node: [usize; MAX_STENCIL],
-    /// Weights S_ip.
-    pub w: [f64; MAX_STENCIL],
-    /// Gradients ∇S_ip with respect to the particle position.
-    pub grad: [Vector<D>; MAX_STENCIL],
+    /// First node along each axis (multi-index).
+    start: [u32; D],
+    /// Nodes along each axis (0 on any axis: an empty stencil).
+    len: [u8; D],
+    /// The grid's stride of each axis.
+    stride: [u32; D],
+    /// 1-D weights along each axis.
+    w: [[f64; MAX_PER_AXIS]; D],
+    /// 1-D weight derivatives along each axis.
+    dw: [[f64; MAX_PER_AXIS]; D],
 }
 
 impl<const D: usize> Default for Stencil<D> {
     fn default() -> Self {
-        Self { len: 0, node: [0; MAX_STENCIL], w: [0.0; MAX_STENCIL], grad: [Vector::zeros(); MAX_STENCIL] }
+        Self { start: [0; D], len: [0; D], stride: [0; D], w: [[0.0; MAX_PER_AXIS]; D], dw: [[0.0; MAX_PER_AXIS]; D] }
     }
 }
 
 impl<const D: usize> Stencil<D> {
-    /// Iterate over `(node, weight, gradient)`.
-    pub fn iter(&self) -> impl Iterator<Item = (usize, f64, &Vector<D>)> + '_ {
-        (0..self.len).map(move |k| (self.node[k], self.w[k], &self.grad[k]))
+    /// A stencil from its 1-D factors on `grid`: along axis d the nodes
+    /// `start[d] ..` with weights `w[d]` and derivatives `dw[d]` (at most
+    /// [`MAX_PER_AXIS`] each; both slices of one axis have the same length).
+    /// For shape functions that override [`ShapeFn::stencil`].
+    pub fn from_axes(grid: &Grid<D>, start: [usize; D], w: [&[f64]; D], dw: [&[f64]; D]) -> Self {
+        let mut st = Self::default();
+        let mut stride = 1;
+        for d in 0..D {
+            assert!(w[d].len() == dw[d].len() && w[d].len() <= MAX_PER_AXIS, "axis {d}: bad factor lengths");
+            st.start[d] = start[d] as u32;
+            st.len[d] = w[d].len() as u8;
+            st.stride[d] = stride as u32;
+            st.w[d][..w[d].len()].copy_from_slice(w[d]);
+            st.dw[d][..dw[d].len()].copy_from_slice(dw[d]);
+            stride *= grid.dims[d];
+        }
+        st
     }
+
+    /// Empty the stencil (no nodes).
+    pub fn clear(&mut self) {
+        self.len = [0; D];
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.len.iter().map(|&l| l as usize).product()
+    }
+
+    /// True if the stencil has no nodes.
+    pub fn is_empty(&self) -> bool {
+        self.len.contains(&0)
+    }
+
+    /// First node along each axis (multi-index).
+    pub fn start(&self) -> [usize; D] {
+        self.start.map(|s| s as usize)
+    }
+
+    /// Iterate over `(node, weight, gradient)`, the first axis fastest.
+    pub fn iter(&self) -> StencilIter<'_, D> {
+        self.iter_in([0; D], self.stride.map(|s| s as usize))
+    }
+
+    /// As [`Stencil::iter`], with node indices in a box of nodes whose lowest
+    /// corner is the multi-index `lo` and whose strides are `stride` (a patch
+    /// of the grid); every node of the stencil must lie in the box.
+    pub fn iter_in(&self, lo: [usize; D], stride: [usize; D]) -> StencilIter<'_, D> {
+        let mut node = 0;
+        for d in 0..D {
+            node += (self.start[d] as usize - lo[d]) * stride[d];
+        }
+        StencilIter { st: self, pick: [0; D], node, stride, left: self.len() }
+    }
+}
+
+/// Iterator over a [`Stencil`]'s nodes (an odometer over the 1-D factors).
+#[derive(Debug)]
+pub struct StencilIter<'a, const D: usize> {
+    st: &'a Stencil<D>,
+    pick: [usize; D],
+    node: usize,
+    stride: [usize; D],
+    left: usize,
+}
+
+impl<const D: usize> Iterator for StencilIter<'_, D> {
+    type Item = (usize, f64, Vector<D>);
+
+    #[inline]
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.left == 0 {
+            return None;
+        }
+        self.left -= 1;
+        let st = self.st;
+        let mut w = 1.0;
+        let mut g = Vector::<D>::repeat(1.0);
+        for d in 0..D {
+            let (wd, dwd) = (st.w[d][self.pick[d]], st.dw[d][self.pick[d]]);
+            w *= wd;
+            for e in 0..D {
+                g[e] *= if e == d { dwd } else { wd };
+            }
+        }
+        let item = (self.node, w, g);
+        // Advance the odometer.
+        for d in 0..D {
+            self.pick[d] += 1;
+            self.node += self.stride[d];
+            if self.pick[d] < st.len[d] as usize {
+                break;
+            }
+            self.node -= st.len[d] as usize * self.stride[d];
+            self.pick[d] = 0;
+        }
+        Some(item)
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.left, Some(self.left))
+    }
+}
+
+impl<const D: usize> ExactSizeIterator for StencilIter<'_, D> {}
+
+/// ⌊t⌋ for finite t of moderate size, without a libm call (baseline x86-64
+/// has no rounding instruction, and the stencil is in the innermost loop).
+#[inline]
+fn floor_i64(t: f64) -> i64 {
+    let i = t as i64;
+    if i as f64 > t { i - 1 } else { i }
+}
+
+/// ⌈t⌉, as [`floor_i64`].
+#[inline]
+fn ceil_i64(t: f64) -> i64 {
+    let i = t as i64;
+    if (i as f64) < t { i + 1 } else { i }
 }
 
 /// The linear hat N(ξ) = 1 − |ξ|/dx, shared by [`Linear`] and the GIMP limit lp → 0.

@@ -1,0 +1,183 @@
+//! Particle-to-grid sums in parallel, with every node's sum formed in one fixed
+//! order whatever the number of threads.
+//!
+//! A scatter (each particle adding into the nodes of its stencil) cannot be
+//! split among threads without either races or an order of floating-point
+//! additions that depends on scheduling. Here the grid's cells are cut into
+//! blocks; particles are binned by the block of their cell (a stable counting
+//! sort, so they stay in index order inside a block); each block sums its own
+//! particles into a private patch of nodes covering the block and the ring its
+//! stencils reach, and the blocks run in parallel; the patches are then added
+//! into the grid in block order. A node's sum is thus: over the blocks in
+//! order, the sum of that block's particles in index order. The same order
+//! serves P2G, the routed forces and the active-node marks.
+//!
+//! The binning also makes the memory access local: a block's particles touch
+//! one small patch that stays in cache, whatever order the particles are stored in.
+
+use crate::grid::Grid;
+use crate::math::Vector;
+use crate::shape::Stencil;
+use rayon::prelude::*;
+use std::ops::{AddAssign, Range};
+
+/// Cells per block edge, by dimension: about 256 cells per block, so a patch
+/// (the block plus the one-node ring and one more node a stencil reaches) fits
+/// in the L1/L2 cache and costs little to merge (3-D merges 2.6 nodes per cell).
+const fn block_cells(d: usize) -> usize {
+    match d {
+        1 => 256,
+        2 => 16,
+        _ => 8,
+    }
+}
+
+/// One non-empty block: the box of nodes its particles can touch and its
+/// particles' range in [`Bins::order`].
+#[derive(Clone, Debug)]
+struct Block<const D: usize> {
+    lo: [usize; D],
+    dims: [usize; D],
+    range: Range<usize>,
+}
+
+impl<const D: usize> Block<D> {
+    fn nodes(&self) -> usize {
+        self.dims.iter().product()
+    }
+    fn strides(&self) -> [usize; D] {
+        let mut s = [1; D];
+        for d in 1..D {
+            s[d] = s[d - 1] * self.dims[d - 1];
+        }
+        s
+    }
+}
+
+/// Particles binned by grid blocks, rebuilt at every rate evaluation.
+#[derive(Clone, Debug)]
+pub struct Bins<const D: usize> {
+    blocks: Vec<Block<D>>,
+    order: Vec<u32>,
+    key: Vec<u32>,
+    count: Vec<usize>,
+    grid_dims: [usize; D],
+}
+
+impl<const D: usize> Default for Bins<D> {
+    fn default() -> Self {
+        Self { blocks: Vec::new(), order: Vec::new(), key: Vec::new(), count: Vec::new(), grid_dims: [0; D] }
+    }
+}
+
+impl<const D: usize> Bins<D> {
+    /// Bin the particles at `x` (every one of them; a particle off the grid
+    /// goes to the nearest block and its stencil holds only nodes inside).
+    pub fn build(&mut self, grid: &Grid<D>, x: &[Vector<D>]) {
+        let b = block_cells(D);
+        let cells: [usize; D] = std::array::from_fn(|d| grid.dims[d].saturating_sub(1).max(1));
+        let bdims: [usize; D] = std::array::from_fn(|d| cells[d].div_ceil(b));
+        let nblocks: usize = bdims.iter().product();
+        self.grid_dims = grid.dims;
+        self.key.resize(x.len(), 0);
+        self.key.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, k)| {
+            let mut id = 0;
+            for d in (0..D).rev() {
+                let s = ((x[p][d] - grid.origin[d]) / grid.dx).floor();
+                // `as` saturates (NaN → 0), so a wild position still gets a block.
+                let c = (s.max(0.0) as usize).min(cells[d] - 1);
+                id = id * bdims[d] + c / b;
+            }
+            *k = id as u32;
+        });
+        self.count.clear();
+        self.count.resize(nblocks + 1, 0);
+        for &k in &self.key {
+            self.count[k as usize + 1] += 1;
+        }
+        for i in 0..nblocks {
+            self.count[i + 1] += self.count[i];
+        }
+        self.blocks.clear();
+        for id in 0..nblocks {
+            let range = self.count[id]..self.count[id + 1];
+            if range.is_empty() {
+                continue;
+            }
+            let mut rem = id;
+            let mut lo = [0; D];
+            let mut dims = [0; D];
+            for d in 0..D {
+                let cell0 = (rem % bdims[d]) * b;
+                rem /= bdims[d];
+                // A particle in cell c reaches nodes c − 1 ..= c + 2.
+                lo[d] = cell0.saturating_sub(1);
+                let hi = (cell0 + b + 1).min(grid.dims[d] - 1);
+                dims[d] = hi - lo[d] + 1;
+            }
+            self.blocks.push(Block { lo, dims, range });
+        }
+        self.order.resize(x.len(), 0);
+        let next = &mut self.count;
+        for (p, &k) in self.key.iter().enumerate() {
+            self.order[next[k as usize]] = p as u32;
+            next[k as usize] += 1;
+        }
+    }
+
+    /// Add every particle's contributions into `out` (one entry per grid
+    /// node, added to what it holds): particle `p` for which `particle(p)`
+    /// gives `Some(q)` adds `node(&q, S_ip, ∇S_ip)` into each node `i` of its
+    /// stencil. `zero` is the additive identity of `T`; `patches` is a
+    /// reusable work buffer.
+    #[allow(clippy::too_many_arguments)]
+    pub fn scatter<T, Q>(
+        &self,
+        zero: T,
+        stencils: &[Stencil<D>],
+        patches: &mut Vec<Vec<T>>,
+        out: &mut [T],
+        particle: impl Fn(usize) -> Option<Q> + Sync,
+        node: impl Fn(&Q, f64, &Vector<D>) -> T + Sync,
+    ) where
+        T: Copy + AddAssign + Send + Sync,
+    {
+        patches.resize_with(self.blocks.len(), Vec::new);
+        patches.par_iter_mut().zip(&self.blocks).for_each(|(patch, blk)| {
+            patch.clear();
+            patch.resize(blk.nodes(), zero);
+            let strides = blk.strides();
+            for &p in &self.order[blk.range.clone()] {
+                let p = p as usize;
+                if let Some(q) = particle(p) {
+                    for (i, w, g) in stencils[p].iter_in(blk.lo, strides) {
+                        patch[i] += node(&q, w, &g);
+                    }
+                }
+            }
+        });
+        // Merge in block order: the order that makes the sums thread-independent.
+        let mut gstride = [1; D];
+        let dims = self.grid_dims;
+        debug_assert_eq!(dims.iter().product::<usize>(), out.len());
+        for d in 1..D {
+            gstride[d] = gstride[d - 1] * dims[d - 1];
+        }
+        for (patch, blk) in patches.iter().zip(&self.blocks) {
+            let rows = blk.nodes() / blk.dims[0];
+            for r in 0..rows {
+                // Global index of the row's first node.
+                let mut rem = r;
+                let mut g = blk.lo[0];
+                for d in 1..D {
+                    g += (blk.lo[d] + rem % blk.dims[d]) * gstride[d];
+                    rem /= blk.dims[d];
+                }
+                let src = &patch[r * blk.dims[0]..(r + 1) * blk.dims[0]];
+                for (o, v) in out[g..g + blk.dims[0]].iter_mut().zip(src) {
+                    *o += *v;
+                }
+            }
+        }
+    }
+}
