@@ -144,7 +144,9 @@ pub fn mark_active<const D: usize>(grid: &mut GridState<D>, stencils: &[Stencil<
 
 /// True if a stencil touches an active node with non-zero weight.
 pub fn touches_active<const D: usize>(grid: &GridState<D>, st: &Stencil<D>) -> bool {
-    st.iter().any(|(n, w, _)| w > 0.0 && grid.active[n])
+    let mut touches = false;
+    st.for_each(|n, w, _| touches |= w > 0.0 && grid.active[n]);
+    touches
 }
 
 /// Inputs of particle-to-grid.
@@ -270,11 +272,11 @@ pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive
             let mut acc = Vector::<D>::zeros();
             let mut vel = Vector::<D>::zeros();
             let mut grad = Matrix::<D>::zeros();
-            for (n, w, g) in stencils[p].iter() {
+            stencils[p].for_each(|n, w, g| {
                 acc += grid.accel[n] * w;
                 vel += grid.velocity[n] * w;
                 grad += grid.velocity[n] * g.transpose();
-            }
+            });
             *a = acc;
             *u = vel;
             *l = grad;
@@ -316,9 +318,7 @@ pub fn route_through_grid<const D: usize>(
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         *acc = Vector::zeros();
         if scatter[p] {
-            for (n, w, _) in stencils[p].iter() {
-                *acc += a[n] * w;
-            }
+            stencils[p].for_each(|n, w, _| *acc += a[n] * w);
         }
     });
 }

@@ -80,12 +80,13 @@ impl<const D: usize> Bins<D> {
         let nblocks: usize = bdims.iter().product();
         self.grid_dims = grid.dims;
         self.key.resize(x.len(), 0);
+        let inv_dx = 1.0 / grid.dx;
         self.key.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, k)| {
             let mut id = 0;
             for d in (0..D).rev() {
-                let s = ((x[p][d] - grid.origin[d]) / grid.dx).floor();
+                let s = crate::shape::floor_i64((x[p][d] - grid.origin[d]) * inv_dx);
                 // `as` saturates (NaN → 0), so a wild position still gets a block.
-                let c = (s.max(0.0) as usize).min(cells[d] - 1);
+                let c = (s.max(0) as usize).min(cells[d] - 1);
                 id = id * bdims[d] + c / b;
             }
             *k = id as u32;
@@ -150,9 +151,7 @@ impl<const D: usize> Bins<D> {
             for &p in &self.order[blk.range.clone()] {
                 let p = p as usize;
                 if let Some(q) = particle(p) {
-                    for (i, w, g) in stencils[p].iter_in(blk.lo, strides) {
-                        patch[i] += node(&q, w, &g);
-                    }
+                    stencils[p].for_each_in(blk.lo, strides, |i, w, g| patch[i] += node(&q, w, &g));
                 }
             }
         });

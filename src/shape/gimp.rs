@@ -23,15 +23,18 @@ impl<const D: usize> ShapeFn<D> for Gimp {
         }
         let a = xi.abs();
         let s = xi.signum();
+        // One division per call: the stencil calls this for every node it keeps.
+        let q = 1.0 / (l * lp);
         if a >= l + lp {
             (0.0, 0.0)
         } else if a > l - lp {
             let t = l + lp - a;
-            (t * t / (4.0 * l * lp), -s * t / (2.0 * l * lp))
+            (0.25 * t * t * q, -0.5 * s * t * q)
         } else if a > lp {
-            (1.0 - a / l, -s / l)
+            let inv_l = lp * q;
+            (1.0 - a * inv_l, -s * inv_l)
         } else {
-            (1.0 - (xi * xi + lp * lp) / (2.0 * l * lp), -xi / (l * lp))
+            (1.0 - 0.5 * (xi * xi + lp * lp) * q, -xi * q)
         }
     }
 }

@@ -38,19 +38,23 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     fn stencil(&self, grid: &Grid<D>, xp: &Vector<D>, lp: &Vector<D>, out: &mut Stencil<D>) -> bool {
         let mut complete = true;
         let mut stride = 1;
+        let inv_dx = 1.0 / grid.dx;
         for d in 0..D {
             let r = self.radius(grid.dx, lp[d]);
-            let s = (xp[d] - grid.origin[d]) / grid.dx;
-            let lo = floor_i64(s - r / grid.dx);
-            let hi = ceil_i64(s + r / grid.dx);
+            let s = (xp[d] - grid.origin[d]) * inv_dx;
+            // Nodes strictly inside (s − r, s + r), in cells; the test on |ξ|
+            // settles the ones rounding puts on the edge.
+            let lo = floor_i64(s - r * inv_dx) + 1;
+            let hi = ceil_i64(s + r * inv_dx);
+            let inside = |i: i64| (xp[d] - (grid.origin[d] + i as f64 * grid.dx)).abs() < r;
+            let (first, end) = (lo.max(0), hi.min(grid.dims[d] as i64));
+            if (lo..first).chain(end..hi).any(inside) {
+                complete = false;
+            }
             let mut len = 0;
-            for i in lo..=hi {
+            for i in first..end {
                 let xi = xp[d] - (grid.origin[d] + i as f64 * grid.dx);
                 if xi.abs() >= r {
-                    continue;
-                }
-                if i < 0 || i >= grid.dims[d] as i64 {
-                    complete = false;
                     continue;
                 }
                 let (w, dw) = self.weight_1d(xi, grid.dx, lp[d]);
@@ -135,6 +139,54 @@ impl<const D: usize> Stencil<D> {
         self.start.map(|s| s as usize)
     }
 
+    /// Call `f(node, weight, gradient)` for every node, the first axis
+    /// fastest, with node indices in the box of nodes whose lowest corner is
+    /// the multi-index `lo` and whose strides are `stride` (see
+    /// [`Stencil::iter_in`]). The same nodes as the iterator, as plain nested
+    /// loops: what the transfer loops use.
+    #[inline(always)]
+    pub fn for_each_in(&self, lo: [usize; D], stride: [usize; D], mut f: impl FnMut(usize, f64, Vector<D>)) {
+        // Axes beyond D are one node of weight 1 and slope 0, so one triple
+        // loop serves every dimension.
+        let axis = |d: usize| -> (usize, usize, [f64; MAX_PER_AXIS], [f64; MAX_PER_AXIS]) {
+            if d < D {
+                let off = (self.start[d] as usize - lo[d]) * stride[d];
+                (self.len[d] as usize, off, self.w[d], self.dw[d])
+            } else {
+                (1, 0, [1.0; MAX_PER_AXIS], [0.0; MAX_PER_AXIS])
+            }
+        };
+        let (l0, o0, w0, d0) = axis(0);
+        let (l1, o1, w1, d1) = axis(1);
+        let (l2, o2, w2, d2) = axis(2);
+        let s1 = if D > 1 { stride[1.min(D - 1)] } else { 0 };
+        let s2 = if D > 2 { stride[2.min(D - 1)] } else { 0 };
+        let s0 = stride[0];
+        for k2 in 0..l2 {
+            for k1 in 0..l1 {
+                let w12 = w1[k1] * w2[k2];
+                let row = o0 + o1 + o2 + k1 * s1 + k2 * s2;
+                for k0 in 0..l0 {
+                    let mut g = Vector::<D>::zeros();
+                    g[0] = d0[k0] * w12;
+                    if D > 1 {
+                        g[1.min(D - 1)] = w0[k0] * d1[k1] * w2[k2];
+                    }
+                    if D > 2 {
+                        g[2.min(D - 1)] = w0[k0] * w1[k1] * d2[k2];
+                    }
+                    f(row + k0 * s0, w0[k0] * w12, g);
+                }
+            }
+        }
+    }
+
+    /// [`Stencil::for_each_in`] with the grid's own node indices.
+    #[inline(always)]
+    pub fn for_each(&self, f: impl FnMut(usize, f64, Vector<D>)) {
+        self.for_each_in([0; D], self.stride.map(|s| s as usize), f)
+    }
+
     /// Iterate over `(node, weight, gradient)`, the first axis fastest.
     pub fn iter(&self) -> StencilIter<'_, D> {
         self.iter_in([0; D], self.stride.map(|s| s as usize))
@@ -205,7 +257,7 @@ impl<const D: usize> ExactSizeIterator for StencilIter<'_, D> {}
 /// ⌊t⌋ for finite t of moderate size, without a libm call (baseline x86-64
 /// has no rounding instruction, and the stencil is in the innermost loop).
 #[inline]
-fn floor_i64(t: f64) -> i64 {
+pub(crate) fn floor_i64(t: f64) -> i64 {
     let i = t as i64;
     if i as f64 > t { i - 1 } else { i }
 }
