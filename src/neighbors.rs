@@ -27,6 +27,9 @@ pub struct NeighborList {
     cell_of: Vec<usize>,
     order: Vec<u32>,
     cell_start: Vec<usize>,
+    /// Work buffers (kept so that a search allocates nothing once sized).
+    fill: Vec<usize>,
+    counts: Vec<usize>,
     verlet: Verlet,
 }
 
@@ -95,6 +98,7 @@ impl NeighborList {
         fill_rows(
             &mut self.start,
             &mut self.index,
+            &mut self.counts,
             n,
             |a| row(a).count(),
             |a, out| {
@@ -171,7 +175,8 @@ impl NeighborList {
         }
         self.order.clear();
         self.order.resize(n, 0);
-        let mut fill = self.cell_start.clone();
+        let fill = &mut self.fill;
+        fill.clone_from(&self.cell_start);
         for (p, &c) in self.cell_of.iter().enumerate() {
             self.order[fill[c]] = p as u32;
             fill[c] += 1;
@@ -214,7 +219,7 @@ impl NeighborList {
             }
             k
         };
-        fill_rows(start, index, n, count, |a, row| {
+        fill_rows(start, index, &mut self.counts, n, count, |a, row| {
             if query[a] {
                 let mut k = 0;
                 visit(a, &mut |b| {
@@ -232,27 +237,39 @@ impl NeighborList {
 fn fill_rows(
     start: &mut Vec<usize>,
     index: &mut Vec<u32>,
+    counts: &mut Vec<usize>,
     n: usize,
     count: impl Fn(usize) -> usize + Sync,
     fill: impl Fn(usize, &mut [u32]) + Sync,
 ) {
-    let counts: Vec<usize> = (0..n).into_par_iter().with_min_len(crate::PAR_MIN_LEN).map(&count).collect();
+    counts.resize(n, 0);
+    counts.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, c)| *c = count(a));
     start.clear();
     start.reserve(n + 1);
     start.push(0);
-    for c in &counts {
+    for c in counts.iter() {
         let last = *start.last().expect("start is never empty");
         start.push(last + c);
     }
     index.resize(start[n], 0);
-    let mut rows: Vec<&mut [u32]> = Vec::with_capacity(n);
-    let mut rest: &mut [u32] = index;
-    for c in &counts {
-        let (row, tail) = rest.split_at_mut(*c);
-        rows.push(row);
-        rest = tail;
+    fill_range(start, 0, n, index, &fill);
+}
+
+/// Rows `lo..hi`, whose entries are `index` (the slice from `start[lo]`),
+/// split in halves and filled in parallel (no list of row slices to allocate).
+fn fill_range(start: &[usize], lo: usize, hi: usize, index: &mut [u32], fill: &(impl Fn(usize, &mut [u32]) + Sync)) {
+    if hi - lo <= crate::PAR_MIN_LEN {
+        let mut rest = index;
+        for a in lo..hi {
+            let (row, tail) = rest.split_at_mut(start[a + 1] - start[a]);
+            fill(a, row);
+            rest = tail;
+        }
+        return;
     }
-    rows.into_par_iter().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, row)| fill(a, row));
+    let mid = lo + (hi - lo) / 2;
+    let (left, right) = index.split_at_mut(start[mid] - start[lo]);
+    rayon::join(|| fill_range(start, lo, mid, left, fill), || fill_range(start, mid, hi, right, fill));
 }
 
 #[cfg(test)]

@@ -360,6 +360,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.scatter.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, sc)| {
             *sc = coupling.scatters(scheme[p], mpm::touches_active(grid, &stencils[p]));
         });
+        ws.clock.lap("MPM stencils and active nodes");
         mpm::p2g(
             &mut ws.grid,
             &P2gInput {
@@ -383,7 +384,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.grid_share,
             &mut ws.grid.force,
         );
+        ws.clock.lap("P2G");
         mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
+        ws.clock.lap("grid nodes");
         mpm::g2p(
             &ws.grid,
             &ws.stencils,
@@ -395,6 +398,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
             }
         }
+        ws.clock.lap("G2P");
         Ok(())
     }
 
@@ -844,6 +848,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.disp_minv = vec![Matrix::identity(); n];
     }
 
+    /// How many times the SPH neighbour search has run its cell search (the
+    /// other evaluations reused the Verlet rows).
+    pub fn neighbour_searches(&self) -> u64 {
+        self.ws.neighbors.searches()
+    }
+
     /// Wall time of each stage of the rate evaluations so far.
     pub fn stage_times(&self) -> &StageClock {
         &self.ws.clock
@@ -880,7 +890,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
             }
             if self.ws.mpm.iter().any(|&s| s) {
                 self.mpm_pass(state, t, out)?;
-                self.ws.clock.lap("MPM");
             }
             self.sph_external(t, state, out);
         }

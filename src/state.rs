@@ -7,7 +7,7 @@
 use crate::math::{Matrix, Vector};
 
 /// The time-varying particle fields.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct State<const D: usize> {
     /// Position (m).
     pub x: Vec<Vector<D>>,
@@ -22,6 +22,29 @@ pub struct State<const D: usize> {
     /// Stress work done on the particle, ∫ V σ : ε̇ dt (J): the internal energy
     /// that matches the constitutive update exactly, whatever the material.
     pub work: Vec<f64>,
+}
+
+// By hand, for `clone_from`: the derived one would allocate a whole new
+// state, and the integrators and the step's backup copy a state every step.
+impl<const D: usize> Clone for State<D> {
+    fn clone(&self) -> Self {
+        Self {
+            x: self.x.clone(),
+            v: self.v.clone(),
+            density: self.density.clone(),
+            stress: self.stress.clone(),
+            strain: self.strain.clone(),
+            work: self.work.clone(),
+        }
+    }
+    fn clone_from(&mut self, o: &Self) {
+        self.x.clone_from(&o.x);
+        self.v.clone_from(&o.v);
+        self.density.clone_from(&o.density);
+        self.stress.clone_from(&o.stress);
+        self.strain.clone_from(&o.strain);
+        self.work.clone_from(&o.work);
+    }
 }
 
 /// Time derivatives of every [`State`] field.
