@@ -58,7 +58,8 @@ enum Command {
     Study {
         /// The study (`accuracy-cost`).
         study: String,
-        /// Cases (all if none): bar-compression, wave, biaxial-2d.
+        /// Cases (bar-compression, wave and biaxial-2d if none); also
+        /// plate-hole, named only (level 2 takes a quarter of an hour).
         cases: Vec<String>,
         /// Resolution levels, each halving the cell.
         #[arg(long, default_value_t = 4)]

@@ -17,12 +17,13 @@
 //! validate` and the default scene of `mpmsph` all run the same definition.
 
 use crate::error::Error;
-use crate::kernel::CubicSpline;
+use crate::kernel::{CubicSpline, Kernel};
 use crate::math::Vector;
 use crate::particles::Scheme;
 use crate::scene::{Scene, ShapeSpec};
-use crate::shape::Gimp;
+use crate::shape::{Gimp, ShapeFn};
 use crate::sim::Simulation;
+use crate::state::State;
 
 /// Howland's stress concentration factor at d/W = 0.2.
 #[allow(clippy::approx_constant)] // Howland's tabulated value, which happens to be close to π.
@@ -156,8 +157,7 @@ pub struct PlateResult {
 
 /// Midline values: σyy averaged over the two particle rows straddling y = W/2,
 /// sorted by x, with the scheme of the pair.
-pub fn midline(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Vec<(f64, f64, Scheme)> {
-    let st = sim.state();
+pub fn midline(st: &State<2>, scheme: &[Scheme], spec: &PlateSpec) -> Vec<(f64, f64, Scheme)> {
     let yc = 0.5 * spec.width;
     let mut rows: Vec<(i64, f64, Scheme)> = Vec::new();
     for p in 0..st.len() {
@@ -165,7 +165,7 @@ pub fn midline(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Vec<
         let y0 = st.x[p][1];
         if (y0 - yc).abs() < 0.75 * spec.spacing {
             let key = (st.x[p][0] / spec.spacing).floor() as i64;
-            rows.push((key, st.stress[p][(1, 1)], sim.model.particles.scheme[p]));
+            rows.push((key, st.stress[p][(1, 1)], scheme[p]));
         }
     }
     rows.sort_by_key(|r| r.0);
@@ -187,8 +187,13 @@ pub fn midline(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Vec<
 }
 
 /// Measure a finished run.
-pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> PlateResult {
-    let st = sim.state();
+pub fn measure<K: Kernel<2>, S: ShapeFn<2>>(sim: &Simulation<2, K, S>, spec: &PlateSpec) -> PlateResult {
+    measure_state(sim.state(), &sim.model.particles.scheme, &sim.model.reference, spec)
+}
+
+/// [`measure`] from a plate's state, its particles' schemes and their
+/// initial positions.
+pub fn measure_state(st: &State<2>, scheme: &[Scheme], reference: &[Vector<2>], spec: &PlateSpec) -> PlateResult {
     let a = spec.radius;
     let xc = spec.centre()[0];
     // Nominal stress from a section: by equilibrium its mean σyy is P/W for any
@@ -199,7 +204,7 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
         .map(|p| st.stress[p][(1, 1)])
         .collect();
     let s = row.iter().sum::<f64>() / row.len().max(1) as f64;
-    let line = midline(sim, spec);
+    let line = midline(st, scheme, spec);
     let prof: Vec<(f64, f64, f64)> = line
         .iter()
         .filter(|(x, _, _)| (x - xc).abs() > a)
@@ -245,7 +250,7 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
     // particles, of the nearest-neighbour distance now to the one in the
     // initial configuration. (The cut cells at the hole start closer than a
     // spacing, so the spacing itself is not the reference.)
-    let q: Vec<bool> = (0..st.len()).map(|p| sim.model.particles.scheme[p] == Scheme::Sph).collect();
+    let q: Vec<bool> = (0..st.len()).map(|p| scheme[p] == Scheme::Sph).collect();
     let nn_distance = |x: &[Vector<2>]| -> Vec<f64> {
         let mut nl = crate::neighbors::NeighborList::default();
         nl.build(x, &q, &q, spec.cell);
@@ -253,7 +258,7 @@ pub fn measure(sim: &Simulation<2, CubicSpline, Gimp>, spec: &PlateSpec) -> Plat
             .map(|p| nl.of(p).iter().map(|&b| (x[p] - x[b as usize]).norm()).fold(f64::INFINITY, f64::min))
             .collect()
     };
-    let (now, initial) = (nn_distance(&st.x), nn_distance(&sim.model.reference));
+    let (now, initial) = (nn_distance(&st.x), nn_distance(reference));
     let dmin = (0..st.len())
         .filter(|&p| q[p] && initial[p].is_finite())
         .map(|p| now[p] / initial[p])

@@ -8,10 +8,14 @@
 //! Cases: `bar-compression` (worst interior strain against −σ/E), `wave`
 //! (the free bar's first mode after one period, velocity against the
 //! initial one: the dispersion error), `biaxial-2d` (strain on the centre
-//! lines against the plane-strain value).
+//! lines against the plane-strain value), and, when named, `plate-hole` (the
+//! paper's plate with a hole from 5 particles per radius, its stress
+//! concentration against Howland's 3.14; each level costs about 8× the one
+//! before: seconds, a minute and a half, a quarter of an hour, two hours).
 
 use crate::cases::bar::{self, Loading, Method};
 use crate::cases::biaxial::{self, BiaxialSpec};
+use crate::cases::plate_hole::{self, Resolution};
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
@@ -19,11 +23,14 @@ use crate::math::Dim;
 use crate::scene::{InitialVelocitySpec, KernelName, Scene, ShapeFnName, SineSpec, simulation};
 use crate::shape::{Gimp, Linear, ShapeFn};
 use crate::sim::Simulation;
+use crate::state::State;
 use nalgebra::Const;
 use std::time::Instant;
 
-/// The cases of the study.
+/// The cases of the study when none is named.
 pub const CASES: [&str; 3] = ["bar-compression", "wave", "biaxial-2d"];
+/// Every case the study knows (the plate only when named: it is dear).
+pub const KNOWN: [&str; 4] = ["bar-compression", "wave", "biaxial-2d", "plate-hole"];
 
 /// One configuration: what a user chooses.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -124,7 +131,8 @@ fn scene(case: &str, c: &Config) -> Result<Scene, Error> {
             s.run.end_time = Some(30.0 * biaxial::transit_time(&spec));
             bar::with_method(s, c.method)
         }
-        other => return Err(Error::invalid("study case", format!("unknown case `{other}` (known: {CASES:?})"))),
+        "plate-hole" => bar::with_method(plate_hole::scene(Resolution::Demo), c.method),
+        other => return Err(Error::invalid("study case", format!("unknown case `{other}` (known: {KNOWN:?})"))),
     };
     s.numerics.shape_function = c.shape;
     s.numerics.kernel = c.kernel;
@@ -171,6 +179,16 @@ fn measure<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             // One period later the mode is back where it started.
             let amp = v0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             st.v.iter().zip(&v0).map(|(v, v0)| (v[0] - v0).abs()).fold(0.0, f64::max) / amp
+        }
+        "plate-hole" => {
+            // The plate is 2-D: its state and reference are the D = 2 ones.
+            let not_2d = || Error::invalid("study case", "the plate with a hole is 2-D");
+            let st2 = (st as &dyn std::any::Any).downcast_ref::<State<2>>().ok_or_else(not_2d)?;
+            let reference = (&sim.model.reference as &dyn std::any::Any)
+                .downcast_ref::<Vec<crate::math::Vector<2>>>()
+                .ok_or_else(not_2d)?;
+            let spec = plate_hole::PlateSpec::of(scene)?;
+            plate_hole::measure_state(st2, &sim.model.particles.scheme, reference, &spec).scf_error_rel
         }
         _ => {
             let spec = BiaxialSpec::paper(scene.grid.cell);
@@ -354,8 +372,8 @@ pub fn report(cases: &[String], levels: usize, out: &std::path::Path) -> Result<
     }
     let cases: Vec<String> =
         if cases.is_empty() { CASES.iter().map(|c| c.to_string()).collect() } else { cases.to_vec() };
-    if let Some(c) = cases.iter().find(|c| !CASES.contains(&c.as_str())) {
-        return Err(Error::invalid("study case", format!("unknown case `{c}` (known: {CASES:?})")));
+    if let Some(c) = cases.iter().find(|c| !KNOWN.contains(&c.as_str())) {
+        return Err(Error::invalid("study case", format!("unknown case `{c}` (known: {KNOWN:?})")));
     }
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), source })?;
     println!(
