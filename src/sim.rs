@@ -126,6 +126,8 @@ struct Workspace<const D: usize> {
     node_force: Vec<Vector<D>>,
     node_accel: Vec<Vector<D>>,
     band: Option<BandCorrection<D>>,
+    /// Some particle has an SPH share (α > 0).
+    any_sph_share: bool,
     r_stress: Vec<Matrix<D>>,
     disp: Vec<Vector<D>>,
     disp_grad: Vec<Matrix<D>>,
@@ -292,6 +294,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             self.ws.grid_row[p] = self.ws.alpha[p] < 1.0;
             self.ws.grid_share[p] = 1.0 - self.ws.alpha[p];
         }
+        self.ws.any_sph_share = self.ws.alpha.iter().any(|&a| a > 0.0);
     }
 
     fn sph_pass(&mut self, state: &State<D>, out: &mut Rates<D>) {
@@ -355,11 +358,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             });
         }
         ws.grid.bin(&self.grid, &state.x);
-        mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.mpm);
-        let (grid, stencils, scheme, coupling) = (&ws.grid, &ws.stencils, &self.particles.scheme, &self.coupling);
-        ws.scatter.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, sc)| {
-            *sc = coupling.scatters(scheme[p], mpm::touches_active(grid, &stencils[p]));
-        });
+        // Material points only, all scattering: a node is active iff it
+        // receives mass, so the marking pass and the touch tests are skipped.
+        let points_only = !ws.any_sph_share && self.coupling.scatters(Scheme::Mpm, true);
+        if points_only {
+            ws.scatter.copy_from_slice(&ws.mpm);
+        } else {
+            mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.mpm);
+            let (grid, stencils, scheme, coupling) = (&ws.grid, &ws.stencils, &self.particles.scheme, &self.coupling);
+            ws.scatter.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, sc)| {
+                *sc = coupling.scatters(scheme[p], mpm::touches_active(grid, &stencils[p]));
+            });
+        }
         ws.clock.lap("MPM stencils and active nodes");
         mpm::p2g(
             &mut ws.grid,
@@ -384,6 +394,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.grid_share,
             &mut ws.grid.force,
         );
+        if points_only {
+            let GridState { active, mass, .. } = &mut ws.grid;
+            active.par_iter_mut().zip(&*mass).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &m)| *a = m > 0.0);
+        }
         ws.clock.lap("P2G");
         mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
         ws.clock.lap("grid nodes");
@@ -880,6 +894,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         }
         let adjoint = self.coupling.adjoint();
         self.ensure_shares(&state.x, adjoint);
+        // With no SPH share anywhere an adjoint coupling is plain MPM (no
+        // band, no SPH rows, nothing to route): the one-way MPM pass is the
+        // same sums without the neighbour search and the SPH passes.
+        let adjoint = adjoint.filter(|_| self.ws.any_sph_share);
         self.ws.clock.lap("wave speeds and volumes");
         if let Some(form) = adjoint {
             self.adjoint_pass(state, t, out, form)?;
