@@ -143,8 +143,11 @@ impl<const D: usize> Bins<D> {
     ) where
         T: Copy + AddAssign + Send + Sync,
     {
-        patches.resize_with(self.blocks.len(), Vec::new);
-        patches.par_iter_mut().zip(&self.blocks).for_each(|(patch, blk)| {
+        // Grown, never shrunk: a patch keeps its capacity for the next evaluation.
+        if patches.len() < self.blocks.len() {
+            patches.resize_with(self.blocks.len(), Vec::new);
+        }
+        patches[..self.blocks.len()].par_iter_mut().zip(&self.blocks).for_each(|(patch, blk)| {
             patch.clear();
             patch.resize(blk.nodes(), zero);
             let strides = blk.strides();
@@ -178,5 +181,72 @@ impl<const D: usize> Bins<D> {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::{Gimp, ShapeFn};
+
+    /// Random points over a grid and a little beyond it, their GIMP stencils,
+    /// and the block scatter of their weights and weighted gradients against
+    /// the plain serial scatter: equal to round-off, and the same bits on 1
+    /// and 2 threads.
+    fn matches_serial<const D: usize>(cells: usize) {
+        let grid = Grid::<D>::covering(Vector::repeat(0.0), Vector::repeat(cells as f64 * 0.1), 0.1).unwrap();
+        let mut seed = 99u64;
+        let mut u = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let x: Vec<Vector<D>> =
+            (0..3000).map(|_| Vector::from_fn(|_, _| -0.05 + (cells as f64 * 0.1 + 0.1) * u())).collect();
+        let lp = Vector::<D>::repeat(0.025);
+        let stencils: Vec<Stencil<D>> = x
+            .iter()
+            .map(|p| {
+                let mut st = Stencil::default();
+                Gimp.stencil(&grid, p, &lp, &mut st);
+                st
+            })
+            .collect();
+        let n = grid.num_nodes();
+        let mut serial = vec![Vector::<D>::zeros(); n];
+        for (p, st) in stencils.iter().enumerate() {
+            for (i, w, g) in st.iter() {
+                serial[i] += g * (w * (1.0 + p as f64));
+            }
+        }
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut bins = Bins::default();
+                bins.build(&grid, &x);
+                let (mut patches, mut out) = (Vec::new(), vec![Vector::<D>::zeros(); n]);
+                bins.scatter(
+                    Vector::zeros(),
+                    &stencils,
+                    &mut patches,
+                    &mut out,
+                    |p| Some(1.0 + p as f64),
+                    |&c, w, g| g * (w * c),
+                );
+                out
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        assert_eq!(one, two, "{D}-D: the sums depend on the thread count");
+        let scale = serial.iter().map(|v| v.amax()).fold(0.0, f64::max);
+        for (a, b) in one.iter().zip(&serial) {
+            assert!((a - b).amax() <= 1e-13 * scale, "{D}-D: block sum {a} against serial {b}");
+        }
+    }
+
+    #[test]
+    fn block_sums_match_the_serial_scatter_on_any_thread_count() {
+        matches_serial::<1>(700);
+        matches_serial::<2>(40);
+        matches_serial::<3>(12);
     }
 }
