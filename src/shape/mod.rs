@@ -134,15 +134,10 @@ impl<const D: usize> Stencil<D> {
         self.len.contains(&0)
     }
 
-    /// First node along each axis (multi-index).
-    pub fn start(&self) -> [usize; D] {
-        self.start.map(|s| s as usize)
-    }
-
     /// Call `f(node, weight, gradient)` for every node, the first axis
     /// fastest, with node indices in the box of nodes whose lowest corner is
-    /// the multi-index `lo` and whose strides are `stride` (see
-    /// [`Stencil::iter_in`]). The same nodes as the iterator, as plain nested
+    /// the multi-index `lo` and whose strides are `stride` (a patch of the
+    /// grid; every node of the stencil must lie in it), as plain nested
     /// loops: what the transfer loops use.
     #[inline(always)]
     pub fn for_each_in(&self, lo: [usize; D], stride: [usize; D], mut f: impl FnMut(usize, f64, Vector<D>)) {
@@ -187,72 +182,19 @@ impl<const D: usize> Stencil<D> {
         self.for_each_in([0; D], self.stride.map(|s| s as usize), f)
     }
 
-    /// Iterate over `(node, weight, gradient)`, the first axis fastest.
-    pub fn iter(&self) -> StencilIter<'_, D> {
-        self.iter_in([0; D], self.stride.map(|s| s as usize))
-    }
-
-    /// As [`Stencil::iter`], with node indices in a box of nodes whose lowest
-    /// corner is the multi-index `lo` and whose strides are `stride` (a patch
-    /// of the grid); every node of the stencil must lie in the box.
-    pub fn iter_in(&self, lo: [usize; D], stride: [usize; D]) -> StencilIter<'_, D> {
-        let mut node = 0;
-        for d in 0..D {
-            node += (self.start[d] as usize - lo[d]) * stride[d];
-        }
-        StencilIter { st: self, pick: [0; D], node, stride, left: self.len() }
+    /// The `(node, weight, gradient)` triples, the first axis fastest: the
+    /// nodes of [`Stencil::for_each`] collected, for code outside the
+    /// transfer loops (one expansion of the tensor product, not two).
+    pub fn iter(&self) -> impl Iterator<Item = (usize, f64, Vector<D>)> + use<D> {
+        let mut items = [(0, 0.0, Vector::<D>::zeros()); MAX_PER_AXIS * MAX_PER_AXIS * MAX_PER_AXIS];
+        let mut k = 0;
+        self.for_each(|n, w, g| {
+            items[k] = (n, w, g);
+            k += 1;
+        });
+        items.into_iter().take(k)
     }
 }
-
-/// Iterator over a [`Stencil`]'s nodes (an odometer over the 1-D factors).
-#[derive(Debug)]
-pub struct StencilIter<'a, const D: usize> {
-    st: &'a Stencil<D>,
-    pick: [usize; D],
-    node: usize,
-    stride: [usize; D],
-    left: usize,
-}
-
-impl<const D: usize> Iterator for StencilIter<'_, D> {
-    type Item = (usize, f64, Vector<D>);
-
-    #[inline]
-    fn next(&mut self) -> Option<Self::Item> {
-        if self.left == 0 {
-            return None;
-        }
-        self.left -= 1;
-        let st = self.st;
-        let mut w = 1.0;
-        let mut g = Vector::<D>::repeat(1.0);
-        for d in 0..D {
-            let (wd, dwd) = (st.w[d][self.pick[d]], st.dw[d][self.pick[d]]);
-            w *= wd;
-            for e in 0..D {
-                g[e] *= if e == d { dwd } else { wd };
-            }
-        }
-        let item = (self.node, w, g);
-        // Advance the odometer.
-        for d in 0..D {
-            self.pick[d] += 1;
-            self.node += self.stride[d];
-            if self.pick[d] < st.len[d] as usize {
-                break;
-            }
-            self.node -= st.len[d] as usize * self.stride[d];
-            self.pick[d] = 0;
-        }
-        Some(item)
-    }
-
-    fn size_hint(&self) -> (usize, Option<usize>) {
-        (self.left, Some(self.left))
-    }
-}
-
-impl<const D: usize> ExactSizeIterator for StencilIter<'_, D> {}
 
 /// ⌊t⌋ for finite t of moderate size, without a libm call (baseline x86-64
 /// has no rounding instruction, and the stencil is in the innermost loop).
