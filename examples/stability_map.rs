@@ -1,5 +1,5 @@
 //! The stability map: for each method (SPH, MPM, coupled) and integrator
-//! (predictor–corrector, leapfrog), the largest Courant number at which the
+//! (predictor–corrector, leapfrog, symplectic Euler), the largest Courant number at which the
 //! free 1-D bar and the free 2-D block vibrate for 20 transits without their
 //! energy growing past 1.5×, by bisection (`mpmsph::cases::stability`).
 //! Writes `stability_map.csv`, `stability_map.md` and `stability_map.png`.
@@ -26,7 +26,9 @@ fn main() -> Result<(), Error> {
         Plot::new("Largest stable Courant number (20 transits, energy < 1.5 E0)", "dimension", "Courant number");
     let mut series = 0;
     for method in Method::ALL {
-        for integrator in [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog] {
+        for integrator in
+            [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler]
+        {
             let mut pts = Vec::new();
             for &d in dims {
                 let t0 = Instant::now();
@@ -52,7 +54,11 @@ fn main() -> Result<(), Error> {
                 ]);
                 pts.push((d as f64, p.courant));
             }
-            let style = if integrator == IntegratorKind::Leapfrog { Style::Squares } else { Style::Dots };
+            let style = match integrator {
+                IntegratorKind::Leapfrog => Style::Squares,
+                IntegratorKind::PredictorCorrector => Style::Dots,
+                IntegratorKind::SymplecticEuler => Style::Line,
+            };
             plot = plot.with(&format!("{} {}", method.name(), integrator.name()), pts, style, series);
             series += 1;
         }

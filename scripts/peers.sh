@@ -48,6 +48,11 @@ fi
 for t in 1 "$CORES"; do
     row "mpmsph rings (scenes/peers/pysph_rings.toml)" "$t" "$(mpmsph scenes/peers/pysph_rings.toml "$t")" "mpmsph"
 done
+# The rings with one force loop per step instead of the peer's two.
+sed 's/^integrator = .*/integrator = "symplectic-euler"/' scenes/peers/pysph_rings.toml > "$out/pysph_rings_se.toml"
+for t in 1 "$CORES"; do
+    row "mpmsph rings, symplectic Euler" "$t" "$(mpmsph "$out/pysph_rings_se.toml" "$t")" "mpmsph"
+done
 for t in 1 "$CORES"; do
     row "mpmsph block (scenes/peers/taichi_block.toml)" "$t" "$(mpmsph scenes/peers/taichi_block.toml "$t")" "mpmsph"
 done

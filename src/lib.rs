@@ -68,7 +68,7 @@ pub mod prelude {
     pub use crate::effect::Effect;
     pub use crate::error::Error;
     pub use crate::grid::Grid;
-    pub use crate::integrate::{Integrator, IntegratorKind, Leapfrog, PredictorCorrector, System};
+    pub use crate::integrate::{Integrator, IntegratorKind, Leapfrog, PredictorCorrector, SymplecticEuler, System};
     pub use crate::kernel::{CubicSpline, Kernel, WendlandC2};
     pub use crate::material::{Constitutive, LinearElastic};
     pub use crate::math::{Dim, Matrix, Vector};

@@ -226,6 +226,14 @@ pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[N
     accelerations(mass, active, force, mass_cutoff, bcs, accel);
 }
 
+/// vᵢ += Δt aᵢ on every node: the grid kick of an update-stress-last step, so
+/// that [`g2p`] then moves points and measures strain rates with the kicked
+/// velocities (prescribed components keep their value: their aᵢ is zero).
+pub fn kick<const D: usize>(grid: &mut GridState<D>, dt: f64) {
+    let GridState { velocity, accel, .. } = grid;
+    velocity.par_iter_mut().zip(&*accel).with_min_len(crate::PAR_MIN_LEN).for_each(|(v, a)| *v += a * dt);
+}
+
 /// aᵢ = fᵢ/Mᵢ on active nodes above the cut-off, zero elsewhere and in every
 /// prescribed velocity component. One rule for the internal force and for
 /// forces routed through the grid, so that the two stay each other's adjoint.

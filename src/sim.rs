@@ -132,6 +132,10 @@ struct Workspace<const D: usize> {
     disp: Vec<Vector<D>>,
     disp_grad: Vec<Matrix<D>>,
     disp_minv: Vec<Matrix<D>>,
+    // Kick-first steps only.
+    v_kick: Vec<Vector<D>>,
+    kick_state: State<D>,
+    kick_accel: Vec<Vector<D>>,
 }
 
 /// Everything about a simulation except its time-varying state.
@@ -338,7 +342,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
     }
 
-    fn mpm_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error> {
+    fn mpm_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, kick: Option<f64>) -> Result<(), Error> {
         let ws = &mut self.ws;
         ws.grid.reset(self.grid.num_nodes());
         let outside = mpm::stencils(
@@ -400,6 +404,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
         ws.clock.lap("P2G");
         mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
+        if let Some(dt) = kick {
+            mpm::kick(&mut ws.grid, dt);
+        }
         ws.clock.lap("grid nodes");
         mpm::g2p(
             &ws.grid,
@@ -860,6 +867,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.disp = vec![Vector::zeros(); n];
         ws.disp_grad = vec![Matrix::zeros(); n];
         ws.disp_minv = vec![Matrix::identity(); n];
+        ws.v_kick = vec![Vector::zeros(); n];
     }
 
     /// How many times the SPH neighbour search has run its cell search (the
@@ -879,8 +887,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     }
 }
 
-impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
-    fn rates(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error> {
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
+    /// The rates at `state`; with `kick = Some(Δt)` (not for an adjoint pass)
+    /// every field but the velocity is evaluated with the kicked velocities
+    /// v + Δt·a: the grid velocities are kicked before G2P (update stress
+    /// last), and SPH's velocity sums rerun with the kicked velocities.
+    fn evaluate(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, kick: Option<f64>) -> Result<(), Error> {
         let n = state.len();
         self.ws.clock.start();
         self.resize(n);
@@ -907,11 +919,30 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
                 self.ws.clock.lap("SPH");
             }
             if self.ws.mpm.iter().any(|&s| s) {
-                self.mpm_pass(state, t, out)?;
+                self.mpm_pass(state, t, out, kick)?;
             }
             self.sph_external(t, state, out);
         }
         self.ws.clock.lap("external forces");
+        if let Some(c) = self.damping {
+            for p in 0..n {
+                out.v[p] -= state.v[p] * c;
+            }
+        }
+        for e in &self.effects {
+            e.accelerate(t, state, &self.particles, &mut out.v);
+        }
+        for pv in &self.bcs.velocity {
+            let a = pv.velocity * pv.ramp.rate(t);
+            for &p in &pv.particles {
+                out.v[p] = a;
+                out.x[p] = state.v[p] + a * kick.unwrap_or(0.0);
+            }
+        }
+        self.ws.clock.lap("damping and boundary conditions");
+        if let Some(dt) = kick {
+            self.sph_kinematics(state, dt, out);
+        }
         let ws = &self.ws;
         out.strain
             .par_iter_mut()
@@ -922,33 +953,96 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
             let r = b.range.clone();
             b.material.stress_rates(&state.stress[r.clone()], &ws.vel_grad[r.clone()], &mut out.stress[r]);
         }
-        for p in 0..n {
-            out.work[p] = ws.volume[p] * ddot(&state.stress[p], &out.strain[p]);
-        }
-        self.ws.clock.lap("constitutive update");
-        if let Some(c) = self.damping {
-            for p in 0..n {
-                out.v[p] -= state.v[p] * c;
-            }
-        }
-        for e in &self.effects {
-            e.accelerate(t, state, &self.particles, &mut out.v);
-        }
         for ls in &self.bcs.layer_stress {
             let rate = ls.stress * ls.ramp.rate(t);
             for &p in &ls.particles {
                 out.stress[p] = rate;
             }
         }
-        for pv in &self.bcs.velocity {
-            let a = pv.velocity * pv.ramp.rate(t);
-            for &p in &pv.particles {
-                out.v[p] = a;
-                out.x[p] = state.v[p];
+        self.stress_work(state, kick, out);
+        self.ws.clock.lap("constitutive update");
+        Ok(())
+    }
+
+    /// d(work)/dt = V σ : ε̇. In a kick-first step σ is taken at the middle of
+    /// the step, σ + ½Δt σ̇: with σⁿ alone the summed work would fall short of
+    /// the stored elastic energy by ½Δt² ε̇ : C : ε̇ every step, a drift that
+    /// grows with the run; the midpoint makes it exact for linear elasticity.
+    fn stress_work(&self, state: &State<D>, kick: Option<f64>, out: &mut Rates<D>) {
+        let half = 0.5 * kick.unwrap_or(0.0);
+        let volume = &self.ws.volume;
+        for p in 0..state.len() {
+            let s = state.stress[p] + out.stress[p] * half;
+            out.work[p] = volume[p] * ddot(&s, &out.strain[p]);
+        }
+    }
+
+    /// SPH's velocity sums again, with the kicked velocities v + Δt·a of every
+    /// particle (material points among the neighbours included), and SPH
+    /// particles moving with them.
+    fn sph_kinematics(&mut self, state: &State<D>, dt: f64, out: &mut Rates<D>) {
+        let ws = &mut self.ws;
+        if !ws.sph.iter().any(|&s| s) {
+            return;
+        }
+        for p in 0..state.len() {
+            ws.v_kick[p] = state.v[p] + out.v[p] * dt;
+        }
+        let inp = SphInput {
+            x: &state.x,
+            v: &ws.v_kick,
+            density: &state.density,
+            stress: &state.stress,
+            mass: &self.particles.mass,
+            wave_speed: &ws.wave,
+            active: &ws.sph,
+            neighbors: &ws.neighbors,
+            h: self.grid.dx,
+        };
+        let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
+        sph::kinematics(&self.kernel, &inp, o);
+        for p in 0..state.len() {
+            if ws.sph[p] {
+                out.x[p] = ws.v_kick[p];
             }
         }
-        self.ws.clock.lap("damping and boundary conditions");
-        Ok(())
+        ws.clock.lap("SPH kinematics");
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
+    fn rates(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error> {
+        self.evaluate(state, t, out, None)
+    }
+
+    fn kicked_rates(&mut self, state: &State<D>, t: f64, dt: f64, out: &mut Rates<D>) -> Result<Option<usize>, Error> {
+        self.resize(state.len());
+        self.ensure_shares(&state.x, self.coupling.adjoint());
+        if self.coupling.adjoint().is_none() || !self.ws.any_sph_share {
+            self.evaluate(state, t, out, Some(dt))?;
+            return Ok(Some(1));
+        }
+        // The adjoint pass couples every velocity to every other through the
+        // band, so its kick is not fused: accelerations at yⁿ, then the
+        // rest at (xⁿ, vⁿ⁺¹).
+        let mut kicked = std::mem::take(&mut self.ws.kick_state);
+        let mut accel = std::mem::take(&mut self.ws.kick_accel);
+        let res = (|| {
+            self.evaluate(state, t, out, None)?;
+            accel.clone_from(&out.v);
+            kicked.clone_from(state);
+            for (v, a) in kicked.v.iter_mut().zip(&accel) {
+                *v += a * dt;
+            }
+            self.constrain(&mut kicked, t + dt);
+            self.evaluate(&kicked, t, out, None)?;
+            out.v.clone_from(&accel);
+            self.stress_work(state, Some(dt), out);
+            Ok(Some(2))
+        })();
+        self.ws.kick_state = kicked;
+        self.ws.kick_accel = accel;
+        res
     }
 
     fn constrain(&self, state: &mut State<D>, t: f64) {
@@ -1056,6 +1150,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// Name of the integrator.
     pub fn integrator_name(&self) -> &'static str {
         self.integrator.name()
+    }
+    /// Rate evaluations the last step took.
+    pub fn last_evaluations(&self) -> usize {
+        self.integrator.last_evaluations()
     }
     /// Set the time step from a Courant number: Δt = C·ℓ/max(c + |v|).
     pub fn set_courant(&mut self, courant: f64) -> Result<f64, Error> {

@@ -227,6 +227,23 @@ pub fn rates<const D: usize, K: Kernel<D>, P: PairTerm<D>>(
     inp: &SphInput<'_, D>,
     out: SphOutput<'_, D>,
 ) {
+    pass::<D, K, P, true>(kernel, pair_term, inp, out);
+}
+
+/// The velocity-dependent rates alone (dρ/dt and the velocity gradient, from
+/// `inp.v`), leaving `out.accel` untouched: the second half of a kick-first
+/// step, after the accelerations have kicked the velocities.
+pub fn kinematics<const D: usize, K: Kernel<D>>(kernel: &K, inp: &SphInput<'_, D>, out: SphOutput<'_, D>) {
+    pass::<D, K, NoPairTerm, false>(kernel, &NoPairTerm, inp, out);
+}
+
+/// One gather loop for both: the force sums are compiled in or out.
+fn pass<const D: usize, K: Kernel<D>, P: PairTerm<D>, const FORCES: bool>(
+    kernel: &K,
+    pair_term: &P,
+    inp: &SphInput<'_, D>,
+    out: SphOutput<'_, D>,
+) {
     out.accel
         .par_iter_mut()
         .zip(out.drho.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
@@ -251,6 +268,9 @@ pub fn rates<const D: usize, K: Kernel<D>, P: PairTerm<D>>(
                 let rho_b = inp.density[b];
                 dr += m_b * v_ab.dot(&gw);
                 grad -= (v_ab * gw.transpose()) * (m_b / rho_b);
+                if !FORCES {
+                    continue;
+                }
                 f += (sa + inp.stress[b] / (rho_b * rho_b)) * gw * m_b;
                 let pair = Pair {
                     x_ab,
@@ -268,7 +288,9 @@ pub fn rates<const D: usize, K: Kernel<D>, P: PairTerm<D>>(
                 };
                 f += pair_term.accel(&pair);
             }
-            *acc = f;
+            if FORCES {
+                *acc = f;
+            }
             *drho = dr;
             *l = grad;
         });

@@ -115,6 +115,15 @@ impl<const D: usize> State<D> {
         }
     }
 
+    /// `self += a·r` for every field except the velocity, in place.
+    pub fn add_drift(&mut self, a: f64, r: &Rates<D>) {
+        axpy(&mut self.x, a, &r.x);
+        axpy(&mut self.density, a, &r.density);
+        axpy(&mut self.stress, a, &r.stress);
+        axpy(&mut self.strain, a, &r.strain);
+        axpy(&mut self.work, a, &r.work);
+    }
+
     /// `self = (a + b) / 2` for every field except the velocity, which is taken from `v`.
     pub fn set_midpoint(&mut self, a: &State<D>, b: &State<D>, v: &[Vector<D>]) {
         for (o, (p, q)) in self.x.iter_mut().zip(a.x.iter().zip(&b.x)) {
@@ -177,16 +186,18 @@ impl<const D: usize> Rates<D> {
     /// `self += a·other` for every field (for integrators that combine
     /// several stages, as Runge–Kutta methods do).
     pub fn add_scaled(&mut self, a: f64, other: &Rates<D>) {
-        fn axpy<T: Copy + std::ops::AddAssign + std::ops::Mul<f64, Output = T>>(o: &mut [T], a: f64, r: &[T]) {
-            for (o, r) in o.iter_mut().zip(r) {
-                *o += *r * a;
-            }
-        }
         axpy(&mut self.x, a, &other.x);
         axpy(&mut self.v, a, &other.v);
         axpy(&mut self.density, a, &other.density);
         axpy(&mut self.stress, a, &other.stress);
         axpy(&mut self.strain, a, &other.strain);
         axpy(&mut self.work, a, &other.work);
+    }
+}
+
+/// `o += a·r`, element-wise.
+fn axpy<T: Copy + std::ops::AddAssign + std::ops::Mul<f64, Output = T>>(o: &mut [T], a: f64, r: &[T]) {
+    for (o, r) in o.iter_mut().zip(r) {
+        *o += *r * a;
     }
 }

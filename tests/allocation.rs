@@ -66,7 +66,9 @@ fn stepping_allocates_nothing() {
     // are stolen, which is the scheduler's business, not a step's.
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     pool.install(|| {
-        for integrator in [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog] {
+        for integrator in
+            [IntegratorKind::PredictorCorrector, IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler]
+        {
             for (method, coupling) in [
                 (Method::Sph, "paper"),
                 (Method::Mpm, "paper"),

@@ -119,8 +119,9 @@ fn the_accuracy_cost_study_writes_its_tables_and_refuses_what_it_cannot_do() {
     assert!(ok, "{err}");
     assert!(out.contains("observed order"), "{out}");
     let csv = std::fs::read_to_string(dir.join("accuracy_cost.csv")).unwrap();
-    // A header and 7 configurations × 2 levels, every error finite.
-    assert_eq!(csv.lines().count(), 1 + 7 * 2, "{csv}");
+    // A header and every configuration at 2 levels, every error finite.
+    let configs = mpmsph::cases::study::Config::sweep().len();
+    assert_eq!(csv.lines().count(), 1 + configs * 2, "{csv}");
     for line in csv.lines().skip(1) {
         let error: f64 = line.split(',').nth(6).unwrap().parse().unwrap();
         assert!(error.is_finite() && error >= 0.0, "{line}");

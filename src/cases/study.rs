@@ -67,6 +67,9 @@ impl Config {
             Config { shape: ShapeFnName::Linear, ..b },
             Config { kernel: KernelName::WendlandC2, ..b },
             Config { integrator: IntegratorKind::Leapfrog, ..b },
+            Config { integrator: IntegratorKind::SymplecticEuler, ..b },
+            // The one-transfer MPM step (update stress last), the fast choice.
+            Config { method: Method::Mpm, integrator: IntegratorKind::SymplecticEuler, ..b },
             Config { hourglass: true, ..b },
         ]
     }

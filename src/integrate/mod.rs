@@ -3,9 +3,11 @@
 
 mod leapfrog;
 mod predictor_corrector;
+mod symplectic_euler;
 
 pub use leapfrog::Leapfrog;
 pub use predictor_corrector::PredictorCorrector;
+pub use symplectic_euler::SymplecticEuler;
 
 use crate::error::Error;
 use crate::state::{Rates, State};
@@ -17,6 +19,16 @@ pub trait System<const D: usize> {
     fn rates(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>) -> Result<(), Error>;
     /// Overwrite the prescribed components of a state at time `t`.
     fn constrain(&self, state: &mut State<D>, t: f64);
+    /// Rates for a kick-first step of size `dt` ([`SymplecticEuler`]):
+    /// `out.v` = a(`state`) as [`System::rates`] gives it, and every other
+    /// field evaluated with the kicked velocities v + Δt·a (constrained at
+    /// t + Δt). Returns the number of rate evaluations it took, or `None` if
+    /// the system does not provide it (the default): the integrator then
+    /// calls [`System::rates`] twice.
+    fn kicked_rates(&mut self, state: &State<D>, t: f64, dt: f64, out: &mut Rates<D>) -> Result<Option<usize>, Error> {
+        let _ = (state, t, dt, out);
+        Ok(None)
+    }
 }
 
 /// A time-stepping scheme.
@@ -53,6 +65,8 @@ pub enum IntegratorKind {
     Leapfrog,
     /// [`PredictorCorrector`].
     PredictorCorrector,
+    /// [`SymplecticEuler`].
+    SymplecticEuler,
 }
 
 impl IntegratorKind {
@@ -61,6 +75,7 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Leapfrog => "leapfrog",
             IntegratorKind::PredictorCorrector => "predictor-corrector",
+            IntegratorKind::SymplecticEuler => "symplectic-euler",
         }
     }
     /// A boxed integrator of this kind.
@@ -68,6 +83,7 @@ impl IntegratorKind {
         match self {
             IntegratorKind::Leapfrog => Box::new(Leapfrog::default()),
             IntegratorKind::PredictorCorrector => Box::new(PredictorCorrector::default()),
+            IntegratorKind::SymplecticEuler => Box::new(SymplecticEuler::default()),
         }
     }
 }

@@ -6,11 +6,11 @@ use mpmsph::cases::bar::Method;
 use mpmsph::cases::block::{self, BlockSpec};
 use mpmsph::prelude::*;
 
-fn run(threads: usize, coupling: &'static str) -> State<2> {
+fn run(threads: usize, coupling: &'static str, integrator: IntegratorKind) -> State<2> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let spec = BlockSpec::cells(20);
-        let mut sim = block::free::<2, _>(&spec, Method::Coupled, Gimp, IntegratorKind::PredictorCorrector).unwrap();
+        let mut sim = block::free::<2, _>(&spec, Method::Coupled, Gimp, integrator).unwrap();
         sim.set_coupling(mpmsph::coupling::by_name(coupling).unwrap());
         let st = sim.state_mut();
         for (v, x) in st.v.iter_mut().zip(&st.x) {
@@ -23,8 +23,10 @@ fn run(threads: usize, coupling: &'static str) -> State<2> {
 
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    for coupling in ["paper", "consistent"] {
-        let (a, b) = (run(1, coupling), run(4, coupling));
-        assert_eq!(a, b, "{coupling}: 1 and 4 threads differ");
+    for integrator in [IntegratorKind::PredictorCorrector, IntegratorKind::SymplecticEuler] {
+        for coupling in ["paper", "consistent"] {
+            let (a, b) = (run(1, coupling, integrator), run(4, coupling, integrator));
+            assert_eq!(a, b, "{coupling}, {}: 1 and 4 threads differ", integrator.name());
+        }
     }
 }

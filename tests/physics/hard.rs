@@ -57,19 +57,28 @@ fn undamped_runs_of_a_hundred_thousand_steps_keep_energy_within_the_integrators_
     // 0.1, for each method and integrator. Known errors: the leapfrog's
     // energy oscillates within O((ω₁Δt)²) and does not grow; the
     // predictor–corrector (the explicit midpoint rule) multiplies a mode's
-    // energy by 1 + (ωΔt)⁴/4 per step, n(ω₁Δt)⁴/4 after n steps.
+    // energy by 1 + (ωΔt)⁴/4 per step, n(ω₁Δt)⁴/4 after n steps; the
+    // symplectic Euler step conserves a modified energy that differs from
+    // the true one by O(ω₁Δt), so its error oscillates within ω₁Δt, except
+    // in pure MPM, where its update-stress-last transfer loses energy at a
+    // rate ∝ Δt (tests/physics/kick.rs): there it may only never gain more
+    // than ω₁Δt.
     let steps = 100_000u64;
     let omega1 = std::f64::consts::PI * (1.28e11f64 / 8960.0).sqrt();
     for method in Method::ALL {
-        for integrator in [IntegratorKind::Leapfrog, IntegratorKind::PredictorCorrector] {
+        for integrator in
+            [IntegratorKind::Leapfrog, IntegratorKind::PredictorCorrector, IntegratorKind::SymplecticEuler]
+        {
             let v0 = |x: f64| 0.01 * (std::f64::consts::PI * x).cos() + 0.002;
             let mut sim = bar::free_vibration(method, Gimp, integrator, 0.1, v0).unwrap();
             let d0 = sim.diagnostics();
+            let usl = method == Method::Mpm && integrator == IntegratorKind::SymplecticEuler;
             let (mut energy, mut momentum) = (0.0f64, 0.0f64);
             sim.run(steps, |s| {
                 if s.step % 100 == 0 {
                     let d = s.diagnostics();
-                    energy = energy.max((d.energy() / d0.energy() - 1.0).abs());
+                    let e = d.energy() / d0.energy() - 1.0;
+                    energy = energy.max(if usl { e } else { e.abs() });
                     momentum = momentum.max((d.momentum[0] / d0.momentum[0] - 1.0).abs());
                 }
             })
@@ -78,11 +87,14 @@ fn undamped_runs_of_a_hundred_thousand_steps_keep_energy_within_the_integrators_
             let bound = match integrator {
                 IntegratorKind::Leapfrog => w * w,
                 IntegratorKind::PredictorCorrector => steps as f64 * w.powi(4) / 4.0,
+                IntegratorKind::SymplecticEuler => w,
             };
             eprintln!(
-                "{} {}: energy within {energy:.3e} (bound {bound:.3e}), momentum {momentum:.3e}",
+                "{} {}: energy {} {energy:.3e} (bound {bound:.3e}), end {:.3e} of start, momentum {momentum:.3e}",
                 method.name(),
-                integrator.name()
+                integrator.name(),
+                if usl { "rise" } else { "within" },
+                sim.diagnostics().energy() / d0.energy()
             );
             assert!(
                 energy < bound,

@@ -11,6 +11,7 @@ mod coupling;
 mod determinism;
 mod errors;
 mod hard;
+mod kick;
 mod patch;
 mod plate;
 mod translation;
