@@ -128,6 +128,9 @@ struct Workspace<const D: usize> {
     band: Option<BandCorrection<D>>,
     /// Some particle has an SPH share (α > 0).
     any_sph_share: bool,
+    /// Some particle has a grid share (α < 1); if none, an adjoint pass has
+    /// no grid rows, nothing scatters and the grid is skipped.
+    any_grid_share: bool,
     r_stress: Vec<Matrix<D>>,
     disp: Vec<Vector<D>>,
     disp_grad: Vec<Matrix<D>>,
@@ -299,6 +302,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             self.ws.grid_share[p] = 1.0 - self.ws.alpha[p];
         }
         self.ws.any_sph_share = self.ws.alpha.iter().any(|&a| a > 0.0);
+        self.ws.any_grid_share = self.ws.alpha.iter().any(|&a| a < 1.0);
     }
 
     fn sph_pass(&mut self, state: &State<D>, out: &mut Rates<D>) {
@@ -497,7 +501,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     ) -> Result<(), Error> {
         let n = x.len();
         let h = self.grid.dx;
-        self.adjoint_stencils(x)?;
+        if self.ws.any_grid_share {
+            self.adjoint_stencils(x)?;
+        }
         let ws = &mut self.ws;
         ws.clock.lap("stencils");
         ws.neighbors.build(x, &ws.all, &ws.all, h);
@@ -505,6 +511,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         for p in 0..n {
             ws.volume[p] = self.particles.mass[p] / rho[p];
         }
+        if ws.any_grid_share {
+            self.adjoint_grid(x, v, stress, t);
+        }
+        self.adjoint_rows(x, v, rho, form);
+        Ok(())
+    }
+
+    /// The grid's part of the nominal coupled operator: P2G of the particles
+    /// that scatter, the nodal solve and G2P.
+    fn adjoint_grid(&mut self, x: &[Vector<D>], v: &[Vector<D>], stress: &[Matrix<D>], t: f64) {
+        let ws = &mut self.ws;
         mpm::p2g(
             &mut ws.grid,
             &P2gInput {
@@ -527,6 +544,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid },
         );
         ws.clock.lap("grid transfer (P2G, nodes, G2P)");
+    }
+
+    /// The SPH rows of the nominal coupled operator and the blended velocity
+    /// gradient.
+    fn adjoint_rows(&mut self, x: &[Vector<D>], v: &[Vector<D>], rho: &[f64], form: AdjointForm) {
+        let (n, h) = (x.len(), self.grid.dx);
+        let ws = &mut self.ws;
         // The velocity each particle moves with; SPH rows read it when the
         // form asks for grid kinematics (see AdjointForm::grid_kinematics).
         for p in 0..n {
@@ -548,7 +572,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             let a = ws.alpha[p];
             ws.vel_grad[p] = ws.l_sph[p] * a + if a < 1.0 { ws.l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
         }
-        Ok(())
     }
 
     /// Rates for an adjoint coupling: one strain-rate operator for every
@@ -619,7 +642,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             band.add_forces(&ws.vs, &self.particles.mass, &mut out.v);
             ws.clock.lap("band correction");
         }
-        if form.grid_kinematics {
+        if form.grid_kinematics && ws.any_grid_share {
             // The SPH rows read (1 − α) of a particle's velocity from the grid,
             // so (1 − α) of the force they exert on it goes back through the grid.
             for p in 0..n {
