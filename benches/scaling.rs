@@ -8,7 +8,10 @@
 //! of the rate evaluations.
 //!
 //! `MPMSPH_BENCH_MAX` caps the particle count (default 1e6), e.g.
-//! `MPMSPH_BENCH_MAX=1e5 cargo bench --bench scaling`.
+//! `MPMSPH_BENCH_MAX=1e5 cargo bench --bench scaling`;
+//! `MPMSPH_BENCH_INTEGRATOR` picks the integrator by its scene name
+//! (default `predictor-corrector`; `symplectic-euler` is the one-evaluation
+//! step).
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput, criterion_main};
 use mpmsph::cases::bar::Method;
@@ -47,6 +50,17 @@ impl Variant {
     }
 }
 
+/// The integrator `MPMSPH_BENCH_INTEGRATOR` names (predictor–corrector if none).
+fn integrator() -> IntegratorKind {
+    match std::env::var("MPMSPH_BENCH_INTEGRATOR") {
+        Ok(name) => {
+            serde::Deserialize::deserialize(serde::de::value::StrDeserializer::<serde::de::value::Error>::new(&name))
+                .unwrap_or_else(|e| panic!("MPMSPH_BENCH_INTEGRATOR={name}: {e}"))
+        }
+        Err(_) => IntegratorKind::PredictorCorrector,
+    }
+}
+
 /// A shaken block of `cells` cells per edge (the consistent coupling in 1-D
 /// and 2-D; in 3-D the paper's, whose one-time band solve would dominate the
 /// setup of the large blocks).
@@ -55,7 +69,7 @@ where
     Const<D>: Dim<D>,
 {
     let spec = BlockSpec::cells(cells);
-    let mut sim = block::free::<D, S>(&spec, method, shape, IntegratorKind::PredictorCorrector).unwrap();
+    let mut sim = block::free::<D, S>(&spec, method, shape, integrator()).unwrap();
     if method == Method::Coupled && D == 3 {
         sim.set_coupling(mpmsph::coupling::by_name("paper").unwrap());
     }
@@ -193,7 +207,7 @@ fn scaling(c: &mut Criterion) {
     dim::<2>(c, max, &pools, &mut rows);
     dim::<3>(c, max, &pools, &mut rows);
     let table = report(&rows);
-    println!("\nPredictor–corrector step (two rate evaluations) of a shaken block:\n{table}");
+    println!("\nOne {} step of a shaken block:\n{table}", integrator().name());
     let _ = std::fs::write("target/bench-scaling.md", &table);
 }
 

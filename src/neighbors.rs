@@ -272,6 +272,32 @@ fn fill_range(start: &[usize], lo: usize, hi: usize, index: &mut [u32], fill: &(
     rayon::join(|| fill_range(start, lo, mid, left, fill), || fill_range(start, mid, hi, right, fill));
 }
 
+/// Pairing (the tensile instability) as one number: the smallest ratio, over
+/// the particles `who`, of a particle's nearest-neighbour distance (among
+/// `who`, within `h`) in `x` to the one in `reference`. 1 when nothing has
+/// moved closer; a pair clumping together drives it towards 0. The
+/// reference, not the lattice spacing, because cells cut by a curved
+/// surface start closer than a spacing.
+pub fn nearest_neighbour_ratio<const D: usize>(x: &[Vector<D>], reference: &[Vector<D>], who: &[bool], h: f64) -> f64 {
+    let nearest = |x: &[Vector<D>]| -> Vec<f64> {
+        let mut nl = NeighborList::default();
+        nl.build(x, who, who, h);
+        (0..x.len())
+            .map(|p| {
+                if !who[p] {
+                    return f64::INFINITY;
+                }
+                nl.of(p).iter().map(|&b| (x[p] - x[b as usize]).norm()).fold(f64::INFINITY, f64::min)
+            })
+            .collect()
+    };
+    let (now, initial) = (nearest(x), nearest(reference));
+    (0..x.len())
+        .filter(|&p| who[p] && initial[p].is_finite())
+        .map(|p| now[p] / initial[p])
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -331,11 +331,23 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             (None, None) => sph::rates(&k, &NoPairTerm, &inp, o),
             (Some(av), None) => sph::rates(&k, av, &inp, o),
             (None, Some(a)) => {
-                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp: &ws.w_dp, exponent: a.exponent };
+                let t = ArtificialStressTerm {
+                    r: &ws.r_stress,
+                    kernel: k,
+                    w_dp: &ws.w_dp,
+                    params: a,
+                    reference: &self.reference,
+                };
                 sph::rates(&k, &t, &inp, o)
             }
             (Some(av), Some(a)) => {
-                let t = ArtificialStressTerm { r: &ws.r_stress, kernel: k, w_dp: &ws.w_dp, exponent: a.exponent };
+                let t = ArtificialStressTerm {
+                    r: &ws.r_stress,
+                    kernel: k,
+                    w_dp: &ws.w_dp,
+                    params: a,
+                    reference: &self.reference,
+                };
                 sph::rates(&k, &(*av, t), &inp, o)
             }
         }
@@ -624,7 +636,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             h: self.grid.dx,
         };
         let fin = ForceInput {
-            artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], &ws.w_dp[..], a.exponent)),
+            artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], &ws.w_dp[..], a, &self.reference[..])),
             displacement: elastic_hg.then_some((&ws.disp[..], &ws.disp_grad[..])),
             p: &ws.p_stress,
             vel_grad: &ws.vel_grad,

@@ -129,15 +129,32 @@ pub struct ArtificialStress {
     pub epsilon: f64,
     /// Exponent n (4).
     pub exponent: i32,
+    /// Use fⁿ − f₀ⁿ instead of fⁿ, f₀ = W(|Xₐ − X_b|)/W(Δp) from the pair's
+    /// initial positions: the term then vanishes for every pair in the
+    /// initial arrangement (and is O(strain) in a uniformly stretched one)
+    /// instead of acting there as a (1 − ε) softening of the tension at free
+    /// and loaded surfaces; the part that grows as two particles close in,
+    /// which is what resists pairing, is Monaghan's.
+    #[serde(default)]
+    pub vanish_at_rest: bool,
 }
 
 impl Default for ArtificialStress {
     fn default() -> Self {
-        Self { epsilon: 0.3, exponent: 4 }
+        Self { epsilon: 0.3, exponent: 4, vanish_at_rest: false }
     }
 }
 
 impl ArtificialStress {
+    /// The pair factor fⁿ, or fⁿ − f₀ⁿ (see [`ArtificialStress::vanish_at_rest`]),
+    /// for W(r), W at the pair's initial distance (called only in that form)
+    /// and the pair's W(Δp).
+    #[inline]
+    pub fn factor(&self, w: f64, w_initial: impl FnOnce() -> f64, w_dp: f64) -> f64 {
+        let f = (w / w_dp).powi(self.exponent);
+        if self.vanish_at_rest { f - (w_initial() / w_dp).powi(self.exponent) } else { f }
+    }
+
     /// Rₐ of one particle, given the symmetric eigen-decomposition.
     pub fn tensor<const D: usize>(
         &self,
@@ -170,8 +187,10 @@ pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
     /// W(Δpₐ, h) of every particle, Δpₐ its initial local spacing; a pair
     /// uses the larger of its two values (the closer initial spacing).
     pub w_dp: &'a [f64],
-    /// Exponent n.
-    pub exponent: i32,
+    /// ε, n and the form of the factor.
+    pub params: ArtificialStress,
+    /// Initial positions X (read only when the factor vanishes at rest).
+    pub reference: &'a [Vector<D>],
 }
 
 impl<const D: usize, K: Kernel<D>> PairTerm<D> for ArtificialStressTerm<'_, D, K> {
@@ -182,7 +201,8 @@ impl<const D: usize, K: Kernel<D>> PairTerm<D> for ArtificialStressTerm<'_, D, K
         if ra.iter().all(|c| *c == 0.0) && rb.iter().all(|c| *c == 0.0) {
             return Vector::zeros();
         }
-        let f = (self.kernel.w(p.r, p.h) / self.w_dp[p.a].max(self.w_dp[p.b])).powi(self.exponent);
+        let w0 = || self.kernel.w((self.reference[p.a] - self.reference[p.b]).norm(), p.h);
+        let f = self.params.factor(self.kernel.w(p.r, p.h), w0, self.w_dp[p.a].max(self.w_dp[p.b]));
         (ra + rb) * p.grad_w * (p.m_b * f)
     }
 }

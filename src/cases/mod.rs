@@ -8,4 +8,5 @@ pub mod coupling;
 pub mod plate_hole;
 pub mod stability;
 pub mod study;
+pub mod tension;
 pub mod validate;

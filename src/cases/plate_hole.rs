@@ -251,18 +251,7 @@ pub fn measure_state(st: &State<2>, scheme: &[Scheme], reference: &[Vector<2>], 
     // initial configuration. (The cut cells at the hole start closer than a
     // spacing, so the spacing itself is not the reference.)
     let q: Vec<bool> = (0..st.len()).map(|p| scheme[p] == Scheme::Sph).collect();
-    let nn_distance = |x: &[Vector<2>]| -> Vec<f64> {
-        let mut nl = crate::neighbors::NeighborList::default();
-        nl.build(x, &q, &q, spec.cell);
-        (0..x.len())
-            .map(|p| nl.of(p).iter().map(|&b| (x[p] - x[b as usize]).norm()).fold(f64::INFINITY, f64::min))
-            .collect()
-    };
-    let (now, initial) = (nn_distance(&st.x), nn_distance(reference));
-    let dmin = (0..st.len())
-        .filter(|&p| q[p] && initial[p].is_finite())
-        .map(|p| now[p] / initial[p])
-        .fold(f64::INFINITY, f64::min);
+    let dmin = crate::neighbors::nearest_neighbour_ratio(&st.x, reference, &q, spec.cell);
     PlateResult {
         nominal_stress: s,
         scf,

@@ -259,3 +259,37 @@ fn the_free_wave_is_right_in_sph_and_the_coupled_one_needs_hourglass_control() {
     assert!(bare[2] > bare[0], "the bare coupled wave should not converge: {bare:?}");
     assert!(held[2] < 0.25 * held[0] && held[2] < 1e-2, "with hourglass control: {held:?}");
 }
+
+#[test]
+fn sph_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_elastic_stress_with_one() {
+    // `scenes/hard/tension_2d.toml`: 1 GPa biaxial tension, support at three
+    // spacings, SPH inside an MPM shell. Pairing: the smallest
+    // nearest-neighbour distance over its initial value. The elastic
+    // solution is the load itself, uniform; the traction is per initial
+    // area, so at this strain (3.6e-3) the Cauchy stress is 0.4 % lower, and
+    // the band adds its own few 1e-3: 2 % is the bound.
+    use mpmsph::cases::tension::{Cure, run};
+    for cure in Cure::ALL {
+        let r = run(cure, false).unwrap();
+        eprintln!(
+            "tension, {}: nearest neighbour ≥ {:.4} of initial, central stress {:.4}..{:.4} (mean {:.4}) of the load",
+            cure.name(),
+            r.nearest_neighbour_ratio,
+            r.stress_range.0,
+            r.stress_range.1,
+            r.stress_mean
+        );
+        match cure {
+            // The instability is there to be cured, and the measure sees it.
+            Cure::None => assert!(r.nearest_neighbour_ratio < 0.5, "no pairing: {}", r.nearest_neighbour_ratio),
+            // Monaghan's form keeps the spacing but biases the stress (its
+            // f = 1 at rest acts as a (1 − ε) softening at surfaces and the
+            // band): only the spacing is asserted, the bias is reported.
+            Cure::ArtificialStress => assert!(r.nearest_neighbour_ratio > 0.9, "{}", r.nearest_neighbour_ratio),
+            Cure::VanishingArtificialStress | Cure::Hourglass => {
+                assert!(r.nearest_neighbour_ratio > 0.9, "{}: pairing {}", cure.name(), r.nearest_neighbour_ratio);
+                assert!(r.stress_error() < 0.02, "{}: stress off by {:.3e}", cure.name(), r.stress_error());
+            }
+        }
+    }
+}
