@@ -225,15 +225,18 @@ fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_
 }
 
 #[test]
-fn the_leapfrog_is_stable_to_the_largest_courant_number_and_the_predictor_corrector_is_not() {
+fn the_symplectic_integrators_are_stable_to_the_largest_courant_number_and_the_predictor_corrector_is_not() {
     use mpmsph::cases::stability::is_stable;
     // The symplectic leapfrog is stable while ω_max Δt ≤ 2, which the
     // Courant limit ℓ/(c + |v|) keeps; the explicit midpoint rule multiplies
     // a mode's energy by 1 + (ωΔt)⁴/4 per step, so undamped SPH, whose
     // fastest modes reach ωΔt ~ 2C, grows past 1.5× within 20 transits at
     // C = 1 and stays bounded at the default C = 0.2.
+    // The symplectic Euler step is symplectic too, with the same limit.
     for method in Method::ALL {
-        assert!(is_stable(1, method, IntegratorKind::Leapfrog, 1.0).unwrap(), "{} leapfrog at C = 1", method.name());
+        for integrator in [IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler] {
+            assert!(is_stable(1, method, integrator, 1.0).unwrap(), "{} {} at C = 1", method.name(), integrator.name());
+        }
     }
     assert!(!is_stable(1, Method::Sph, IntegratorKind::PredictorCorrector, 1.0).unwrap());
     assert!(is_stable(1, Method::Sph, IntegratorKind::PredictorCorrector, 0.2).unwrap());
