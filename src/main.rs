@@ -91,6 +91,13 @@ fn run(cli: Cli) -> Result<(), Error> {
             .build_global()
             .map_err(|e| Error::invalid("--threads", e.to_string()))?;
     }
+    // The whole command on a worker of the pool: every parallel loop of a
+    // step is then started from inside the pool instead of being handed to
+    // it from outside, which costs a sleep and a wake-up per loop.
+    rayon::scope(move |_| command(cli))
+}
+
+fn command(cli: Cli) -> Result<(), Error> {
     match cli.command {
         None => run_scene(scene::default_scene().build()?, cli.out, &scene::RunOptions::default()),
         Some(Command::Run { scene, checkpoint_every, until_step, resume }) => {

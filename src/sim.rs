@@ -207,7 +207,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     fn stable_dt_with(&self, state: &State<D>, c: &mut Vec<f64>) -> (f64, f64, f64) {
         c.resize(state.len(), 0.0);
         self.wave_speeds(&state.density, c);
-        let speed = c.iter().zip(&state.v).map(|(c, v)| c + v.norm()).fold(0.0, f64::max);
+        // A maximum is exact, so its parallel reduction is thread-independent.
+        let speed = c
+            .par_iter()
+            .zip(state.v.par_iter())
+            .with_min_len(crate::PAR_MIN_LEN)
+            .map(|(c, v)| c + v.norm())
+            .reduce(|| 0.0, f64::max);
         let len = self.spacing.min(self.grid.dx);
         (len / speed, len, speed)
     }
@@ -430,11 +436,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.mpm,
             G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad },
         );
-        for p in 0..state.len() {
-            if ws.mpm[p] {
-                out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
+        let (mpm, vel_grad) = (&ws.mpm, &ws.vel_grad);
+        out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
+            if mpm[p] {
+                *d = -state.density[p] * vel_grad[p].trace();
             }
-        }
+        });
         ws.clock.lap("G2P");
         Ok(())
     }
@@ -936,9 +943,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             self.wave_speeds(&state.density, &mut wave);
             self.ws.wave = wave;
         }
-        for p in 0..n {
-            self.ws.volume[p] = self.particles.mass[p] / state.density[p];
-        }
+        let mass = &self.particles.mass;
+        self.ws.volume.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, v)| {
+            *v = mass[p] / state.density[p];
+        });
         let adjoint = self.coupling.adjoint();
         self.ensure_shares(&state.x, adjoint);
         // With no SPH share anywhere an adjoint coupling is plain MPM (no
@@ -1006,10 +1014,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     fn stress_work(&self, state: &State<D>, kick: Option<f64>, out: &mut Rates<D>) {
         let half = 0.5 * kick.unwrap_or(0.0);
         let volume = &self.ws.volume;
-        for p in 0..state.len() {
-            let s = state.stress[p] + out.stress[p] * half;
-            out.work[p] = volume[p] * ddot(&s, &out.strain[p]);
-        }
+        let (rate, strain) = (&out.stress, &out.strain);
+        out.work.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, w)| {
+            *w = volume[p] * ddot(&(state.stress[p] + rate[p] * half), &strain[p]);
+        });
     }
 
     /// SPH's velocity sums again, with the kicked velocities v + Δt·a of every
@@ -1284,6 +1292,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         Ok(())
     }
     /// Advance `n` steps, calling `observe` after each.
+    ///
+    /// Call it from inside a rayon pool (`rayon::scope(|_| ...)` or
+    /// `pool.install(|| ...)`): a step is some thirty parallel loops, and
+    /// from a thread outside the pool each of them costs a sleep and a
+    /// wake-up (45 % of a 1-thread MPM step in the Performance chapter).
     pub fn run(&mut self, n: u64, mut observe: impl FnMut(&Self)) -> Result<(), Error> {
         for _ in 0..n {
             self.advance()?;

@@ -5,6 +5,7 @@
 //! structure of arrays, one `Vec` per field, in particle order.
 
 use crate::math::{Matrix, Vector};
+use rayon::prelude::*;
 
 /// The time-varying particle fields.
 #[derive(Debug, Default, PartialEq)]
@@ -38,12 +39,12 @@ impl<const D: usize> Clone for State<D> {
         }
     }
     fn clone_from(&mut self, o: &Self) {
-        self.x.clone_from(&o.x);
-        self.v.clone_from(&o.v);
-        self.density.clone_from(&o.density);
-        self.stress.clone_from(&o.stress);
-        self.strain.clone_from(&o.strain);
-        self.work.clone_from(&o.work);
+        copy(&mut self.x, &o.x);
+        copy(&mut self.v, &o.v);
+        copy(&mut self.density, &o.density);
+        copy(&mut self.stress, &o.stress);
+        copy(&mut self.strain, &o.strain);
+        copy(&mut self.work, &o.work);
     }
 }
 
@@ -90,29 +91,22 @@ impl<const D: usize> State<D> {
     /// `self = base + a·r` for every field.
     pub fn set_axpy(&mut self, base: &State<D>, a: f64, r: &Rates<D>) {
         self.set_drift(base, a, r);
-        for (o, (b, d)) in self.v.iter_mut().zip(base.v.iter().zip(&r.v)) {
-            *o = b + d * a;
-        }
+        lincomb(&mut self.v, &base.v, a, &r.v);
     }
 
     /// `self = base + a·r` for every field except the velocity (the drift of a
     /// kick–drift–kick step).
     pub fn set_drift(&mut self, base: &State<D>, a: f64, r: &Rates<D>) {
-        for (o, (b, d)) in self.x.iter_mut().zip(base.x.iter().zip(&r.x)) {
-            *o = b + d * a;
-        }
-        for (o, (b, d)) in self.density.iter_mut().zip(base.density.iter().zip(&r.density)) {
-            *o = b + d * a;
-        }
-        for (o, (b, d)) in self.stress.iter_mut().zip(base.stress.iter().zip(&r.stress)) {
-            *o = b + d * a;
-        }
-        for (o, (b, d)) in self.strain.iter_mut().zip(base.strain.iter().zip(&r.strain)) {
-            *o = b + d * a;
-        }
-        for (o, (b, d)) in self.work.iter_mut().zip(base.work.iter().zip(&r.work)) {
-            *o = b + d * a;
-        }
+        lincomb(&mut self.x, &base.x, a, &r.x);
+        lincomb(&mut self.density, &base.density, a, &r.density);
+        lincomb(&mut self.stress, &base.stress, a, &r.stress);
+        lincomb(&mut self.strain, &base.strain, a, &r.strain);
+        lincomb(&mut self.work, &base.work, a, &r.work);
+    }
+
+    /// `v += a·r.v`, in place (a kick).
+    pub fn add_kick(&mut self, a: f64, r: &Rates<D>) {
+        axpy(&mut self.v, a, &r.v);
     }
 
     /// `self += a·r` for every field except the velocity, in place.
@@ -146,27 +140,25 @@ impl<const D: usize> State<D> {
 
     /// The first non-finite value, as `(particle, field)`.
     pub fn first_non_finite(&self) -> Option<(usize, &'static str)> {
-        for p in 0..self.len() {
+        let bad = |p: usize| -> Option<&'static str> {
             if !self.x[p].iter().all(|c| c.is_finite()) {
-                return Some((p, "position"));
+                Some("position")
+            } else if !self.v[p].iter().all(|c| c.is_finite()) {
+                Some("velocity")
+            } else if !(self.density[p].is_finite() && self.density[p] > 0.0) {
+                Some("density")
+            } else if !self.stress[p].iter().all(|c| c.is_finite()) {
+                Some("stress")
+            } else if !self.strain[p].iter().all(|c| c.is_finite()) {
+                Some("strain")
+            } else if !self.work[p].is_finite() {
+                Some("work")
+            } else {
+                None
             }
-            if !self.v[p].iter().all(|c| c.is_finite()) {
-                return Some((p, "velocity"));
-            }
-            if !(self.density[p].is_finite() && self.density[p] > 0.0) {
-                return Some((p, "density"));
-            }
-            if !self.stress[p].iter().all(|c| c.is_finite()) {
-                return Some((p, "stress"));
-            }
-            if !self.strain[p].iter().all(|c| c.is_finite()) {
-                return Some((p, "strain"));
-            }
-            if !self.work[p].is_finite() {
-                return Some((p, "work"));
-            }
-        }
-        None
+        };
+        // The lowest such particle whatever the threads (`find_first`).
+        (0..self.len()).into_par_iter().with_min_len(crate::PAR_MIN_LEN).find_map_first(|p| bad(p).map(|f| (p, f)))
     }
 }
 
@@ -195,9 +187,34 @@ impl<const D: usize> Rates<D> {
     }
 }
 
+// Element-wise, so in parallel with the same bits on any thread count.
+
 /// `o += a·r`, element-wise.
-fn axpy<T: Copy + std::ops::AddAssign + std::ops::Mul<f64, Output = T>>(o: &mut [T], a: f64, r: &[T]) {
-    for (o, r) in o.iter_mut().zip(r) {
-        *o += *r * a;
+fn axpy<T>(o: &mut [T], a: f64, r: &[T])
+where
+    T: Copy + Send + Sync + std::ops::AddAssign + std::ops::Mul<f64, Output = T>,
+{
+    o.par_iter_mut().zip(r.par_iter()).with_min_len(crate::PAR_MIN_LEN).for_each(|(o, r)| *o += *r * a);
+}
+
+/// `o = b + a·r`, element-wise.
+fn lincomb<T>(o: &mut [T], b: &[T], a: f64, r: &[T])
+where
+    T: Copy + Send + Sync + std::ops::Add<Output = T> + std::ops::Mul<f64, Output = T>,
+{
+    o.par_iter_mut()
+        .zip(b.par_iter().zip(r.par_iter()))
+        .with_min_len(crate::PAR_MIN_LEN)
+        .for_each(|(o, (b, r))| *o = *b + *r * a);
+}
+
+/// `o = src`, reusing `o`'s buffer (allocating only if the length changes).
+fn copy<T: Copy + Send + Sync>(o: &mut Vec<T>, src: &[T]) {
+    if o.len() != src.len() {
+        o.clear();
+        o.extend_from_slice(src);
+        return;
     }
+    const CHUNK: usize = 1 << 14;
+    o.par_chunks_mut(CHUNK).zip(src.par_chunks(CHUNK)).for_each(|(o, s)| o.copy_from_slice(s));
 }

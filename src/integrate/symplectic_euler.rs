@@ -50,9 +50,7 @@ impl<const D: usize> Integrator<D> for SymplecticEuler<D> {
                 self.evaluations = 2;
             }
         }
-        for (v, a) in state.v.iter_mut().zip(&self.r.v) {
-            *v += a * dt;
-        }
+        state.add_kick(dt, &self.r);
         state.add_drift(dt, &self.r);
         sys.constrain(state, t + dt);
         Ok(())

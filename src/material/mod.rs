@@ -151,9 +151,12 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
             .for_each(|(c, &rho)| *c = self.model.wave_speed(rho));
     }
     fn project(&mut self, stress: &mut [Matrix<D>]) {
-        for (s, h) in stress.iter_mut().zip(self.history.iter_mut()) {
-            self.model.project(s, h);
-        }
+        let model = &self.model;
+        stress
+            .par_iter_mut()
+            .zip(self.history.par_iter_mut())
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(s, h)| model.project(s, h));
     }
     fn out_of_plane_stress(&self, stress: &[Matrix<D>], out: &mut [f64]) {
         for ((o, s), h) in out.iter_mut().zip(stress).zip(&self.history) {
