@@ -319,43 +319,22 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             ws.candidate[p] = sees || ws.sph[p];
         }
         ws.neighbors.build(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
-        let inp = SphInput {
-            x: &state.x,
-            v: &state.v,
-            density: &state.density,
-            stress: &state.stress,
-            mass: &self.particles.mass,
-            wave_speed: &ws.wave,
-            active: &ws.sph,
-            neighbors: &ws.neighbors,
-            h: self.grid.dx,
-        };
+        let inp = SphInput::at(state, &state.v, &self.particles.mass, &ws.wave, &ws.sph, &ws.neighbors, self.grid.dx);
         let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
         // The pair terms a scene names are compiled into the loop; the others are absent.
         let k = self.kernel;
+        let term = |a: ArtificialStress| ArtificialStressTerm {
+            r: &ws.r_stress,
+            kernel: k,
+            w_dp: &ws.w_dp,
+            params: a,
+            reference: &self.reference,
+        };
         match (&self.viscosity, self.artificial_stress) {
             (None, None) => sph::rates(&k, &NoPairTerm, &inp, o),
             (Some(av), None) => sph::rates(&k, av, &inp, o),
-            (None, Some(a)) => {
-                let t = ArtificialStressTerm {
-                    r: &ws.r_stress,
-                    kernel: k,
-                    w_dp: &ws.w_dp,
-                    params: a,
-                    reference: &self.reference,
-                };
-                sph::rates(&k, &t, &inp, o)
-            }
-            (Some(av), Some(a)) => {
-                let t = ArtificialStressTerm {
-                    r: &ws.r_stress,
-                    kernel: k,
-                    w_dp: &ws.w_dp,
-                    params: a,
-                    reference: &self.reference,
-                };
-                sph::rates(&k, &(*av, t), &inp, o)
-            }
+            (None, Some(a)) => sph::rates(&k, &term(a), &inp, o),
+            (Some(av), Some(a)) => sph::rates(&k, &(*av, term(a)), &inp, o),
         }
         for p in 0..state.len() {
             if ws.sph[p] {
@@ -1031,17 +1010,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         for p in 0..state.len() {
             ws.v_kick[p] = state.v[p] + out.v[p] * dt;
         }
-        let inp = SphInput {
-            x: &state.x,
-            v: &ws.v_kick,
-            density: &state.density,
-            stress: &state.stress,
-            mass: &self.particles.mass,
-            wave_speed: &ws.wave,
-            active: &ws.sph,
-            neighbors: &ws.neighbors,
-            h: self.grid.dx,
-        };
+        let inp = SphInput::at(state, &ws.v_kick, &self.particles.mass, &ws.wave, &ws.sph, &ws.neighbors, self.grid.dx);
         let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
         sph::kinematics(&self.kernel, &inp, o);
         for p in 0..state.len() {

@@ -229,6 +229,22 @@ pub struct SphInput<'a, const D: usize> {
     pub h: f64,
 }
 
+impl<'a, const D: usize> SphInput<'a, D> {
+    /// The inputs at `state`, with the velocities `v` (the state's own, or
+    /// kicked ones).
+    pub fn at(
+        state: &'a crate::state::State<D>,
+        v: &'a [Vector<D>],
+        mass: &'a [f64],
+        wave_speed: &'a [f64],
+        active: &'a [bool],
+        neighbors: &'a NeighborList,
+        h: f64,
+    ) -> Self {
+        Self { x: &state.x, v, density: &state.density, stress: &state.stress, mass, wave_speed, active, neighbors, h }
+    }
+}
+
 /// Outputs of the SPH pass (written only for active particles).
 pub struct SphOutput<'a, const D: usize> {
     /// dv/dt.
