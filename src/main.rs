@@ -64,6 +64,11 @@ enum Command {
         /// Resolution levels, each halving the cell.
         #[arg(long, default_value_t = 4)]
         levels: usize,
+        /// Only these configurations (labels as the study prints them, e.g.
+        /// `coupled/gimp/cubic/predictor-corrector`; repeat the flag); all
+        /// if none.
+        #[arg(long = "config")]
+        configs: Vec<String>,
     },
     /// Run validation cases (all if none named) against their analytic
     /// references; prints a pass/fail table, exits non-zero on a failure.
@@ -132,16 +137,22 @@ fn command(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Some(Command::Validate { cases }) => run_validation(&cases),
-        Some(Command::Study { study, cases, levels }) => run_study(&study, cases, levels, cli.out),
+        Some(Command::Study { study, cases, levels, configs }) => run_study(&study, cases, &configs, levels, cli.out),
     }
 }
 
-fn run_study(study: &str, cases: Vec<String>, levels: usize, out: Option<PathBuf>) -> Result<(), Error> {
+fn run_study(
+    study: &str,
+    cases: Vec<String>,
+    configs: &[String],
+    levels: usize,
+    out: Option<PathBuf>,
+) -> Result<(), Error> {
     use mpmsph::cases::study;
     if study != "accuracy-cost" {
         return Err(Error::invalid("study", format!("unknown study `{study}` (known: accuracy-cost)")));
     }
-    study::report(&cases, levels, &out.unwrap_or_else(|| PathBuf::from("out/accuracy-cost"))).map(|_| ())
+    study::report(&cases, configs, levels, &out.unwrap_or_else(|| PathBuf::from("out/accuracy-cost"))).map(|_| ())
 }
 
 fn run_validation(names: &[String]) -> Result<(), Error> {

@@ -133,5 +133,25 @@ fn the_accuracy_cost_study_writes_its_tables_and_refuses_what_it_cannot_do() {
     assert!(!ok && err.contains("unknown case"), "{err}");
     let (ok, _, err) = mpmsph(&["study", "accuracy-cost", "--levels", "1", "--out", dir.to_str().unwrap()]);
     assert!(!ok && err.contains("--levels"), "{err}");
+    let (ok, _, err) = mpmsph(&["study", "accuracy-cost", "--config", "sph/fast", "--out", dir.to_str().unwrap()]);
+    assert!(!ok && err.contains("unknown configuration `sph/fast`") && err.contains("mpm/gimp/cubic"), "{err}");
+    // One configuration named: only its rows.
+    let sub = dir.join("one");
+    let label = mpmsph::cases::study::Config::BASELINE.label();
+    let (ok, _, err) = mpmsph(&[
+        "study",
+        "accuracy-cost",
+        "wave",
+        "--levels",
+        "2",
+        "--config",
+        &label,
+        "--out",
+        sub.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let csv = std::fs::read_to_string(sub.join("accuracy_cost.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.contains(&label)), "{csv}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -211,12 +211,26 @@ pub fn measure_state(st: &State<2>, scheme: &[Scheme], reference: &[Vector<2>], 
         .map(|&(x, sy, _)| (x, sy / s, kirsch(a, (x - xc).abs())))
         .collect();
     // Edge value: least squares of σ/S = c₀ + c₁(a/r)² + c₂(a/r)⁴ (the Kirsch
-    // form) over both sides' points with a + Δp < r ≤ 1.6a, evaluated at r = a.
+    // form) over both sides' points with a + Δp < r ≤ 1.6a (wider where that
+    // holds too few radii), evaluated at r = a.
     // The particle nearest the edge is left out of the fit: it sits on the
     // hole's free surface, where the particle discretisations are one-sided
     // (half a kernel, partly filled nodes) and its stress is biased low.
     let near: Vec<(f64, f64)> = prof.iter().map(|&(x, v, _)| ((x - xc).abs(), v)).collect();
-    let pts: Vec<(f64, f64)> = near.iter().copied().filter(|(r, _)| *r > a + spec.spacing && *r <= 1.6 * a).collect();
+    // Three coefficients need at least four distinct radii; at coarse
+    // resolutions (5 particles per radius) 1.6a holds only two, so the range
+    // grows by a spacing at a time until it has four.
+    let distinct = |hi: f64| {
+        let mut rs: Vec<f64> = near.iter().map(|&(r, _)| r).filter(|&r| r > a + spec.spacing && r <= hi).collect();
+        rs.sort_by(f64::total_cmp);
+        rs.dedup_by(|x, y| (*x - *y).abs() < 1e-3 * spec.spacing);
+        rs.len()
+    };
+    let mut hi = 1.6 * a;
+    while distinct(hi) < 4 && hi < 3.0 * a {
+        hi += spec.spacing;
+    }
+    let pts: Vec<(f64, f64)> = near.iter().copied().filter(|(r, _)| *r > a + spec.spacing && *r <= hi).collect();
     let mut ata = nalgebra::Matrix3::<f64>::zeros();
     let mut atb = nalgebra::Vector3::<f64>::zeros();
     for &(r, v) in &pts {

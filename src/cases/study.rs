@@ -248,12 +248,32 @@ pub fn run(case: &str, config: &Config, level: usize) -> Result<Row, Error> {
     })
 }
 
-/// The whole study: every case × [`Config::sweep`] × `levels` levels,
-/// calling `each` after every run.
-pub fn accuracy_cost(cases: &[String], levels: usize, mut each: impl FnMut(&Row)) -> Result<Vec<Row>, Error> {
+/// The configurations of [`Config::sweep`] whose labels are named in
+/// `labels` (all of them if it is empty); an unknown label is an error that
+/// lists the known ones.
+pub fn select(labels: &[String]) -> Result<Vec<Config>, Error> {
+    let sweep = Config::sweep();
+    if labels.is_empty() {
+        return Ok(sweep);
+    }
+    let known: Vec<String> = sweep.iter().map(Config::label).collect();
+    if let Some(l) = labels.iter().find(|l| !known.contains(l)) {
+        return Err(Error::invalid("--config", format!("unknown configuration `{l}` (known: {})", known.join(", "))));
+    }
+    Ok(sweep.into_iter().filter(|c| labels.contains(&c.label())).collect())
+}
+
+/// The whole study: every case × `configs` × `levels` levels, calling `each`
+/// after every run.
+pub fn accuracy_cost(
+    cases: &[String],
+    configs: &[Config],
+    levels: usize,
+    mut each: impl FnMut(&Row),
+) -> Result<Vec<Row>, Error> {
     let mut rows = Vec::new();
     for case in cases {
-        for config in Config::sweep() {
+        for &config in configs {
             for level in 0..levels {
                 let row = run(case, &config, level)?;
                 each(&row);
@@ -363,10 +383,11 @@ pub fn write(rows: &[Row], out: &std::path::Path) -> Result<Vec<String>, Error> 
 }
 
 /// The study as the command and the example run it: check the cases
-/// (all of [`CASES`] if none) and `levels` (at least 2, for an order)
-/// before anything is written, print every run and the observed orders,
-/// and [`write()`] the tables and plots into `out`.
-pub fn report(cases: &[String], levels: usize, out: &std::path::Path) -> Result<Vec<Row>, Error> {
+/// (all of [`CASES`] if none), the configuration labels (all of
+/// [`Config::sweep`] if none, see [`select`]) and `levels` (at least 2, for
+/// an order) before anything is written, print every run and the observed
+/// orders, and [`write()`] the tables and plots into `out`.
+pub fn report(cases: &[String], configs: &[String], levels: usize, out: &std::path::Path) -> Result<Vec<Row>, Error> {
     if levels < 2 {
         return Err(Error::invalid(
             "--levels",
@@ -378,12 +399,13 @@ pub fn report(cases: &[String], levels: usize, out: &std::path::Path) -> Result<
     if let Some(c) = cases.iter().find(|c| !KNOWN.contains(&c.as_str())) {
         return Err(Error::invalid("study case", format!("unknown case `{c}` (known: {KNOWN:?})")));
     }
+    let configs = select(configs)?;
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), source })?;
     println!(
         "{:<16} {:<48} {:>9} {:>9} {:>10} {:>9} {:>11}",
         "case", "configuration", "cell", "particles", "error", "wall (s)", "p-steps/s"
     );
-    let rows = accuracy_cost(&cases, levels, |r| {
+    let rows = accuracy_cost(&cases, &configs, levels, |r| {
         println!(
             "{:<16} {:<48} {:>9.4} {:>9} {:>10.3e} {:>9.3} {:>11.3e}",
             r.case, r.config, r.cell, r.particles, r.error, r.wall_s, r.particle_steps_per_s

@@ -517,6 +517,16 @@ pub struct NumericsSpec {
     /// A fixed time step (s), refused if above the stability limit.
     #[serde(default)]
     pub dt: Option<f64>,
+    /// Grid nodes lighter than this fraction of the lightest particle's mass
+    /// get no acceleration (their force is dropped, and with it a little
+    /// momentum). Zero (the default) drops nothing. Needed only by linear
+    /// hats with the one-transfer `symplectic-euler` step where points cross
+    /// cells: a node a point has just reached has mass m S and force ∝ m/h,
+    /// so its kicked velocity grows like 1/S and the strain rate with it
+    /// (the "cell crossing" hard case: in 2-D, 1e-3 stops the blow-up and
+    /// 5e-2 brings the noise down to the predictor–corrector's).
+    #[serde(default)]
+    pub node_mass_cutoff: f64,
 }
 
 fn default_integrator() -> IntegratorKind {
@@ -538,6 +548,7 @@ impl Default for NumericsSpec {
             coupling: default_coupling(),
             courant: default_courant(),
             dt: None,
+            node_mass_cutoff: 0.0,
         }
     }
 }
@@ -800,6 +811,12 @@ impl Scene {
         positive("numerics.courant", self.numerics.courant)?;
         if let Some(dt) = self.numerics.dt {
             positive("numerics.dt", dt)?;
+        }
+        if !(0.0..1.0).contains(&self.numerics.node_mass_cutoff) {
+            return Err(Error::invalid(
+                "numerics.node_mass_cutoff",
+                format!("must be a fraction of a particle's mass in [0, 1), got {}", self.numerics.node_mass_cutoff),
+            ));
         }
         let selection = |path: String, s: &SelectSpec| -> Result<(), Error> {
             match s {

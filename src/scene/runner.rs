@@ -504,6 +504,10 @@ where
         // The step limit counts |v|: set it again for the moving state.
         sim.set_courant(scene.numerics.courant)?;
     }
+    if scene.numerics.node_mass_cutoff > 0.0 {
+        let lightest = sim.model.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
+        sim.model.mass_cutoff = scene.numerics.node_mass_cutoff * lightest;
+    }
     if let Some(dt) = scene.numerics.dt {
         sim.set_dt(dt).map_err(|e| match e {
             e @ Error::TimeStepTooLarge { .. } => Error::invalid("numerics.dt", e.to_string()),

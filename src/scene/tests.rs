@@ -119,3 +119,15 @@ fn impossible_scenes_are_refused_when_built() {
     let e = s.build().err().unwrap().to_string();
     assert!(e.contains("effects.gravity") && e.contains("2 numbers"), "{e}");
 }
+
+#[test]
+fn a_node_mass_cutoff_is_a_fraction_of_the_lightest_particle_and_out_of_range_is_refused() {
+    let text = crate::cases::cell_crossing::SCENE_2D.replace("dt = 1.2e-6", "dt = 1.2e-6\nnode_mass_cutoff = 1.5");
+    let e = err(&text);
+    assert!(e.contains("numerics.node_mass_cutoff") && e.contains("[0, 1)"), "{e}");
+    let mut scene = Scene::from_toml(crate::cases::cell_crossing::SCENE_2D, "cc.toml").unwrap();
+    scene.numerics.node_mass_cutoff = 0.05;
+    let sim = runner::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Linear).unwrap();
+    let lightest = sim.model.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!((sim.model.mass_cutoff / lightest - 0.05).abs() < 1e-12, "{} kg", sim.model.mass_cutoff);
+}

@@ -296,3 +296,66 @@ fn sph_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_elast
         }
     }
 }
+
+#[test]
+fn points_crossing_cells_make_linear_hats_noisy_at_every_resolution_and_gimp_quiet_and_converging() {
+    // `scenes/hard/cell_crossing_{1d,2d}.toml`: the first mode of a free body
+    // (strain 1e-3) translating four cells per period, against the same body
+    // vibrating at rest (Galilean invariance: the stresses must agree). The
+    // noise is the largest stress difference over the stress amplitude.
+    use mpmsph::cases::cell_crossing::{run, scene};
+    use mpmsph::scene::ShapeFnName::{Gimp, Linear};
+    let level = |d: usize, shape, l: i32, integrator, cutoff: f64| {
+        let f = 2f64.powi(l);
+        let mut s = scene(d, shape).unwrap().refined(f);
+        s.numerics.dt = s.numerics.dt.map(|dt| dt / f);
+        s.numerics.integrator = integrator;
+        s.numerics.node_mass_cutoff = cutoff;
+        let r = run(&s, 10);
+        if let Ok(r) = &r {
+            eprintln!(
+                "cell crossing D = {d}, {shape:?}, level {l}, {}: noise max {:.3e}, rms {:.3e} ({:.1} cells crossed)",
+                integrator.name(),
+                r.noise_max,
+                r.noise_rms,
+                r.cells_crossed
+            );
+        }
+        r
+    };
+    let pc = IntegratorKind::PredictorCorrector;
+    // 1-D, three levels: linear hats' noise does not fall with the cell (a
+    // point's force at a node flips sign as it crosses, at any resolution);
+    // GIMP's stays under 3 % and falls at first order.
+    let lin: Vec<_> = (0..3).map(|l| level(1, Linear, l, pc, 0.0).unwrap()).collect();
+    let gimp: Vec<_> = (0..3).map(|l| level(1, Gimp, l, pc, 0.0).unwrap()).collect();
+    assert!(lin.iter().all(|r| r.noise_max > 0.1), "linear hats are quiet: {lin:?}");
+    assert!(lin[2].noise_rms >= lin[0].noise_rms, "linear hats' noise converges: {lin:?}");
+    assert!(gimp[0].noise_max < 0.03, "GIMP noise {:.3e} at 40 cells", gimp[0].noise_max);
+    for w in gimp.windows(2) {
+        assert!(w[1].noise_rms < w[0].noise_rms / 1.7, "GIMP noise does not fall: {gimp:?}");
+    }
+    for (l, g) in lin.iter().zip(&gimp) {
+        assert!(g.noise_rms < l.noise_rms / 3.0, "GIMP not quieter: {g:?} vs {l:?}");
+    }
+    // 2-D, 40 × 20 cells, crossing in x and y: GIMP under 15 % (max) and 3 %
+    // (rms) with either integrator. Linear hats with the one-transfer step
+    // blow up (a node just reached has mass ∝ S and force ∝ 1/h, so its
+    // kicked velocity ∝ 1/S): the run must stop with an error, not carry on;
+    // a node-mass cut-off of 5 % brings them back to the predictor–corrector's noise.
+    let se = IntegratorKind::SymplecticEuler;
+    for integrator in [pc, se] {
+        let g = level(2, Gimp, 0, integrator, 0.0).unwrap();
+        assert!(g.noise_max < 0.15 && g.noise_rms < 0.03, "2-D GIMP, {}: {g:?}", integrator.name());
+    }
+    match level(2, Linear, 0, se, 0.0) {
+        Err(e) => {
+            eprintln!("cell crossing D = 2, linear, symplectic-euler: stopped: {e}");
+            assert!(e.to_string().contains("at step"), "{e}");
+        }
+        Ok(r) => panic!("linear hats with the one-transfer step carried on through the blow-up: {r:?}"),
+    }
+    let lin_pc = level(2, Linear, 0, pc, 0.0).unwrap();
+    let lin_se = level(2, Linear, 0, se, 0.05).unwrap();
+    assert!(lin_se.noise_max < 1.5 * lin_pc.noise_max, "cut-off: {lin_se:?} vs {lin_pc:?}");
+}
