@@ -48,6 +48,7 @@ pub mod error;
 pub mod grid;
 pub mod integrate;
 pub mod kernel;
+pub mod least_squares;
 pub mod material;
 pub mod math;
 pub mod mpm;

@@ -99,6 +99,11 @@ impl<const D: usize> GridState<D> {
         self.active.resize(n, false);
     }
 
+    /// The particles as binned by [`GridState::bin`].
+    pub(crate) fn bins(&self) -> &Bins<D> {
+        &self.bins
+    }
+
     /// Bin the particles at `x` for the sums of this evaluation (call after
     /// [`GridState::reset`], before [`mark_active`], [`p2g`] and
     /// [`route_through_grid`]).

@@ -143,6 +143,23 @@ impl<const D: usize> Bins<D> {
     ) where
         T: Copy + AddAssign + Send + Sync,
     {
+        self.scatter_at(zero, stencils, patches, out, particle, |q, w, g, _| node(q, w, g));
+    }
+
+    /// [`Bins::scatter`] whose `node` also gets the node's multi-index on the
+    /// grid (for sums of positions relative to the node).
+    #[allow(clippy::too_many_arguments)]
+    pub fn scatter_at<T, Q>(
+        &self,
+        zero: T,
+        stencils: &[Stencil<D>],
+        patches: &mut Vec<Vec<T>>,
+        out: &mut [T],
+        particle: impl Fn(usize) -> Option<Q> + Sync,
+        node: impl Fn(&Q, f64, &Vector<D>, [usize; D]) -> T + Sync,
+    ) where
+        T: Copy + AddAssign + Send + Sync,
+    {
         // Grown, never shrunk: a patch keeps its capacity for the next evaluation.
         if patches.len() < self.blocks.len() {
             patches.resize_with(self.blocks.len(), Vec::new);
@@ -154,7 +171,7 @@ impl<const D: usize> Bins<D> {
             for &p in &self.order[blk.range.clone()] {
                 let p = p as usize;
                 if let Some(q) = particle(p) {
-                    stencils[p].for_each_in(blk.lo, strides, |i, w, g| patch[i] += node(&q, w, &g));
+                    stencils[p].for_each_in_at(blk.lo, strides, |i, w, g, k| patch[i] += node(&q, w, &g, k));
                 }
             }
         });

@@ -17,6 +17,7 @@ use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::{Integrator, IntegratorKind, System};
 use crate::kernel::Kernel;
+use crate::least_squares::{FitInput, LeastSquares, NodalVelocity};
 use crate::material::{Body, Constitutive, MaterialBatch, strain_rate};
 use crate::math::{Dim, Matrix, Vector, ddot};
 use crate::mpm::{self, G2pOutput, GridState, NodeVelocity, P2gInput};
@@ -92,9 +93,14 @@ impl StageClock {
     }
 }
 
+/// Why least-squares nodal velocities and an adjoint coupling with SPH
+/// particles are refused together.
+const LEAST_SQUARES_ADJOINT: &str = "least-squares nodal velocities are fitted in the one-way MPM pass; with SPH particles they need a one-way coupling (`paper` or `uncoupled`): the adjoint couplings' band operator is built on mass-weighted nodal velocities";
+
 #[derive(Default)]
 struct Workspace<const D: usize> {
     clock: StageClock,
+    least_squares: LeastSquares<D>,
     neighbors: NeighborList,
     stencils: Vec<Stencil<D>>,
     grid: GridState<D>,
@@ -179,6 +185,8 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub spacing: f64,
     /// Nodes lighter than this get no acceleration (kg); zero by default (see [`mpm::solve`]).
     pub mass_cutoff: f64,
+    /// How the one-way MPM pass forms nodal velocities (mass-weighted by default).
+    pub nodal_velocity: NodalVelocity,
     ws: Workspace<D>,
 }
 
@@ -404,17 +412,34 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             active.par_iter_mut().zip(&*mass).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &m)| *a = m > 0.0);
         }
         ws.clock.lap("P2G");
-        mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
-        if let Some(dt) = kick {
-            mpm::kick(&mut ws.grid, dt);
+        match self.nodal_velocity {
+            NodalVelocity::MassWeighted => {
+                mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
+                if let Some(dt) = kick {
+                    mpm::kick(&mut ws.grid, dt);
+                }
+                ws.clock.lap("grid nodes");
+                let g2p_out = G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad };
+                mpm::g2p(&ws.grid, &ws.stencils, &ws.mpm, g2p_out);
+            }
+            NodalVelocity::LeastSquares => {
+                // A kick is never fused here (see `kicked_rates`).
+                debug_assert!(kick.is_none());
+                let fit = FitInput {
+                    x: &state.x,
+                    v: &state.v,
+                    mass: &self.particles.mass,
+                    scatter: &ws.scatter,
+                    stencils: &ws.stencils,
+                    mass_cutoff: self.mass_cutoff,
+                    bcs: &self.node_bcs,
+                };
+                ws.least_squares.fit(&mut ws.grid, &self.grid, &fit);
+                ws.clock.lap("grid nodes");
+                let g2p_out = G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad };
+                ws.least_squares.g2p(&ws.grid, &self.grid, &ws.stencils, &ws.mpm, &state.x, g2p_out);
+            }
         }
-        ws.clock.lap("grid nodes");
-        mpm::g2p(
-            &ws.grid,
-            &ws.stencils,
-            &ws.mpm,
-            G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad },
-        );
         let (mpm, vel_grad) = (&ws.mpm, &ws.vel_grad);
         out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
             if mpm[p] {
@@ -934,6 +959,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let adjoint = adjoint.filter(|_| self.ws.any_sph_share);
         self.ws.clock.lap("wave speeds and volumes");
         if let Some(form) = adjoint {
+            if self.nodal_velocity == NodalVelocity::LeastSquares {
+                return Err(Error::invalid("nodal_velocity", LEAST_SQUARES_ADJOINT));
+            }
             self.adjoint_pass(state, t, out, form)?;
         } else {
             if self.ws.sph.iter().any(|&s| s) {
@@ -1030,13 +1058,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
     fn kicked_rates(&mut self, state: &State<D>, t: f64, dt: f64, out: &mut Rates<D>) -> Result<Option<usize>, Error> {
         self.resize(state.len());
         self.ensure_shares(&state.x, self.coupling.adjoint());
-        if self.coupling.adjoint().is_none() || !self.ws.any_sph_share {
+        let fused = self.coupling.adjoint().is_none() || !self.ws.any_sph_share;
+        if fused && self.nodal_velocity == NodalVelocity::MassWeighted {
             self.evaluate(state, t, out, Some(dt))?;
             return Ok(Some(1));
         }
         // The adjoint pass couples every velocity to every other through the
-        // band, so its kick is not fused: accelerations at yⁿ, then the
-        // rest at (xⁿ, vⁿ⁺¹).
+        // band, and a least-squares nodal velocity is not linear in the
+        // nodal momentum alone, so neither fuses its kick: accelerations at
+        // yⁿ, then the rest at (xⁿ, vⁿ⁺¹).
         let mut kicked = std::mem::take(&mut self.ws.kick_state);
         let mut accel = std::mem::take(&mut self.ws.kick_accel);
         let res = (|| {
@@ -1358,6 +1388,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     node_bcs: Vec<NodeVelocity>,
     bcs: ParticleBcs<D>,
     spacing: f64,
+    nodal_velocity: NodalVelocity,
 }
 
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
@@ -1382,6 +1413,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             node_bcs: Vec::new(),
             bcs: ParticleBcs::default(),
             spacing: f64::INFINITY,
+            nodal_velocity: NodalVelocity::MassWeighted,
         }
     }
 
@@ -1506,6 +1538,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.hourglass = Some(hg);
         self
     }
+    /// How nodal velocities are formed (see [`crate::least_squares`]); the
+    /// least-squares fit needs a one-way coupling where SPH particles exist.
+    pub fn nodal_velocity(mut self, nv: NodalVelocity) -> Self {
+        self.nodal_velocity = nv;
+        self
+    }
     /// Add an effect of the program's own (see [`crate::effect`]).
     pub fn effect(mut self, effect: impl Effect<D> + 'static) -> Self {
         self.effects.push(Box::new(effect));
@@ -1575,6 +1613,21 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 ),
             ));
         }
+        if self.nodal_velocity == NodalVelocity::LeastSquares {
+            if self.coupling.adjoint().is_some() && self.particles.scheme.contains(&Scheme::Sph) {
+                return Err(Error::invalid("nodal_velocity", LEAST_SQUARES_ADJOINT));
+            }
+            let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
+            if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {
+                return Err(Error::invalid(
+                    "nodal_velocity",
+                    format!(
+                        "least-squares nodal velocities need a shape function whose support is the cell (linear hats), not `{}`: a free surface's points sit on the edge of the next nodes' support, whose fits then cannot see the slope (see mpmsph::least_squares)",
+                        self.shape.name()
+                    ),
+                ));
+            }
+        }
         let mut state = State::zeros(n);
         state.x = self.x;
         state.density = self.particles.rest_density.clone();
@@ -1597,6 +1650,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             bcs: self.bcs,
             spacing: self.spacing,
             mass_cutoff: 0.0,
+            nodal_velocity: self.nodal_velocity,
             ws: Workspace::default(),
         };
         // Material points must start with their whole support on the grid.

@@ -7,6 +7,7 @@ pub mod block;
 pub mod cell_crossing;
 pub mod coupling;
 pub mod plate_hole;
+pub mod rotation;
 pub mod stability;
 pub mod study;
 pub mod tension;

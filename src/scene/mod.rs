@@ -32,6 +32,7 @@ pub use runner::{
 
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
+pub use crate::least_squares::NodalVelocity;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -527,6 +528,11 @@ pub struct NumericsSpec {
     /// 5e-2 brings the noise down to the predictor–corrector's).
     #[serde(default)]
     pub node_mass_cutoff: f64,
+    /// How the grid forms nodal velocities: `mass_weighted` (default) or
+    /// `least_squares` (exact for linear fields at free surfaces; see
+    /// [`crate::least_squares`]).
+    #[serde(default)]
+    pub nodal_velocity: NodalVelocity,
 }
 
 fn default_integrator() -> IntegratorKind {
@@ -549,6 +555,7 @@ impl Default for NumericsSpec {
             courant: default_courant(),
             dt: None,
             node_mass_cutoff: 0.0,
+            nodal_velocity: NodalVelocity::MassWeighted,
         }
     }
 }

@@ -471,6 +471,7 @@ where
     if let Some(h) = fx.hourglass {
         b = b.hourglass(h);
     }
+    b = b.nodal_velocity(scene.numerics.nodal_velocity);
     let mut initial = Vec::new();
     for (i, v) in scene.initial_velocity.iter().enumerate() {
         let path = format!("initial_velocity[{i}]");
@@ -489,6 +490,9 @@ where
                     "particle {particle} at {position:?} is advanced by MPM but its shape function reaches outside the grid (widen grid.lo/grid.hi or grid.pad_cells)"
                 ),
             )
+        }
+        Error::InvalidParameter { path, reason } if path == "nodal_velocity" => {
+            Error::invalid("numerics.nodal_velocity", reason)
         }
         e => e,
     })?;

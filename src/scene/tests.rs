@@ -131,3 +131,17 @@ fn a_node_mass_cutoff_is_a_fraction_of_the_lightest_particle_and_out_of_range_is
     let lightest = sim.model.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
     assert!((sim.model.mass_cutoff / lightest - 0.05).abs() < 1e-12, "{} kg", sim.model.mass_cutoff);
 }
+
+#[test]
+fn least_squares_nodal_velocities_are_refused_with_gimp_and_named_by_their_scene_path() {
+    let text =
+        crate::cases::cell_crossing::SCENE_2D.replace("dt = 1.2e-6", "dt = 1.2e-6\nnodal_velocity = \"least_squares\"");
+    let scene = Scene::from_toml(&text, "cc.toml").unwrap();
+    assert_eq!(scene.numerics.nodal_velocity, NodalVelocity::LeastSquares);
+    let e = scene.build().err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("numerics.nodal_velocity") && e.contains("gimp"), "{e}");
+    let linear = text.replace("shape_function = \"gimp\"", "shape_function = \"linear\"");
+    assert!(Scene::from_toml(&linear, "cc.toml").unwrap().build().is_ok());
+    let e = err(&text.replace("\"least_squares\"", "\"fitted\""));
+    assert!(e.contains("fitted") && e.contains("least_squares"), "{e}");
+}

@@ -141,6 +141,19 @@ impl<const D: usize> Stencil<D> {
     /// loops: what the transfer loops use.
     #[inline(always)]
     pub fn for_each_in(&self, lo: [usize; D], stride: [usize; D], mut f: impl FnMut(usize, f64, Vector<D>)) {
+        // The multi-index is dead code here and compiled away.
+        self.for_each_in_at(lo, stride, |i, w, g, _| f(i, w, g));
+    }
+
+    /// [`Stencil::for_each_in`], also passing each node's multi-index on the
+    /// grid (for sums that need the node's position).
+    #[inline(always)]
+    pub fn for_each_in_at(
+        &self,
+        lo: [usize; D],
+        stride: [usize; D],
+        mut f: impl FnMut(usize, f64, Vector<D>, [usize; D]),
+    ) {
         // Axes beyond D are one node of weight 1 and slope 0, so one triple
         // loop serves every dimension.
         let axis = |d: usize| -> (usize, usize, [f64; MAX_PER_AXIS], [f64; MAX_PER_AXIS]) {
@@ -157,11 +170,19 @@ impl<const D: usize> Stencil<D> {
         let s1 = if D > 1 { stride[1.min(D - 1)] } else { 0 };
         let s2 = if D > 2 { stride[2.min(D - 1)] } else { 0 };
         let s0 = stride[0];
+        let mut idx = [0usize; D];
         for k2 in 0..l2 {
+            if D > 2 {
+                idx[2.min(D - 1)] = self.start[2.min(D - 1)] as usize + k2;
+            }
             for k1 in 0..l1 {
+                if D > 1 {
+                    idx[1.min(D - 1)] = self.start[1.min(D - 1)] as usize + k1;
+                }
                 let w12 = w1[k1] * w2[k2];
                 let row = o0 + o1 + o2 + k1 * s1 + k2 * s2;
                 for k0 in 0..l0 {
+                    idx[0] = self.start[0] as usize + k0;
                     let mut g = Vector::<D>::zeros();
                     g[0] = d0[k0] * w12;
                     if D > 1 {
@@ -170,10 +191,16 @@ impl<const D: usize> Stencil<D> {
                     if D > 2 {
                         g[2.min(D - 1)] = w0[k0] * w1[k1] * d2[k2];
                     }
-                    f(row + k0 * s0, w0[k0] * w12, g);
+                    f(row + k0 * s0, w0[k0] * w12, g, idx);
                 }
             }
         }
+    }
+
+    /// [`Stencil::for_each_in_at`] with the grid's own node indices.
+    #[inline(always)]
+    pub fn for_each_at(&self, f: impl FnMut(usize, f64, Vector<D>, [usize; D])) {
+        self.for_each_in_at([0; D], self.stride.map(|s| s as usize), f)
     }
 
     /// [`Stencil::for_each_in`] with the grid's own node indices.

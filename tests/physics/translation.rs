@@ -50,3 +50,54 @@ fn rigid_translation_keeps_zero_stress_2d() {
 fn rigid_translation_keeps_zero_stress_3d() {
     translate::<3>();
 }
+
+/// A free square (cube) spun rigidly, undamped: the physical stress is the
+/// centripetal one, ρv² = (v/c) ρcv at the edge speed v; a dynamic start from
+/// zero stress overshoots it at most twice. Mass-weighted nodal velocities
+/// strain the free surfaces of a rotation (the field at the centroid of a
+/// surface node's points is not the field at the node); least squares does
+/// not, and keeps momentum.
+fn spin_stays_centripetal<const D: usize>(steps: &[u64])
+where
+    Const<D>: Dim<D>,
+{
+    use mpmsph::cases::rotation::{centripetal_ratio, spin};
+    use mpmsph::least_squares::NodalVelocity::{LeastSquares, MassWeighted};
+    let bound = 2.0 * centripetal_ratio();
+    let integrators: &[IntegratorKind] =
+        if D == 2 { &[IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler] } else { &[IntegratorKind::Leapfrog] };
+    for &integrator in integrators {
+        let r = spin::<D, _>(Linear, 6, LeastSquares, integrator, steps).unwrap();
+        eprintln!("spin D = {D}, linear, least squares, {}: {r:?} (bound {bound:.2e})", integrator.name());
+        assert!(r.stress.iter().all(|&s| s < bound), "{}: {r:?}", integrator.name());
+        assert!(r.momentum_rel < 1e-12, "momentum {:e}", r.momentum_rel);
+        // The fit's forces are its exact adjoint: the leapfrog keeps the
+        // energy of this nearly rigid motion to far below its ~1e-6 bound.
+        if integrator == IntegratorKind::Leapfrog {
+            assert!(r.energy_rel < 1e-8, "energy {:e}", r.energy_rel);
+        }
+    }
+    let mean = spin::<D, _>(Linear, 6, MassWeighted, IntegratorKind::Leapfrog, &steps[..1]).unwrap();
+    eprintln!("spin D = {D}, linear, mass-weighted, leapfrog: {mean:?}");
+    assert!(mean.stress[0] > 50.0 * bound, "the mean strains nothing: {mean:?}");
+}
+
+#[test]
+fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velocities_2d() {
+    spin_stays_centripetal::<2>(&[2500, 5000, 10000]);
+    // GIMP's support reaches past the cell: refused, with the reason.
+    let e = mpmsph::cases::rotation::spin::<2, _>(
+        Gimp,
+        6,
+        mpmsph::least_squares::NodalVelocity::LeastSquares,
+        IntegratorKind::Leapfrog,
+        &[1],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("support is the cell"), "{e}");
+}
+
+#[test]
+fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velocities_3d() {
+    spin_stays_centripetal::<3>(&[2500]);
+}

@@ -1,0 +1,216 @@
+//! Least-squares nodal velocities: a node's velocity is the value at the node
+//! of the linear field that best fits the velocities of the particles it
+//! sees (weights m_p S_ip), not their weighted mean.
+//!
+//! The weighted mean Σ m S v / Σ m S is the field at the particles' centroid.
+//! Inside a body on a regular lattice the centroid is the node, but at a free
+//! surface it sits inside the body, half a cell or so from the node, so a
+//! linear velocity field (a rotation, a uniform strain rate) gives the outer
+//! nodes the wrong velocities and the surface particles a strain rate it does
+//! not have: a rigidly spinning MPM body is strained at its surface. The fit
+//! reproduces every linear field at every node (the Taylor least-squares
+//! reconstruction of Wobbes et al., 2019), and is the mean wherever the
+//! particles' first moment about the node vanishes (inside a lattice), so
+//! interiors are unchanged.
+//!
+//! With weights wₚ = m_p S_ip and basis (1, x_p − xᵢ), the fit's value at the
+//! node is vᵢ = Σₚ wₚ (αᵢ + βᵢ·(x_p − xᵢ)) v_p, where (αᵢ, βᵢ) = M⁻¹e₁ for
+//! the moment matrix M = Σ wₚ (1, dx)(1, dx)ᵀ. Each point receives the exact
+//! adjoint of that read, dv_p/dt = Σᵢ S_ip (αᵢ + βᵢ·(x_p − xᵢ)) fᵢ, so the
+//! stress power still equals the work of the nodal forces (energy is kept by
+//! the semi-discrete system) and, because the fit's first row gives
+//! αᵢ Mᵢ + βᵢ·Σ w dx = 1, the nodal forces still sum to the particles' (momentum
+//! is kept). With all weights equal to the mean's (β = 0, α = 1/Mᵢ) this is
+//! plain MPM.
+//!
+//! A node whose particles do not span a direction (a lone point in a cell,
+//! one row of points) cannot fit a slope along it; a small penalty on the
+//! slope, λ Mᵢ h², makes the fit fall back to the mean along that direction
+//! instead of extrapolating, and leaves well-spanned fits exact to O(λ).
+//!
+//! Shape functions whose support reaches beyond the cell (GIMP: h + l_p)
+//! are refused. A free surface's outer points sit exactly on the edge of the
+//! next node line's support, so any motion gives those nodes a sliver of one
+//! row of points, whose fit cannot see the normal slope: the surface is
+//! strained at a rate that grows with the overlap, as badly as with the
+//! mean. (Taking that slope from the particles' own gradients of the last
+//! evaluation fixes the kinematics but breaks the adjoint, and the spinning
+//! square of the hard cases then grows unstable with symplectic Euler and the
+//! predictor–corrector.)
+
+use crate::grid::Grid;
+use crate::math::{Matrix, Vector};
+use crate::mpm::{G2pOutput, GridState, NodeVelocity};
+use crate::shape::Stencil;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// How the grid forms nodal velocities from the particles' velocities.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NodalVelocity {
+    /// vᵢ = Σ m S v / Σ m S, MPM's usual rule.
+    #[default]
+    MassWeighted,
+    /// The value at the node of the weighted least-squares linear fit
+    /// (this module): exact for linear fields at free surfaces too.
+    LeastSquares,
+}
+
+/// Penalty λ on the fitted slope, relative to Mᵢ h²: the fit treats a
+/// spread of points below ~√λ h as none.
+const SLOPE_PENALTY: f64 = 1e-6;
+
+/// Weighted moments of a node's particles about the node.
+#[derive(Clone, Copy, Debug)]
+struct Moments<const D: usize> {
+    /// Σ w dx.
+    first: Vector<D>,
+    /// Σ w dx dxᵀ.
+    second: Matrix<D>,
+    /// Σ w v dxᵀ.
+    velocity: Matrix<D>,
+}
+
+impl<const D: usize> Moments<D> {
+    fn zero() -> Self {
+        Self { first: Vector::zeros(), second: Matrix::zeros(), velocity: Matrix::zeros() }
+    }
+}
+
+impl<const D: usize> std::ops::AddAssign for Moments<D> {
+    #[inline]
+    fn add_assign(&mut self, o: Self) {
+        self.first += o.first;
+        self.second += o.second;
+        self.velocity += o.velocity;
+    }
+}
+
+/// Work buffers and per-node coefficients of the fit.
+#[derive(Clone, Debug, Default)]
+pub struct LeastSquares<const D: usize> {
+    moments: Vec<Moments<D>>,
+    patches: Vec<Vec<Moments<D>>>,
+    /// (αᵢ, βᵢ) of every node.
+    coef: Vec<(f64, Vector<D>)>,
+}
+
+/// Inputs of the fit.
+pub struct FitInput<'a, const D: usize> {
+    /// Positions.
+    pub x: &'a [Vector<D>],
+    /// Velocities.
+    pub v: &'a [Vector<D>],
+    /// Masses.
+    pub mass: &'a [f64],
+    /// Which particles scatter.
+    pub scatter: &'a [bool],
+    /// Stencils.
+    pub stencils: &'a [Stencil<D>],
+    /// Nodes lighter than this get no acceleration (kg).
+    pub mass_cutoff: f64,
+    /// Prescribed nodal velocity components.
+    pub bcs: &'a [NodeVelocity],
+}
+
+#[inline]
+fn node_position<const D: usize>(grid: &Grid<D>, k: [usize; D]) -> Vector<D> {
+    grid.origin + Vector::<D>::from_fn(|d, _| k[d] as f64 * grid.dx)
+}
+
+impl<const D: usize> LeastSquares<D> {
+    /// In place of [`crate::mpm::solve`], after [`crate::mpm::p2g`]: nodal
+    /// velocities from the fit, then the boundary conditions; `accel` holds
+    /// each node's force (zero below the cut-off and in prescribed
+    /// components), which [`LeastSquares::g2p`] divides by the fit's
+    /// per-particle inverse mass.
+    pub fn fit(&mut self, state: &mut GridState<D>, grid: &Grid<D>, inp: &FitInput<'_, D>) {
+        let n = state.mass.len();
+        self.moments.clear();
+        self.moments.resize(n, Moments::zero());
+        self.coef.clear();
+        self.coef.resize(n, (0.0, Vector::zeros()));
+        let penalty = SLOPE_PENALTY * grid.dx * grid.dx;
+        state.bins().scatter_at(
+            Moments::zero(),
+            inp.stencils,
+            &mut self.patches,
+            &mut self.moments,
+            |p| inp.scatter[p].then(|| (inp.mass[p], inp.x[p], inp.v[p])),
+            |&(m, x, v), w, _, k| {
+                let dx = x - node_position(grid, k);
+                let wdx = dx * (m * w);
+                Moments { first: wdx, second: wdx * dx.transpose(), velocity: v * wdx.transpose() }
+            },
+        );
+        let GridState { mass, momentum, force, velocity, accel, active, .. } = state;
+        let cutoff = inp.mass_cutoff;
+        velocity
+            .par_iter_mut()
+            .zip(accel.par_iter_mut())
+            .zip(self.coef.par_iter_mut())
+            .enumerate()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(i, ((v, a), c))| {
+                let m = mass[i];
+                if !(active[i] && m > 0.0) {
+                    (*v, *a, *c) = (Vector::zeros(), Vector::zeros(), (0.0, Vector::zeros()));
+                    return;
+                }
+                let mo = &self.moments[i];
+                let s2 = mo.second + Matrix::<D>::identity() * (penalty * m);
+                // (α, β) = M⁻¹e₁ by the Schur complement of the slope block;
+                // vᵢ = α pᵢ + (Σ w v dxᵀ) β is the fit's value at the node.
+                let z = s2.cholesky().map_or(Vector::zeros(), |ch| ch.solve(&mo.first));
+                let alpha = 1.0 / (m - mo.first.dot(&z));
+                let beta = z * -alpha;
+                *c = (alpha, beta);
+                *v = momentum[i] * alpha + mo.velocity * beta;
+                *a = if m > cutoff { force[i] } else { Vector::zeros() };
+            });
+        for bc in inp.bcs {
+            for &i in &bc.nodes {
+                velocity[i][bc.axis] = bc.value;
+                accel[i][bc.axis] = 0.0;
+            }
+        }
+    }
+
+    /// In place of [`crate::mpm::g2p`] after [`LeastSquares::fit`]: each
+    /// receiving particle's acceleration Σ S (α + β·dx) fᵢ (the adjoint of
+    /// the fit), grid velocity and velocity gradient.
+    pub fn g2p(
+        &self,
+        state: &GridState<D>,
+        grid: &Grid<D>,
+        stencils: &[Stencil<D>],
+        receive: &[bool],
+        x: &[Vector<D>],
+        out: G2pOutput<'_, D>,
+    ) {
+        out.accel
+            .par_iter_mut()
+            .zip(out.dx.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
+            .enumerate()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(p, (a, (u, l)))| {
+                if !receive[p] {
+                    return;
+                }
+                let mut acc = Vector::<D>::zeros();
+                let mut vel = Vector::<D>::zeros();
+                let mut grad = Matrix::<D>::zeros();
+                stencils[p].for_each_at(|i, w, g, k| {
+                    let (alpha, beta) = self.coef[i];
+                    let dx = x[p] - node_position(grid, k);
+                    acc += state.accel[i] * (w * (alpha + beta.dot(&dx)));
+                    vel += state.velocity[i] * w;
+                    grad += state.velocity[i] * g.transpose();
+                });
+                *a = acc;
+                *u = vel;
+                *l = grad;
+            });
+    }
+}
