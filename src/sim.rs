@@ -93,6 +93,10 @@ impl StageClock {
     }
 }
 
+/// The scheme a particle takes at a position: the regions of a scene that
+/// re-types particles as they move (see [`SimulationBuilder::retype`]).
+pub type SchemeMap<const D: usize> = Box<dyn Fn(&Vector<D>) -> Scheme + Send + Sync>;
+
 /// Why least-squares nodal velocities and an adjoint coupling with SPH
 /// particles are refused together.
 const LEAST_SQUARES_ADJOINT: &str = "least-squares nodal velocities are fitted in the one-way MPM pass; with SPH particles they need a one-way coupling (`paper` or `uncoupled`): the adjoint couplings' band operator is built on mass-weighted nodal velocities";
@@ -187,6 +191,9 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub mass_cutoff: f64,
     /// How the one-way MPM pass forms nodal velocities (mass-weighted by default).
     pub nodal_velocity: NodalVelocity,
+    /// Re-typing: after every step each particle takes the scheme this map
+    /// gives at its position (`None`: schemes stay as built).
+    retype: Option<SchemeMap<D>>,
     ws: Workspace<D>,
 }
 
@@ -881,6 +888,35 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.ws.band.as_ref().map(|b| b.report)
     }
 
+    /// Give every particle the scheme of the re-typing map at `x`; returns
+    /// how many changed. The per-scheme flags and the shares are rebuilt
+    /// only when one did.
+    fn retype_particles(&mut self, x: &[Vector<D>]) -> usize {
+        let Some(map) = &self.retype else { return 0 };
+        let scheme = &mut self.particles.scheme;
+        let changed = scheme
+            .par_iter_mut()
+            .zip(x.par_iter())
+            .with_min_len(crate::PAR_MIN_LEN)
+            .map(|(s, x)| {
+                let new = map(x);
+                let c = usize::from(new != *s);
+                *s = new;
+                c
+            })
+            .sum::<usize>();
+        if changed > 0 {
+            let ws = &mut self.ws;
+            for (p, s) in scheme.iter().enumerate() {
+                ws.sph[p] = *s == Scheme::Sph;
+                ws.mpm[p] = *s == Scheme::Mpm;
+            }
+            // Recomputed from the schemes at the next evaluation.
+            ws.alpha.clear();
+        }
+        changed
+    }
+
     fn resize(&mut self, n: usize) {
         let ws = &mut self.ws;
         if ws.sph.len() == n {
@@ -1154,6 +1190,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     courant: Option<f64>,
     /// Wave speeds, kept for the step-size check of every step.
     speeds: Vec<f64>,
+    /// Scheme changes made by re-typing so far.
+    retyped: u64,
 }
 
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
@@ -1288,7 +1326,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         self.model.project(&mut self.state);
         self.time += self.dt;
         self.step += 1;
+        let changed = self.model.retype_particles(&self.state.x);
+        if changed > 0 {
+            // Rates cached by the integrator were for the old schemes.
+            self.integrator.invalidate();
+            self.retyped += changed as u64;
+        }
         Ok(())
+    }
+    /// Scheme changes re-typing has made by the steps of this simulation
+    /// (not counting those before a restored checkpoint; 0 without re-typing).
+    pub fn retyped(&self) -> u64 {
+        self.retyped
     }
     /// Advance `n` steps, calling `observe` after each.
     ///
@@ -1356,6 +1405,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         }
         self.integrator.restore(&cp.integrator_cache, cp.particles)?;
         self.state = state;
+        // Under re-typing a particle's scheme is a function of its position.
+        self.model.retype_particles(&self.state.x);
         self.time = cp.time;
         self.step = cp.step;
         self.dt = cp.dt;
@@ -1389,6 +1440,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     bcs: ParticleBcs<D>,
     spacing: f64,
     nodal_velocity: NodalVelocity,
+    retype: Option<SchemeMap<D>>,
 }
 
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
@@ -1414,6 +1466,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             bcs: ParticleBcs::default(),
             spacing: f64::INFINITY,
             nodal_velocity: NodalVelocity::MassWeighted,
+            retype: None,
         }
     }
 
@@ -1538,6 +1591,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.hourglass = Some(hg);
         self
     }
+    /// Re-type particles as they move: after every step each particle takes
+    /// the scheme `map` gives at its position, keeping its whole state (so
+    /// velocity and stress are continuous by construction). Needs a one-way
+    /// coupling: an adjoint coupling's shares and band correction are built
+    /// once, from the initial configuration.
+    pub fn retype(mut self, map: SchemeMap<D>) -> Self {
+        self.retype = Some(map);
+        self
+    }
     /// How nodal velocities are formed (see [`crate::least_squares`]); the
     /// least-squares fit needs a one-way coupling where SPH particles exist.
     pub fn nodal_velocity(mut self, nv: NodalVelocity) -> Self {
@@ -1613,6 +1675,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 ),
             ));
         }
+        if self.retype.is_some() && self.coupling.adjoint().is_some() {
+            return Err(Error::invalid(
+                "retype",
+                format!(
+                    "re-typing needs a one-way coupling (`paper` or `uncoupled`), not `{}`: an adjoint coupling's shares and band correction are built once, from the initial configuration",
+                    self.coupling.name()
+                ),
+            ));
+        }
         if self.nodal_velocity == NodalVelocity::LeastSquares {
             if self.coupling.adjoint().is_some() && self.particles.scheme.contains(&Scheme::Sph) {
                 return Err(Error::invalid("nodal_velocity", LEAST_SQUARES_ADJOINT));
@@ -1651,6 +1722,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             spacing: self.spacing,
             mass_cutoff: 0.0,
             nodal_velocity: self.nodal_velocity,
+            retype: self.retype,
             ws: Workspace::default(),
         };
         // Material points must start with their whole support on the grid.
@@ -1676,6 +1748,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             dt: 0.0,
             courant: None,
             speeds: Vec::new(),
+            retyped: 0,
         };
         sim.set_courant(courant)?;
         Ok(sim)

@@ -69,6 +69,10 @@ pub struct Scene {
     /// Scheme of particles outside every region.
     #[serde(default = "default_scheme")]
     pub default_scheme: SchemeName,
+    /// Re-type particles as they move: after every step each particle takes
+    /// the scheme of the region it is in now (needs a one-way coupling).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub retype: bool,
     /// Surface tractions on particle layers.
     #[serde(default)]
     pub traction: Vec<TractionSpec>,
@@ -818,6 +822,21 @@ impl Scene {
         positive("numerics.courant", self.numerics.courant)?;
         if let Some(dt) = self.numerics.dt {
             positive("numerics.dt", dt)?;
+        }
+        if self.retype && self.regions.is_empty() {
+            return Err(Error::invalid(
+                "retype",
+                "re-typing assigns the scheme of the region a particle is in: name at least one region",
+            ));
+        }
+        if self.retype && crate::coupling::by_name(&self.numerics.coupling).is_some_and(|c| c.adjoint().is_some()) {
+            return Err(Error::invalid(
+                "retype",
+                format!(
+                    "re-typing needs a one-way coupling (`paper` or `uncoupled`), not `{}`: an adjoint coupling's band is built once, from the initial configuration",
+                    self.numerics.coupling
+                ),
+            ));
         }
         if !(0.0..1.0).contains(&self.numerics.node_mass_cutoff) {
             return Err(Error::invalid(

@@ -472,6 +472,12 @@ where
         b = b.hourglass(h);
     }
     b = b.nodal_velocity(scene.numerics.nodal_velocity);
+    if scene.retype {
+        let map = regions.clone();
+        b = b.retype(Box::new(move |x: &Vector<D>| {
+            map.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s)
+        }));
+    }
     let mut initial = Vec::new();
     for (i, v) in scene.initial_velocity.iter().enumerate() {
         let path = format!("initial_velocity[{i}]");

@@ -36,6 +36,67 @@ where
     assert!(dv < 1e-12 * u.norm(), "velocity changed by {dv:e}");
 }
 
+/// The same block translating out of an SPH half into an MPM half with
+/// re-typing: the particles that cross the plane become material points
+/// (each keeps its state), and stress and velocity stay as they were.
+fn translate_retyped<const D: usize>()
+where
+    Const<D>: Dim<D>,
+{
+    let mut spec = BlockSpec::cells(6);
+    spec.padding = 3.0;
+    let plane = spec.interface;
+    let side = move |x: &Vector<D>| if x[0] < plane { Scheme::Sph } else { Scheme::Mpm };
+    let mut sim = block::builder_with::<D, _>(&spec, Gimp, side)
+        .unwrap()
+        .coupling(Paper)
+        .retype(Box::new(side))
+        .build(IntegratorKind::PredictorCorrector, 0.2)
+        .unwrap();
+    let mut u = Vector::<D>::zeros();
+    u[0] = 150.0;
+    for v in sim.state_mut().v.iter_mut() {
+        *v = u;
+    }
+    sim.set_courant(0.2).unwrap();
+    let x0 = sim.state().x.clone();
+    let steps = (1.5 * spec.cell / (u.norm() * sim.dt())).ceil() as u64;
+    sim.run(steps, |_| {}).unwrap();
+    let st = sim.state();
+    let crossed = (0..st.len()).filter(|&p| x0[p][0] < plane && st.x[p][0] >= plane).count();
+    let now_mpm = sim.model.particles.scheme.iter().filter(|&&s| s == Scheme::Mpm).count();
+    let was_mpm = x0.iter().filter(|x| x[0] >= plane).count();
+    let rho_c_u = 8960.0 * 3779.6 * u.norm();
+    let smax = st.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
+    let dv = st.v.iter().map(|v| (v - u).norm()).fold(0.0, f64::max);
+    eprintln!(
+        "D = {D}, re-typed: {} switches ({crossed} crossed), max |σ| / ρc|u| = {:.3e}, max |Δv|/|u| = {:.3e}",
+        sim.retyped(),
+        smax / rho_c_u,
+        dv / u.norm()
+    );
+    assert!(crossed > 0 && sim.retyped() == crossed as u64, "{} switches, {crossed} crossed", sim.retyped());
+    assert_eq!(now_mpm, was_mpm + crossed);
+    assert!(smax < 1e-12 * rho_c_u, "stress {smax:e} Pa is not round-off");
+    assert!(dv < 1e-12 * u.norm(), "velocity changed by {dv:e}");
+}
+
+#[test]
+fn particles_crossing_into_the_grid_region_switch_scheme_without_a_jump_1d_2d_3d() {
+    translate_retyped::<1>();
+    translate_retyped::<2>();
+    translate_retyped::<3>();
+    // An adjoint coupling builds its band once: refused, with the reason.
+    let spec = BlockSpec::cells(4);
+    let e = block::builder::<2, _>(&spec, Method::Coupled, Gimp)
+        .unwrap()
+        .retype(Box::new(|_: &Vector<2>| Scheme::Sph))
+        .build(IntegratorKind::PredictorCorrector, 0.2)
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("one-way coupling"), "{e}");
+}
+
 #[test]
 fn rigid_translation_keeps_zero_stress_1d() {
     translate::<1>();
