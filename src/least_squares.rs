@@ -189,28 +189,9 @@ impl<const D: usize> LeastSquares<D> {
         x: &[Vector<D>],
         out: G2pOutput<'_, D>,
     ) {
-        out.accel
-            .par_iter_mut()
-            .zip(out.dx.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
-            .enumerate()
-            .with_min_len(crate::PAR_MIN_LEN)
-            .for_each(|(p, (a, (u, l)))| {
-                if !receive[p] {
-                    return;
-                }
-                let mut acc = Vector::<D>::zeros();
-                let mut vel = Vector::<D>::zeros();
-                let mut grad = Matrix::<D>::zeros();
-                stencils[p].for_each_at(|i, w, g, k| {
-                    let (alpha, beta) = self.coef[i];
-                    let dx = x[p] - node_position(grid, k);
-                    acc += state.accel[i] * (w * (alpha + beta.dot(&dx)));
-                    vel += state.velocity[i] * w;
-                    grad += state.velocity[i] * g.transpose();
-                });
-                *a = acc;
-                *u = vel;
-                *l = grad;
-            });
+        crate::mpm::g2p_weighted(state, stencils, receive, out, |p, i, w, k| {
+            let (alpha, beta) = self.coef[i];
+            w * (alpha + beta.dot(&(x[p] - node_position(grid, k))))
+        });
     }
 }

@@ -273,6 +273,19 @@ pub struct G2pOutput<'a, const D: usize> {
 
 /// Grid-to-particle (eqs 3.8–3.10) for the receiving particles.
 pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive: &[bool], out: G2pOutput<'_, D>) {
+    g2p_weighted(grid, stencils, receive, out, |_, _, w, _| w);
+}
+
+/// [`g2p`] with each node's acceleration weighted by `accel_weight(p, node,
+/// S_ip, node multi-index)` instead of S_ip (the least-squares transfer's
+/// adjoint weights); velocities and gradients as in [`g2p`].
+pub(crate) fn g2p_weighted<const D: usize>(
+    grid: &GridState<D>,
+    stencils: &[Stencil<D>],
+    receive: &[bool],
+    out: G2pOutput<'_, D>,
+    accel_weight: impl Fn(usize, usize, f64, [usize; D]) -> f64 + Sync,
+) {
     out.accel
         .par_iter_mut()
         .zip(out.dx.par_iter_mut().zip(out.vel_grad.par_iter_mut()))
@@ -285,8 +298,8 @@ pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive
             let mut acc = Vector::<D>::zeros();
             let mut vel = Vector::<D>::zeros();
             let mut grad = Matrix::<D>::zeros();
-            stencils[p].for_each(|n, w, g| {
-                acc += grid.accel[n] * w;
+            stencils[p].for_each_at(|n, w, g, k| {
+                acc += grid.accel[n] * accel_weight(p, n, w, k);
                 vel += grid.velocity[n] * w;
                 grad += grid.velocity[n] * g.transpose();
             });
