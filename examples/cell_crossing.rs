@@ -26,7 +26,6 @@ fn main() -> Result<(), Error> {
                     for &cutoff in cutoffs {
                         let f = 2f64.powi(l);
                         let mut s = scene(d, shape)?.refined(f);
-                        s.numerics.dt = s.numerics.dt.map(|dt| dt / f);
                         s.numerics.integrator = integrator;
                         s.numerics.node_mass_cutoff = cutoff;
                         let cells = (1.0 / s.grid.cell).round();

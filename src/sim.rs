@@ -97,9 +97,13 @@ impl StageClock {
 /// re-types particles as they move (see [`SimulationBuilder::retype`]).
 pub type SchemeMap<const D: usize> = Box<dyn Fn(&Vector<D>) -> Scheme + Send + Sync>;
 
-/// Why least-squares nodal velocities and an adjoint coupling with SPH
-/// particles are refused together.
-const LEAST_SQUARES_ADJOINT: &str = "least-squares nodal velocities are fitted in the one-way MPM pass; with SPH particles they need a one-way coupling (`paper` or `uncoupled`): the adjoint couplings' band operator is built on mass-weighted nodal velocities";
+/// Why re-typing and an adjoint coupling are refused together (the builder's
+/// and the scene's check).
+pub(crate) fn retype_needs_one_way(coupling: &str) -> String {
+    format!(
+        "re-typing needs a one-way coupling (`paper` or `uncoupled`), not `{coupling}`: an adjoint coupling's shares and band correction are built once, from the initial configuration"
+    )
+}
 
 #[derive(Default)]
 struct Workspace<const D: usize> {
@@ -189,8 +193,10 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub spacing: f64,
     /// Nodes lighter than this get no acceleration (kg); zero by default (see [`mpm::solve`]).
     pub mass_cutoff: f64,
-    /// How the one-way MPM pass forms nodal velocities (mass-weighted by default).
-    pub nodal_velocity: NodalVelocity,
+    /// How the one-way MPM pass forms nodal velocities (mass-weighted by
+    /// default); set by the builder, which checks it against the coupling and
+    /// the shape function.
+    nodal_velocity: NodalVelocity,
     /// Re-typing: after every step each particle takes the scheme this map
     /// gives at its position (`None`: schemes stay as built).
     retype: Option<SchemeMap<D>>,
@@ -905,16 +911,23 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 c
             })
             .sum::<usize>();
-        if changed > 0 {
-            let ws = &mut self.ws;
-            for (p, s) in scheme.iter().enumerate() {
-                ws.sph[p] = *s == Scheme::Sph;
-                ws.mpm[p] = *s == Scheme::Mpm;
-            }
+        // Before the first evaluation `resize` sets the flags from the schemes.
+        if changed > 0 && self.ws.sph.len() == x.len() {
+            self.scheme_flags();
             // Recomputed from the schemes at the next evaluation.
-            ws.alpha.clear();
+            self.ws.alpha.clear();
         }
         changed
+    }
+
+    /// The per-scheme particle flags, from the schemes, in place (sized by
+    /// [`Model::resize`]).
+    fn scheme_flags(&mut self) {
+        let (scheme, ws) = (&self.particles.scheme, &mut self.ws);
+        for (p, &s) in scheme.iter().enumerate() {
+            ws.sph[p] = s == Scheme::Sph;
+            ws.mpm[p] = s == Scheme::Mpm;
+        }
     }
 
     fn resize(&mut self, n: usize) {
@@ -926,8 +939,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.wave = vec![0.0; n];
         ws.volume = vec![0.0; n];
         ws.vel_grad = vec![Matrix::zeros(); n];
-        ws.sph = self.particles.scheme.iter().map(|&s| s == Scheme::Sph).collect();
-        ws.mpm = self.particles.scheme.iter().map(|&s| s == Scheme::Mpm).collect();
         ws.candidate = vec![true; n];
         ws.all = vec![true; n];
         ws.scatter = vec![false; n];
@@ -950,6 +961,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.disp_grad = vec![Matrix::zeros(); n];
         ws.disp_minv = vec![Matrix::identity(); n];
         ws.v_kick = vec![Vector::zeros(); n];
+        ws.sph = vec![false; n];
+        ws.mpm = vec![false; n];
+        self.scheme_flags();
     }
 
     /// How many times the SPH neighbour search has run its cell search (the
@@ -995,9 +1009,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let adjoint = adjoint.filter(|_| self.ws.any_sph_share);
         self.ws.clock.lap("wave speeds and volumes");
         if let Some(form) = adjoint {
-            if self.nodal_velocity == NodalVelocity::LeastSquares {
-                return Err(Error::invalid("nodal_velocity", LEAST_SQUARES_ADJOINT));
-            }
             self.adjoint_pass(state, t, out, form)?;
         } else {
             if self.ws.sph.iter().any(|&s| s) {
@@ -1676,17 +1687,14 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             ));
         }
         if self.retype.is_some() && self.coupling.adjoint().is_some() {
-            return Err(Error::invalid(
-                "retype",
-                format!(
-                    "re-typing needs a one-way coupling (`paper` or `uncoupled`), not `{}`: an adjoint coupling's shares and band correction are built once, from the initial configuration",
-                    self.coupling.name()
-                ),
-            ));
+            return Err(Error::invalid("retype", retype_needs_one_way(self.coupling.name())));
         }
         if self.nodal_velocity == NodalVelocity::LeastSquares {
             if self.coupling.adjoint().is_some() && self.particles.scheme.contains(&Scheme::Sph) {
-                return Err(Error::invalid("nodal_velocity", LEAST_SQUARES_ADJOINT));
+                return Err(Error::invalid(
+                    "nodal_velocity",
+                    "least-squares nodal velocities are fitted in the one-way MPM pass; with SPH particles they need a one-way coupling (`paper` or `uncoupled`): the adjoint couplings' band operator is built on mass-weighted nodal velocities",
+                ));
             }
             let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
             if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {

@@ -830,13 +830,7 @@ impl Scene {
             ));
         }
         if self.retype && crate::coupling::by_name(&self.numerics.coupling).is_some_and(|c| c.adjoint().is_some()) {
-            return Err(Error::invalid(
-                "retype",
-                format!(
-                    "re-typing needs a one-way coupling (`paper` or `uncoupled`), not `{}`: an adjoint coupling's band is built once, from the initial configuration",
-                    self.numerics.coupling
-                ),
-            ));
+            return Err(Error::invalid("retype", crate::sim::retype_needs_one_way(&self.numerics.coupling)));
         }
         if !(0.0..1.0).contains(&self.numerics.node_mass_cutoff) {
             return Err(Error::invalid(
@@ -970,10 +964,16 @@ impl Scene {
     /// and the cell divided by `factor` (a grid given by `lo` and `hi` keeps
     /// them; one given by padding follows). Selections by layers, physical
     /// times and loads are unchanged, so the refined scene is the same problem.
+    /// A fixed `numerics.dt` is divided by `factor` too: it was chosen for the
+    /// coarser cell, and the stability limit scales with it (a Courant
+    /// number needs nothing).
     pub fn refined(mut self, factor: f64) -> Self {
         self.grid.cell /= factor;
         for b in &mut self.bodies {
             b.spacing /= factor;
+        }
+        if let Some(dt) = &mut self.numerics.dt {
+            *dt /= factor;
         }
         self
     }

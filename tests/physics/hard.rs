@@ -308,7 +308,6 @@ fn points_crossing_cells_make_linear_hats_noisy_at_every_resolution_and_gimp_qui
     let level = |d: usize, shape, l: i32, integrator, cutoff: f64| {
         let f = 2f64.powi(l);
         let mut s = scene(d, shape).unwrap().refined(f);
-        s.numerics.dt = s.numerics.dt.map(|dt| dt / f);
         s.numerics.integrator = integrator;
         s.numerics.node_mass_cutoff = cutoff;
         let r = run(&s, 10);

@@ -7,6 +7,39 @@ use mpmsph::cases::bar::Method;
 use mpmsph::cases::block::{self, BlockSpec};
 use mpmsph::prelude::*;
 
+/// Set every velocity to `u`, move the block one and a half cells (every
+/// material point crosses a node line) and assert its stress stayed at
+/// round-off and its velocity unchanged; returns the initial positions.
+fn move_rigidly<const D: usize, S: ShapeFn<D>>(
+    sim: &mut Simulation<D, CubicSpline, S>,
+    spec: &BlockSpec,
+    u: Vector<D>,
+    label: &str,
+) -> Vec<Vector<D>>
+where
+    Const<D>: Dim<D>,
+{
+    for v in sim.state_mut().v.iter_mut() {
+        *v = u;
+    }
+    sim.set_courant(0.2).unwrap();
+    let x0 = sim.state().x.clone();
+    let steps = (1.5 * spec.cell / (u.norm() * sim.dt())).ceil() as u64;
+    sim.run(steps, |_| {}).unwrap();
+    let rho_c_u = 8960.0 * 3779.6 * u.norm();
+    let st = sim.state();
+    let smax = st.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
+    let dv = st.v.iter().map(|v| (v - u).norm()).fold(0.0, f64::max);
+    eprintln!(
+        "D = {D}{label}: {steps} steps, max |σ| / ρc|u| = {:.3e}, max |Δv|/|u| = {:.3e}",
+        smax / rho_c_u,
+        dv / u.norm()
+    );
+    assert!(smax < 1e-12 * rho_c_u, "stress {smax:e} Pa is not round-off");
+    assert!(dv < 1e-12 * u.norm(), "velocity changed by {dv:e}");
+    x0
+}
+
 fn translate<const D: usize>()
 where
     Const<D>: Dim<D>,
@@ -20,20 +53,7 @@ where
     for d in 0..D {
         u[d] = 150.0 * (1.0 - 0.3 * d as f64);
     }
-    for v in sim.state_mut().v.iter_mut() {
-        *v = u;
-    }
-    sim.set_courant(0.2).unwrap();
-    // Move one and a half cells: every material point crosses a node line.
-    let steps = (1.5 * spec.cell / (u.norm() * sim.dt())).ceil() as u64;
-    sim.run(steps, |_| {}).unwrap();
-    let rho_c_u = 8960.0 * 3779.6 * u.norm();
-    let st = sim.state();
-    let smax = st.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
-    let dv = st.v.iter().map(|v| (v - u).norm()).fold(0.0, f64::max);
-    eprintln!("D = {D}: {steps} steps, max |σ| / ρc|u| = {:.3e}, max |Δv|/|u| = {:.3e}", smax / rho_c_u, dv / u.norm());
-    assert!(smax < 1e-12 * rho_c_u, "stress {smax:e} Pa is not round-off");
-    assert!(dv < 1e-12 * u.norm(), "velocity changed by {dv:e}");
+    move_rigidly(&mut sim, &spec, u, "");
 }
 
 /// The same block translating out of an SPH half into an MPM half with
@@ -55,30 +75,14 @@ where
         .unwrap();
     let mut u = Vector::<D>::zeros();
     u[0] = 150.0;
-    for v in sim.state_mut().v.iter_mut() {
-        *v = u;
-    }
-    sim.set_courant(0.2).unwrap();
-    let x0 = sim.state().x.clone();
-    let steps = (1.5 * spec.cell / (u.norm() * sim.dt())).ceil() as u64;
-    sim.run(steps, |_| {}).unwrap();
+    let x0 = move_rigidly(&mut sim, &spec, u, ", re-typed");
     let st = sim.state();
     let crossed = (0..st.len()).filter(|&p| x0[p][0] < plane && st.x[p][0] >= plane).count();
     let now_mpm = sim.model.particles.scheme.iter().filter(|&&s| s == Scheme::Mpm).count();
     let was_mpm = x0.iter().filter(|x| x[0] >= plane).count();
-    let rho_c_u = 8960.0 * 3779.6 * u.norm();
-    let smax = st.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
-    let dv = st.v.iter().map(|v| (v - u).norm()).fold(0.0, f64::max);
-    eprintln!(
-        "D = {D}, re-typed: {} switches ({crossed} crossed), max |σ| / ρc|u| = {:.3e}, max |Δv|/|u| = {:.3e}",
-        sim.retyped(),
-        smax / rho_c_u,
-        dv / u.norm()
-    );
+    eprintln!("D = {D}, re-typed: {} switches ({crossed} crossed)", sim.retyped());
     assert!(crossed > 0 && sim.retyped() == crossed as u64, "{} switches, {crossed} crossed", sim.retyped());
     assert_eq!(now_mpm, was_mpm + crossed);
-    assert!(smax < 1e-12 * rho_c_u, "stress {smax:e} Pa is not round-off");
-    assert!(dv < 1e-12 * u.norm(), "velocity changed by {dv:e}");
 }
 
 #[test]
