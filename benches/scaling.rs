@@ -11,7 +11,8 @@
 //! `MPMSPH_BENCH_MAX=1e5 cargo bench --bench scaling`;
 //! `MPMSPH_BENCH_INTEGRATOR` picks the integrator by its scene name
 //! (default `predictor-corrector`; `symplectic-euler` is the one-evaluation
-//! step).
+//! step); `MPMSPH_BENCH_ONLY` keeps the configurations whose name contains
+//! it (`2d_coupled`, `3d_mpm-gimp`, `_sph`).
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput, criterion_main};
 use mpmsph::cases::bar::Method;
@@ -124,7 +125,11 @@ fn run_variant<const D: usize, S: ShapeFn<D>>(
 ) where
     Const<D>: Dim<D>,
 {
-    let mut group = c.benchmark_group(format!("scaling_{D}d_{}", v.name()));
+    let name = format!("scaling_{D}d_{}", v.name());
+    if std::env::var("MPMSPH_BENCH_ONLY").is_ok_and(|only| !name.contains(&only)) {
+        return;
+    }
+    let mut group = c.benchmark_group(name);
     // Flat sampling: ten samples of equal length, so a 10⁶-particle step
     // (about a second) costs ten steps, not criterion's linear ramp of 55.
     group

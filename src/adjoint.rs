@@ -65,16 +65,39 @@ pub struct SphRows<'a, const D: usize> {
     pub mass: &'a [f64],
     /// Blend weights α.
     pub alpha: &'a [f64],
-    /// Neighbour lists of every particle (all types).
+    /// Neighbour lists (see [`crate::neighbors::NeighborList::build_one_sided`]:
+    /// pairs of two particles with α = 0 may be left out).
     pub neighbors: &'a NeighborList,
+    /// ∇ₐWₐb of every listed pair, aligned with the lists' entries
+    /// ([`pair_gradients`]): both passes read them.
+    pub grad_w: &'a [Vector<D>],
     /// Support radius.
     pub h: f64,
 }
 
+impl<const D: usize> SphRows<'_, D> {
+    /// The neighbours b of particle a with ∇ₐWₐb.
+    #[inline]
+    fn pairs(&self, a: usize) -> impl Iterator<Item = (usize, &Vector<D>)> {
+        let nl = self.neighbors;
+        nl.of(a).iter().map(|&b| b as usize).zip(&self.grad_w[nl.start[a]..nl.start[a + 1]])
+    }
+}
+
+/// ∇ₐWₐb of every listed pair, once per evaluation.
+pub fn pair_gradients<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    x: &[Vector<D>],
+    neighbors: &NeighborList,
+    h: f64,
+    out: &mut Vec<Vector<D>>,
+) {
+    neighbors.per_pair(out, Vector::zeros(), |a, b| kernel.grad_w(&(x[a] - x[b]), h));
+}
+
 /// Pass 1: the SPH velocity gradient of every particle with α > 0, and the
 /// inverse gradient-correction matrix Mₐ⁻¹ (identity when not corrected).
-pub fn gradients<const D: usize, K: Kernel<D>>(
-    kernel: &K,
+pub fn gradients<const D: usize>(
     rows: &SphRows<'_, D>,
     corrected: bool,
     vel_grad: &mut [Matrix<D>],
@@ -90,10 +113,9 @@ pub fn gradients<const D: usize, K: Kernel<D>>(
             let inv_rho = 1.0 / rows.density[a];
             let mut grad = Matrix::<D>::zeros();
             let mut moment = Matrix::<D>::zeros();
-            for &b in rows.neighbors.of(a) {
-                let b = b as usize;
+            for (b, gw) in rows.pairs(a) {
                 let x_ba = rows.x[b] - rows.x[a];
-                let gw = kernel.grad_w(&(-x_ba), rows.h) * (rows.mass[b] * inv_rho);
+                let gw = gw * (rows.mass[b] * inv_rho);
                 grad += (rows.v[b] - rows.v[a]) * gw.transpose();
                 moment += x_ba * gw.transpose();
             }
@@ -159,10 +181,8 @@ pub fn forces<const D: usize, K: Kernel<D>>(
 ) {
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, acc)| {
         let mut sum = Vector::<D>::zeros();
-        for &b in rows.neighbors.of(a) {
-            let b = b as usize;
+        for (b, &gw) in rows.pairs(a) {
             let x_ab = rows.x[a] - rows.x[b];
-            let gw = kernel.grad_w(&x_ab, rows.h);
             let m_b = rows.mass[b];
             sum += (f.p[a] + f.p[b]) * gw * m_b;
             let share = 0.5 * (rows.alpha[a] + rows.alpha[b]);

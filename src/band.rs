@@ -35,12 +35,46 @@ use std::collections::BTreeMap;
 /// A fixed sparse correction δg of the strain-rate operator.
 #[derive(Clone, Debug, Default)]
 pub struct BandCorrection<const D: usize> {
-    /// Entries (p, q, δgₚq) sorted by row p.
-    pub by_row: Vec<(u32, u32, Vector<D>)>,
-    /// The same entries sorted by column q.
-    pub by_col: Vec<(u32, u32, Vector<D>)>,
+    /// The entries δgₚq by row p.
+    rows: Compressed<D>,
+    /// The same entries by column q.
+    cols: Compressed<D>,
     /// What the solve achieved.
     pub report: CorrectionReport,
+}
+
+/// Sparse entries in compressed rows over every particle: those of particle
+/// a are `start[a]..start[a + 1]`, each the other particle and δg. Most
+/// particles have none; one row per particle lets the sums run as parallel
+/// gathers, each particle's in one fixed order.
+#[derive(Clone, Debug, Default)]
+struct Compressed<const D: usize> {
+    start: Vec<usize>,
+    other: Vec<u32>,
+    g: Vec<Vector<D>>,
+}
+
+impl<const D: usize> Compressed<D> {
+    /// From entries (a, b, δg) sorted by a, for `n` particles.
+    fn new(n: usize, entries: impl Iterator<Item = (u32, u32, Vector<D>)>) -> Self {
+        let mut c = Self { start: vec![0; n + 1], other: Vec::new(), g: Vec::new() };
+        for (a, b, g) in entries {
+            c.start[a as usize + 1] += 1;
+            c.other.push(b);
+            c.g.push(g);
+        }
+        for a in 0..n {
+            c.start[a + 1] += c.start[a];
+        }
+        c
+    }
+
+    /// Particle a's entries.
+    #[inline]
+    fn of(&self, a: usize) -> impl Iterator<Item = (usize, &Vector<D>)> {
+        let r = self.start[a]..self.start[a + 1];
+        self.other[r.clone()].iter().map(|&b| b as usize).zip(&self.g[r])
+    }
 }
 
 /// Figures of a band correction solve.
@@ -63,15 +97,25 @@ pub struct CorrectionReport {
 impl<const D: usize> BandCorrection<D> {
     /// L_p += Σ_q v_q ⊗ δgₚq.
     pub fn add_velocity_gradient(&self, v: &[Vector<D>], l: &mut [Matrix<D>]) {
-        for &(p, q, g) in &self.by_row {
-            l[p as usize] += v[q as usize] * g.transpose();
+        if self.rows.g.is_empty() {
+            return;
         }
+        l.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, lp)| {
+            for (q, g) in self.rows.of(p) {
+                *lp += v[q] * g.transpose();
+            }
+        });
     }
     /// dv_q/dt −= (1/m_q) Σₚ Vₚ σₚ δgₚq, given `vs[p] = Vₚ σₚ`.
     pub fn add_forces(&self, vs: &[Matrix<D>], mass: &[f64], accel: &mut [Vector<D>]) {
-        for &(p, q, g) in &self.by_col {
-            accel[q as usize] -= vs[p as usize] * g / mass[q as usize];
+        if self.cols.g.is_empty() {
+            return;
         }
+        accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(q, aq)| {
+            for (p, g) in self.cols.of(q) {
+                *aq -= vs[p] * g / mass[q];
+            }
+        });
     }
 }
 
@@ -330,6 +374,8 @@ pub fn solve<const D: usize>(
     let mut by_col = by_row.clone();
     by_col.sort_by_key(|e| (e.1, e.0));
     BandCorrection {
+        rows: Compressed::new(n, by_row.iter().copied()),
+        cols: Compressed::new(n, by_col.iter().map(|&(p, q, g)| (q, p, g))),
         report: CorrectionReport {
             band: band.iter().filter(|&&b| b).count(),
             entries: by_row.len(),
@@ -338,7 +384,5 @@ pub fn solve<const D: usize>(
             residual_after,
             iterations,
         },
-        by_row,
-        by_col,
     }
 }

@@ -21,7 +21,7 @@
 use crate::grid::Grid;
 use crate::math::{Matrix, Vector};
 use crate::scatter::Bins;
-use crate::shape::{ShapeFn, Stencil};
+use crate::shape::{ShapeFn, Stencil, node_range};
 use rayon::prelude::*;
 
 /// A prescribed component of nodal velocity.
@@ -135,6 +135,68 @@ pub fn stencils<const D: usize, S: ShapeFn<D>>(
             (!complete && must_be_complete[p]).then_some(p)
         })
         .reduce(|| None, |a, b| a.min(b).or(a).or(b))
+}
+
+/// Stencils of the `candidates` whose support may reach an active node; the
+/// other candidates get empty stencils and non-candidates are left as they
+/// are. A box test on node indices comes first, so a candidate far from every
+/// active node costs a few integer operations instead of its weights. The
+/// box holds every node of the stencil, so a candidate that does touch an
+/// active node with non-zero weight always gets its stencil
+/// ([`touches_active`] then decides).
+pub fn stencils_near_active<const D: usize, S: ShapeFn<D>>(
+    shape: &S,
+    grid: &Grid<D>,
+    state: &GridState<D>,
+    x: &[Vector<D>],
+    half_size: &[Vector<D>],
+    candidates: &[bool],
+    out: &mut [Stencil<D>],
+) {
+    let active = &state.active;
+    out.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, st)| {
+        if !candidates[p] {
+            return;
+        }
+        let mut lo = [0usize; D];
+        let mut hi = [0usize; D];
+        for d in 0..D {
+            let (a, b) = node_range(grid, d, x[p][d], shape.radius(grid.dx, half_size[p][d]));
+            lo[d] = a.clamp(0, grid.dims[d] as i64) as usize;
+            hi[d] = b.clamp(0, grid.dims[d] as i64) as usize;
+        }
+        if box_has_active(grid, active, lo, hi) {
+            shape.stencil(grid, &x[p], &half_size[p], st);
+        } else {
+            st.clear();
+        }
+    });
+}
+
+/// True if a node of the box `lo..hi` (per axis, end exclusive) is active.
+fn box_has_active<const D: usize>(grid: &Grid<D>, active: &[bool], lo: [usize; D], hi: [usize; D]) -> bool {
+    if (0..D).any(|d| lo[d] >= hi[d]) {
+        return false;
+    }
+    let mut m = lo;
+    loop {
+        if active[grid.index(m)] {
+            return true;
+        }
+        // Odometer over the box, the first axis fastest.
+        let mut d = 0;
+        loop {
+            m[d] += 1;
+            if m[d] < hi[d] {
+                break;
+            }
+            m[d] = lo[d];
+            d += 1;
+            if d == D {
+                return false;
+            }
+        }
+    }
 }
 
 /// Mark the nodes the given particles touch with a non-zero weight.

@@ -30,6 +30,8 @@ pub struct NeighborList {
     /// Work buffers (kept so that a search allocates nothing once sized).
     fill: Vec<usize>,
     counts: Vec<usize>,
+    /// All-true flags of the one-sided build.
+    all: Vec<bool>,
     verlet: Verlet,
 }
 
@@ -42,6 +44,8 @@ struct Verlet {
     x_ref: Vec<f64>,
     query: Vec<bool>,
     candidate: Vec<bool>,
+    /// The `full` flags of a one-sided build (empty for a plain one).
+    full: Vec<bool>,
     radius: f64,
     builds: u64,
 }
@@ -51,6 +55,20 @@ impl NeighborList {
     #[inline]
     pub fn of(&self, q: usize) -> &[u32] {
         &self.index[self.start[q]..self.start[q + 1]]
+    }
+
+    /// A value for every listed pair, aligned with [`NeighborList::index`]:
+    /// `out[e] = f(a, b)` for entry e, neighbour b of query a (in parallel
+    /// over rows; `zero` fills new entries before they are written). For what several passes over the pairs would otherwise
+    /// compute again, such as kernel gradients.
+    pub fn per_pair<T: Send + Clone>(&self, out: &mut Vec<T>, zero: T, f: impl Fn(usize, usize) -> T + Sync) {
+        out.resize(self.index.len(), zero);
+        let n = self.start.len().saturating_sub(1);
+        fill_range(&self.start, 0, n, out, &|a, row: &mut [T]| {
+            for (o, &b) in row.iter_mut().zip(self.of(a)) {
+                *o = f(a, b as usize);
+            }
+        });
     }
 
     /// How many times the cell search has run (the rest were Verlet filters).
@@ -63,12 +81,40 @@ impl NeighborList {
     /// empty rows. Rows are in a fixed order that depends on the positions at
     /// the last cell search, never on the thread count.
     pub fn build<const D: usize>(&mut self, x: &[Vector<D>], query: &[bool], candidate: &[bool], radius: f64) {
+        self.build_rule(x, query, candidate, &[], radius);
+    }
+
+    /// Every particle is a query and a candidate, but a pair is listed only if
+    /// one of the two is `full`: rows of `full` particles list all their
+    /// neighbours, the other rows only their `full` neighbours. This is what
+    /// a sum over pairs needs when a pair of two non-`full` particles adds
+    /// nothing (two material points in an adjoint coupling), at the cost of
+    /// the pairs that do.
+    pub fn build_one_sided<const D: usize>(&mut self, x: &[Vector<D>], full: &[bool], radius: f64) {
+        assert_eq!(full.len(), x.len(), "one `full` flag per particle");
+        let mut all = std::mem::take(&mut self.all);
+        all.resize(x.len(), true);
+        self.build_rule(x, &all, &all, full, radius);
+        self.all = all;
+    }
+
+    /// [`NeighborList::build`] with the pair rule of
+    /// [`NeighborList::build_one_sided`] when `full` is not empty.
+    fn build_rule<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        query: &[bool],
+        candidate: &[bool],
+        full: &[bool],
+        radius: f64,
+    ) {
         let skin = SKIN * radius;
         let v = &self.verlet;
         let valid = v.radius == radius + skin
             && v.x_ref.len() == D * x.len()
             && v.query == query
             && v.candidate == candidate
+            && v.full == full
             && {
                 // Two particles each moving less than skin/2 stay inside the candidate radius.
                 let lim = 0.25 * skin * skin;
@@ -78,7 +124,7 @@ impl NeighborList {
                     .all(|(p, xp)| (0..D).map(|d| (xp[d] - v.x_ref[D * p + d]).powi(2)).sum::<f64>() < lim)
             };
         if !valid {
-            self.search(x, query, candidate, radius + skin);
+            self.search(x, query, candidate, full, radius + skin);
             let v = &mut self.verlet;
             v.x_ref.clear();
             v.x_ref.extend(x.iter().flat_map(|p| p.iter().copied()));
@@ -86,6 +132,8 @@ impl NeighborList {
             v.query.extend_from_slice(query);
             v.candidate.clear();
             v.candidate.extend_from_slice(candidate);
+            v.full.clear();
+            v.full.extend_from_slice(full);
             v.radius = radius + skin;
             v.builds += 1;
         }
@@ -110,7 +158,14 @@ impl NeighborList {
     }
 
     /// The cell search at `radius` into the Verlet rows.
-    fn search<const D: usize>(&mut self, x: &[Vector<D>], query: &[bool], candidate: &[bool], radius: f64) {
+    fn search<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        query: &[bool],
+        candidate: &[bool],
+        full: &[bool],
+        radius: f64,
+    ) {
         let n = x.len();
         self.verlet.start.clear();
         self.verlet.index.clear();
@@ -182,6 +237,7 @@ impl NeighborList {
             fill[c] += 1;
         }
         let r2 = radius * radius;
+        let every_pair = full.is_empty();
         let (order, cell_start) = (&self.order, &self.cell_start);
         let visit = |a: usize, f: &mut dyn FnMut(u32)| {
             let c = cell_coord(&x[a]);
@@ -205,7 +261,9 @@ impl NeighborList {
                 }
                 let cell = linear(nc);
                 for &b in &order[cell_start[cell]..cell_start[cell + 1]] {
-                    if b as usize != a && candidate[b as usize] && (x[a] - x[b as usize]).norm_squared() < r2 {
+                    let bu = b as usize;
+                    let listed = candidate[bu] && (every_pair || full[a] || full[bu]);
+                    if bu != a && listed && (x[a] - x[bu]).norm_squared() < r2 {
                         f(b);
                     }
                 }
@@ -257,7 +315,13 @@ fn fill_rows(
 
 /// Rows `lo..hi`, whose entries are `index` (the slice from `start[lo]`),
 /// split in halves and filled in parallel (no list of row slices to allocate).
-fn fill_range(start: &[usize], lo: usize, hi: usize, index: &mut [u32], fill: &(impl Fn(usize, &mut [u32]) + Sync)) {
+fn fill_range<T: Send>(
+    start: &[usize],
+    lo: usize,
+    hi: usize,
+    index: &mut [T],
+    fill: &(impl Fn(usize, &mut [T]) + Sync),
+) {
     if hi - lo <= crate::PAR_MIN_LEN {
         let mut rest = index;
         for a in lo..hi {
@@ -330,6 +394,37 @@ mod tests {
             };
             assert_eq!(got, want, "particle {a}");
         }
+    }
+
+    /// A one-sided build lists exactly the pairs with a `full` member, and
+    /// keeps doing so through the Verlet filter as particles move.
+    #[test]
+    fn one_sided_lists_pairs_with_a_full_member() {
+        let mut rnd = uniform(5);
+        let n = 600;
+        let radius = 0.06;
+        let mut x: Vec<Vector<2>> = (0..n).map(|_| Vector::<2>::new(rnd(), rnd())).collect();
+        let full: Vec<bool> = x.iter().map(|p| p[0] < 0.4).collect();
+        let mut nl = NeighborList::default();
+        for step in 0..4 {
+            nl.build_one_sided(&x, &full, radius);
+            for a in 0..n {
+                let mut got: Vec<u32> = nl.of(a).to_vec();
+                got.sort();
+                let want: Vec<u32> = (0..n as u32)
+                    .filter(|&b| {
+                        let b = b as usize;
+                        b != a && (full[a] || full[b]) && (x[a] - x[b]).norm() < radius
+                    })
+                    .collect();
+                assert_eq!(got, want, "step {step}, particle {a}");
+            }
+            for p in x.iter_mut() {
+                *p += Vector::<2>::new(rnd() - 0.5, rnd() - 0.5) * (0.1 * SKIN * radius);
+            }
+        }
+        // Rows of particles far from every full one are empty.
+        assert!((0..n).any(|a| x[a][0] > 0.6 && nl.of(a).is_empty()));
     }
 
     /// Kept candidate rows stay exact as particles move by less and by more

@@ -110,6 +110,8 @@ struct Workspace<const D: usize> {
     clock: StageClock,
     least_squares: LeastSquares<D>,
     neighbors: NeighborList,
+    /// ∇ₐWₐb of every listed pair (adjoint couplings).
+    pair_grad: Vec<Vector<D>>,
     stencils: Vec<Stencil<D>>,
     grid: GridState<D>,
     wave: Vec<f64>,
@@ -123,6 +125,10 @@ struct Workspace<const D: usize> {
     // Adjoint couplings only.
     alpha: Vec<f64>,
     grid_row: Vec<bool>,
+    /// α > 0: the particle has an SPH row.
+    sph_row: Vec<bool>,
+    /// α = 1: the particle has no grid row.
+    sph_only: Vec<bool>,
     grid_share: Vec<f64>,
     l_sph: Vec<Matrix<D>>,
     l_grid: Vec<Matrix<D>>,
@@ -326,6 +332,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.ws.alpha = adjoint::blend_weights(x, &self.particles.scheme, width, self.spacing);
         for p in 0..n {
             self.ws.grid_row[p] = self.ws.alpha[p] < 1.0;
+            self.ws.sph_row[p] = self.ws.alpha[p] > 0.0;
+            self.ws.sph_only[p] = !self.ws.grid_row[p];
             self.ws.grid_share[p] = 1.0 - self.ws.alpha[p];
         }
         self.ws.any_sph_share = self.ws.alpha.iter().any(|&a| a > 0.0);
@@ -493,15 +501,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     fn adjoint_stencils(&mut self, x: &[Vector<D>]) -> Result<(), Error> {
         let ws = &mut self.ws;
         ws.grid.reset(self.grid.num_nodes());
-        for p in 0..x.len() {
-            ws.grid_row[p] = ws.alpha[p] < 1.0;
-        }
         let outside = mpm::stencils(
             &self.shape,
             &self.grid,
             x,
             &self.particles.half_size,
-            &ws.all,
+            &ws.grid_row,
             &ws.grid_row,
             &mut ws.stencils,
         );
@@ -510,6 +515,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
         ws.grid.bin(&self.grid, x);
         mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.grid_row);
+        // Pure SPH particles (α = 1) need a stencil only if they reach an
+        // active node: most of an SPH region never computes its weights.
+        mpm::stencils_near_active(
+            &self.shape,
+            &self.grid,
+            &ws.grid,
+            x,
+            &self.particles.half_size,
+            &ws.sph_only,
+            &mut ws.stencils,
+        );
         let (grid, stencils, alpha) = (&ws.grid, &ws.stencils, &ws.alpha);
         ws.scatter
             .par_iter_mut()
@@ -535,18 +551,21 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         t: f64,
         form: AdjointForm,
     ) -> Result<(), Error> {
-        let n = x.len();
         let h = self.grid.dx;
         if self.ws.any_grid_share {
             self.adjoint_stencils(x)?;
         }
         let ws = &mut self.ws;
         ws.clock.lap("stencils");
-        ws.neighbors.build(x, &ws.all, &ws.all, h);
-        ws.clock.lap("neighbour search");
-        for p in 0..n {
-            ws.volume[p] = self.particles.mass[p] / rho[p];
-        }
+        // Two material points (α = 0) add nothing to any SPH sum, so their
+        // pairs are not listed.
+        ws.neighbors.build_one_sided(x, &ws.sph_row, h);
+        adjoint::pair_gradients(&self.kernel, x, &ws.neighbors, h, &mut ws.pair_grad);
+        ws.clock.lap("neighbour search and kernel gradients");
+        let mass = &self.particles.mass;
+        ws.volume.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, vol)| {
+            *vol = mass[p] / rho[p];
+        });
         if ws.any_grid_share {
             self.adjoint_grid(x, v, stress, t);
         }
@@ -585,14 +604,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// The SPH rows of the nominal coupled operator and the blended velocity
     /// gradient.
     fn adjoint_rows(&mut self, x: &[Vector<D>], v: &[Vector<D>], rho: &[f64], form: AdjointForm) {
-        let (n, h) = (x.len(), self.grid.dx);
+        let h = self.grid.dx;
         let ws = &mut self.ws;
         // The velocity each particle moves with; SPH rows read it when the
         // form asks for grid kinematics (see AdjointForm::grid_kinematics).
-        for p in 0..n {
-            let a = ws.alpha[p];
-            ws.w_kin[p] = if ws.scatter[p] && a < 1.0 { v[p] * a + ws.v_grid[p] * (1.0 - a) } else { v[p] };
-        }
+        let (alpha, scatter, v_grid) = (&ws.alpha, &ws.scatter, &ws.v_grid);
+        ws.w_kin.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, w)| {
+            let a = alpha[p];
+            *w = if scatter[p] && a < 1.0 { v[p] * a + v_grid[p] * (1.0 - a) } else { v[p] };
+        });
         let rows = SphRows {
             x,
             v: if form.grid_kinematics { &ws.w_kin } else { v },
@@ -600,14 +620,16 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             mass: &self.particles.mass,
             alpha: &ws.alpha,
             neighbors: &ws.neighbors,
+            grad_w: &ws.pair_grad,
             h,
         };
-        adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
+        adjoint::gradients(&rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
         ws.clock.lap("SPH velocity gradients");
-        for p in 0..n {
-            let a = ws.alpha[p];
-            ws.vel_grad[p] = ws.l_sph[p] * a + if a < 1.0 { ws.l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
-        }
+        let (alpha, l_sph, l_grid) = (&ws.alpha, &ws.l_sph, &ws.l_grid);
+        ws.vel_grad.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, l)| {
+            let a = alpha[p];
+            *l = l_sph[p] * a + if a < 1.0 { l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
+        });
     }
 
     /// Rates for an adjoint coupling: one strain-rate operator for every
@@ -624,12 +646,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         if let Some(band) = &ws.band {
             band.add_velocity_gradient(if form.grid_kinematics { &ws.w_kin } else { &state.v }, &mut ws.vel_grad);
         }
-        for p in 0..n {
-            let a = ws.alpha[p];
+        let (alpha, m_inv) = (&ws.alpha, &ws.m_inv);
+        ws.p_stress.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, ps)| {
+            let a = alpha[p];
             let rho = state.density[p];
-            ws.p_stress[p] =
-                if a > 0.0 { state.stress[p] * ws.m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
-        }
+            *ps = if a > 0.0 { state.stress[p] * m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
+        });
         self.ws.clock.lap("band correction");
         self.artificial_stress_tensors(state);
         let elastic_hg = self.hourglass.is_some_and(|h| h.stiffness > 0.0);
@@ -645,9 +667,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 mass: &self.particles.mass,
                 alpha: &ws.alpha,
                 neighbors: &ws.neighbors,
+                grad_w: &ws.pair_grad,
                 h: self.grid.dx,
             };
-            adjoint::gradients(&self.kernel, &rows, form.corrected_gradient, &mut ws.disp_grad, &mut ws.disp_minv);
+            adjoint::gradients(&rows, form.corrected_gradient, &mut ws.disp_grad, &mut ws.disp_minv);
         }
         let ws = &mut self.ws;
         let rows = SphRows {
@@ -657,6 +680,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             mass: &self.particles.mass,
             alpha: &ws.alpha,
             neighbors: &ws.neighbors,
+            grad_w: &ws.pair_grad,
             h: self.grid.dx,
         };
         let fin = ForceInput {
@@ -672,9 +696,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         adjoint::forces(&self.kernel, &rows, &fin, &mut out.v);
         ws.clock.lap("SPH forces");
         if let Some(band) = &ws.band {
-            for p in 0..n {
-                ws.vs[p] = state.stress[p] * ws.volume[p];
-            }
+            let volume = &ws.volume;
+            ws.vs.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, vs)| {
+                *vs = state.stress[p] * volume[p];
+            });
             band.add_forces(&ws.vs, &self.particles.mass, &mut out.v);
             ws.clock.lap("band correction");
         }
@@ -704,16 +729,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             );
             ws.clock.lap("forces routed through the grid");
         }
-        for p in 0..n {
-            if ws.scatter[p] {
-                out.v[p] += ws.acc_grid[p];
+        let (scatter, acc_grid, acc_route) = (&ws.scatter, &ws.acc_grid, &ws.acc_route);
+        out.v.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, a)| {
+            if scatter[p] {
+                *a += acc_grid[p];
                 if form.grid_kinematics {
-                    out.v[p] += ws.acc_route[p];
+                    *a += acc_route[p];
                 }
             }
-            out.x[p] = ws.w_kin[p];
-            out.density[p] = -state.density[p] * ws.vel_grad[p].trace();
-        }
+        });
+        out.x.copy_from_slice(&ws.w_kin);
+        let vel_grad = &ws.vel_grad;
+        out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
+            *d = -state.density[p] * vel_grad[p].trace();
+        });
         self.sph_external(t, state, out);
         Ok(())
     }
@@ -824,10 +853,24 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let volume: Vec<f64> = (0..n).map(|p| mass[p] / state.density[p]).collect();
         // Column targets: pure MPM on all particles, Σᵢ bᵢ m_q Sᵢq / Mᵢ with
         // bᵢ = Σₚ Vₚ ∇Sᵢₚ (zero at interior nodes, the boundary term outside).
+        // The evaluations skip the stencils and pairs that add nothing to the
+        // coupled sums; pure MPM and pure SPH on all particles need them all.
+        let mut full_stencils = vec![Stencil::default(); n];
+        mpm::stencils(
+            &self.shape,
+            &self.grid,
+            &state.x,
+            &self.particles.half_size,
+            &ws.all,
+            &ws.grid_row,
+            &mut full_stencils,
+        );
+        let mut all_pairs = NeighborList::default();
+        all_pairs.build(&state.x, &ws.all, &ws.all, h);
         let mut full_mass = vec![0.0; nn];
         let mut b = vec![Vector::<D>::zeros(); nn];
         for p in 0..n {
-            for (i, w, g) in ws.stencils[p].iter() {
+            for (i, w, g) in full_stencils[p].iter() {
                 full_mass[i] += mass[p] * w;
                 b[i] += g * volume[p];
             }
@@ -838,8 +881,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let mut sph_target = vec![Vector::<D>::zeros(); n];
         for p in 0..n {
             let mut moment = Matrix::<D>::zeros();
-            let grads: Vec<(usize, Vector<D>)> = ws
-                .neighbors
+            let grads: Vec<(usize, Vector<D>)> = all_pairs
                 .of(p)
                 .iter()
                 .map(|&q| {
@@ -943,6 +985,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.all = vec![true; n];
         ws.scatter = vec![false; n];
         ws.grid_row = vec![false; n];
+        ws.sph_row = vec![false; n];
+        ws.sph_only = vec![false; n];
         ws.grid_share = vec![0.0; n];
         ws.l_sph = vec![Matrix::zeros(); n];
         ws.l_grid = vec![Matrix::zeros(); n];

@@ -38,14 +38,9 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     fn stencil(&self, grid: &Grid<D>, xp: &Vector<D>, lp: &Vector<D>, out: &mut Stencil<D>) -> bool {
         let mut complete = true;
         let mut stride = 1;
-        let inv_dx = 1.0 / grid.dx;
         for d in 0..D {
             let r = self.radius(grid.dx, lp[d]);
-            let s = (xp[d] - grid.origin[d]) * inv_dx;
-            // Nodes strictly inside (s − r, s + r), in cells; the test on |ξ|
-            // settles the ones rounding puts on the edge.
-            let lo = floor_i64(s - r * inv_dx) + 1;
-            let hi = ceil_i64(s + r * inv_dx);
+            let (lo, hi) = node_range(grid, d, xp[d], r);
             let inside = |i: i64| (xp[d] - (grid.origin[d] + i as f64 * grid.dx)).abs() < r;
             let (first, end) = (lo.max(0), hi.min(grid.dims[d] as i64));
             if (lo..first).chain(end..hi).any(inside) {
@@ -229,6 +224,17 @@ impl<const D: usize> Stencil<D> {
 pub(crate) fn floor_i64(t: f64) -> i64 {
     let i = t as i64;
     if i as f64 > t { i - 1 } else { i }
+}
+
+/// The nodes `lo..hi` along axis `d` that may lie strictly inside the
+/// support (x − r, x + r) of a particle at coordinate `x` (not clipped to the
+/// grid): every node of its stencil along that axis is among them, and the
+/// test on |ξ| < r settles the ones rounding puts on the edge.
+#[inline]
+pub(crate) fn node_range<const D: usize>(grid: &Grid<D>, d: usize, x: f64, r: f64) -> (i64, i64) {
+    let inv_dx = 1.0 / grid.dx;
+    let s = (x - grid.origin[d]) * inv_dx;
+    (floor_i64(s - r * inv_dx) + 1, ceil_i64(s + r * inv_dx))
 }
 
 /// ⌈t⌉, as [`floor_i64`].
