@@ -114,16 +114,19 @@ fn hard_scene(name: &str) -> mpmsph::scene::Scene {
     mpmsph::scene::Scene::from_file(&path).unwrap()
 }
 
-#[test]
-fn an_impact_on_a_rigid_wall_stays_bounded_loses_energy_and_lets_no_particle_through() {
-    // `scenes/hard/impact_2d.toml`: 100 m/s into the wall nodes at x ≥ 0.7 m.
+/// `scenes/hard/impact_{D}d.toml`: 100 m/s into the wall nodes at x ≥ 0.7 m,
+/// with and without artificial viscosity.
+fn impact<const D: usize>()
+where
+    Const<D>: Dim<D>,
+{
     let mut end_energy = Vec::new();
     for viscosity in [true, false] {
-        let mut s = hard_scene("impact_2d.toml");
+        let mut s = hard_scene(&format!("impact_{D}d.toml"));
         if !viscosity {
             s.effects.artificial_viscosity = None;
         }
-        let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+        let mut sim = mpmsph::scene::simulation::<D, _, _>(&s, CubicSpline, Gimp).unwrap();
         let e0 = sim.diagnostics().energy();
         let (mut rise, mut xmax, mut vmax) = (0.0f64, 0.0f64, 0.0f64);
         sim.run(s.run.total_steps(sim.dt()), |s| {
@@ -135,37 +138,48 @@ fn an_impact_on_a_rigid_wall_stays_bounded_loses_energy_and_lets_no_particle_thr
         let d = sim.diagnostics();
         let mean_vx = sim.state().v.iter().map(|v| v[0]).sum::<f64>() / sim.state().len() as f64;
         eprintln!(
-            "impact, viscosity {viscosity}: energy rise ≤ {rise:.2e}, end {:.4} of start, x ≤ {xmax:.4} m, |v| ≤ {vmax:.1} m/s, rebound {mean_vx:.1} m/s",
+            "impact {D}-D, viscosity {viscosity}: energy rise ≤ {rise:.2e}, end {:.4} of start, x ≤ {xmax:.4} m, |v| ≤ {vmax:.1} m/s, rebound {mean_vx:.1} m/s",
             d.energy() / e0
         );
         // The wall and the viscosity only take energy out; what is left is the
-        // predictor–corrector's own growth over 205 steps.
+        // predictor–corrector's own growth over ~205 steps.
         let allowed = if viscosity { 1e-5 } else { 1e-4 };
-        assert!(rise < allowed, "energy rose by {rise:e}");
-        assert!(xmax < 0.7, "a particle passed the wall: x = {xmax}");
-        assert!(vmax < 1.5 * 100.0, "speed reached {vmax} m/s");
-        assert!(mean_vx < -20.0, "the block did not bounce back ({mean_vx} m/s)");
+        assert!(rise < allowed, "{D}-D: energy rose by {rise:e}");
+        assert!(xmax < 0.7, "{D}-D: a particle passed the wall: x = {xmax}");
+        assert!(vmax < 1.5 * 100.0, "{D}-D: speed reached {vmax} m/s");
+        assert!(mean_vx < -20.0, "{D}-D: the block did not bounce back ({mean_vx} m/s)");
         end_energy.push(d.energy() / e0);
     }
-    assert!(end_energy[0] < end_energy[1] - 1e-3, "the viscosity took no energy: {end_energy:?}");
+    assert!(end_energy[0] < end_energy[1] - 1e-3, "{D}-D: the viscosity took no energy: {end_energy:?}");
 }
 
 #[test]
-fn a_block_of_two_materials_a_thousand_fold_apart_one_nearly_incompressible_stays_bounded() {
-    // `scenes/hard/stiff_contrast_2d.toml`: ν = 0.49 rubber beside copper, 1 MPa
-    // ramped on the copper end, the rubber end on rollers, damped. Bounded
-    // means: finite, and the energy in the body never more than the work the
-    // load has done on it (the damping only removes; the rollers do no work).
-    let s = hard_scene("stiff_contrast_2d.toml");
-    let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+fn an_impact_on_a_rigid_wall_stays_bounded_loses_energy_and_lets_no_particle_through() {
+    impact::<1>();
+    impact::<2>();
+    impact::<3>();
+}
+
+/// `scenes/hard/stiff_contrast_{D}d.toml`: ν = 0.49 rubber beside copper
+/// (in 1-D a bar, where ν plays no part), 1 MPa ramped on the copper end, the
+/// rubber end held, damped. Bounded means: finite, and the energy in the body
+/// never more than the work the load has done on it (the damping only
+/// removes; the held end does no work).
+fn stiff_contrast<const D: usize>()
+where
+    Const<D>: Dim<D>,
+{
+    let s = hard_scene(&format!("stiff_contrast_{D}d.toml"));
+    let mut sim = mpmsph::scene::simulation::<D, _, _>(&s, CubicSpline, Gimp).unwrap();
     let t = &s.traction[0];
     let loaded: Vec<usize> = (0..sim.state().len()).filter(|&p| sim.state().x[p][0] > 0.95).collect();
-    let face = s.bodies[1].spacing; // face length per loaded particle (thickness 1 m)
+    // Face area per loaded particle (unit thickness in 2-D, unit section in 1-D).
+    let face = s.bodies[1].spacing.powi(D as i32 - 1);
     let force = |time: f64| {
         let r = if time < t.ramp.rise { 0.5 * (1.0 - (std::f64::consts::PI * time / t.ramp.rise).cos()) } else { 1.0 };
         t.stress * r * face // along +x (normal [1, 0]); compressive: negative
     };
-    let power = |sim: &Simulation<2, CubicSpline, Gimp>| {
+    let power = |sim: &Simulation<D, CubicSpline, Gimp>| {
         loaded.iter().map(|&p| force(sim.time) * sim.state().v[p][0]).sum::<f64>()
     };
     let (mut work, mut p_prev, mut worst) = (0.0f64, power(&sim), 0.0f64);
@@ -178,29 +192,41 @@ fn a_block_of_two_materials_a_thousand_fold_apart_one_nearly_incompressible_stay
     })
     .unwrap();
     let vmax = sim.state().v.iter().map(|v| v.norm()).fold(0.0, f64::max);
-    eprintln!("stiff contrast: work {work:.3e} J, energy − work ≤ {worst:.3e} J, |v| ≤ {vmax:.3} m/s, dt {dt0:.3e} s");
-    assert!(work > 0.0);
+    eprintln!(
+        "stiff contrast {D}-D: work {work:.3e} J, energy − work ≤ {worst:.3e} J, |v| ≤ {vmax:.3} m/s, dt {dt0:.3e} s"
+    );
+    assert!(work > 0.0, "{D}-D: the load did no work");
     // 1e-3 of the work: the trapezoidal rule on the power and the integrator.
-    assert!(worst < 1e-3 * work, "the body holds {worst:e} J more than the load gave it ({work:e} J)");
-    // The step follows copper, the stiffest wave.
-    let c = (1.28e11 * 0.7 / (1.3 * 0.4) / 8960.0f64).sqrt();
-    assert!((dt0 / (0.2 * 0.05 / c) - 1.0).abs() < 1e-3, "dt {dt0:e}");
+    assert!(worst < 1e-3 * work, "{D}-D: the body holds {worst:e} J more than the load gave it ({work:e} J)");
+    // The step follows copper, the stiffest wave: a bar's √(E/ρ) in 1-D, the
+    // dilatational speed in 2-D (plane strain) and 3-D.
+    let c = if D == 1 { (1.28e11f64 / 8960.0).sqrt() } else { (1.28e11 * 0.7 / (1.3 * 0.4) / 8960.0f64).sqrt() };
+    assert!((dt0 / (0.2 * 0.05 / c) - 1.0).abs() < 1e-3, "{D}-D: dt {dt0:e}");
 }
 
 #[test]
-fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_up() {
-    // `scenes/hard/small_mass_2d.toml`: the block's outer points reach the next
-    // node line by 1e-4 m (nodal masses ~1e-8 of full ones), and a lone point
-    // sits in a cell of its own; undamped, leapfrog. Against the same block on
-    // the lattice (no tail-touched nodes): the same energy error (the
-    // leapfrog's bounded O((ωΔt)²) oscillation at Courant 0.2) and speeds.
+fn a_block_of_two_materials_a_thousand_fold_apart_one_nearly_incompressible_stays_bounded() {
+    stiff_contrast::<1>();
+    stiff_contrast::<2>();
+    stiff_contrast::<3>();
+}
+
+/// `scenes/hard/small_mass_{D}d.toml`: the block's outer points reach the
+/// next node line by 1e-4 m (nodal masses ~1e-8 of full ones), and a lone
+/// point sits in a cell of its own; undamped, leapfrog. Against the same
+/// block on the lattice (no tail-touched nodes): the same energy error (the
+/// leapfrog's bounded O((ωΔt)²) oscillation at Courant 0.2) and speeds.
+fn small_mass<const D: usize>()
+where
+    Const<D>: Dim<D>,
+{
     let run = |shifted: bool| {
-        let mut s = hard_scene("small_mass_2d.toml");
+        let mut s = hard_scene(&format!("small_mass_{D}d.toml"));
         s.numerics.integrator = IntegratorKind::Leapfrog;
         if !shifted {
-            s.bodies[0].shape = mpmsph::scene::ShapeSpec::Box { lo: vec![0.2, 0.2], hi: vec![0.6, 0.6] };
+            s.bodies[0].shape = mpmsph::scene::ShapeSpec::Box { lo: vec![0.2; D], hi: vec![0.6; D] };
         }
-        let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+        let mut sim = mpmsph::scene::simulation::<D, _, _>(&s, CubicSpline, Gimp).unwrap();
         let lone = sim.state().len() - 1;
         let v_lone = sim.state().v[lone];
         let e0 = sim.diagnostics().energy();
@@ -216,12 +242,25 @@ fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_
     let (de, vmax, lone_dv, lone_stress) = run(true);
     let (de_ref, vmax_ref, _, _) = run(false);
     eprintln!(
-        "small mass: energy {de:.3e} (on the lattice {de_ref:.3e}), |v| ≤ {vmax:.4} ({vmax_ref:.4}), lone point Δv {lone_dv:.1e}, σ {lone_stress:.1e}"
+        "small mass {D}-D: energy {de:.3e} (on the lattice {de_ref:.3e}), |v| ≤ {vmax:.4} ({vmax_ref:.4}), lone point Δv {lone_dv:.1e}, σ {lone_stress:.1e}"
     );
-    assert!(de < 1e-3 && (de - de_ref).abs() < 0.05 * de_ref, "energy error {de:e} against {de_ref:e} on the lattice");
-    assert!((vmax / vmax_ref - 1.0).abs() < 0.02, "largest speed {vmax} against {vmax_ref}");
+    // The lattice block is the reference; the absolute guard is the
+    // leapfrog's oscillation at Courant 0.2 with room (7.8e-4 in 2-D, 1.1e-3
+    // for the 1-D bar, whose fastest mode sits closer to the limit).
+    assert!(
+        de < 2e-3 && (de - de_ref).abs() < 0.05 * de_ref,
+        "{D}-D: energy error {de:e} against {de_ref:e} on the lattice"
+    );
+    assert!((vmax / vmax_ref - 1.0).abs() < 0.02, "{D}-D: largest speed {vmax} against {vmax_ref}");
     // The lone point moves rigidly: nothing acts on it.
-    assert!(lone_dv < 1e-12 && lone_stress < 1e-6, "lone point: Δv/v {lone_dv:e}, stress {lone_stress:e} Pa");
+    assert!(lone_dv < 1e-12 && lone_stress < 1e-6, "{D}-D: lone point: Δv/v {lone_dv:e}, stress {lone_stress:e} Pa");
+}
+
+#[test]
+fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_up() {
+    small_mass::<1>();
+    small_mass::<2>();
+    small_mass::<3>();
 }
 
 #[test]
