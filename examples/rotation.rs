@@ -1,12 +1,13 @@
 //! Rigid rotation of a free MPM square (and cube) with mass-weighted and
 //! least-squares nodal velocities (linear hats; GIMP with the mean only),
-//! each integrator:
-//! prints the book's table, the largest stress over ρcv after 2,500, 5,000
-//! and 10,000 steps, against the centripetal scale ρv² = (v/c) ρcv. About a
-//! minute and a half.
+//! each integrator, and of the coupled square (SPH half, MPM half, the
+//! consistent coupling): prints the book's table, the largest stress over
+//! ρcv after 2,500, 5,000 and 10,000 steps, against the centripetal scale
+//! ρv² = (v/c) ρcv. About eight minutes.
 //!
 //! `cargo run --release --example rotation`
 
+use mpmsph::cases::bar::Method;
 use mpmsph::cases::rotation::{SpinResult, centripetal_ratio, spin};
 use mpmsph::error::Error;
 use mpmsph::integrate::IntegratorKind;
@@ -35,14 +36,18 @@ fn main() {
     for integrator in [IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler, IntegratorKind::PredictorCorrector] {
         for nv in [NodalVelocity::MassWeighted, NodalVelocity::LeastSquares] {
             let name = |shape: &str| format!("2, {shape}, {nv:?}, {}", integrator.name());
-            row(name("linear"), spin::<2, _>(Linear, 6, nv, integrator, &steps));
+            row(name("linear"), spin::<2, _>(Linear, 6, Method::Mpm, nv, integrator, &steps));
             if nv == NodalVelocity::MassWeighted {
                 // Least squares refuses GIMP (see mpmsph::least_squares).
-                row(name("GIMP"), spin::<2, _>(Gimp, 6, nv, integrator, &steps));
+                row(name("GIMP"), spin::<2, _>(Gimp, 6, Method::Mpm, nv, integrator, &steps));
             }
+            row(name("linear, coupled"), spin::<2, _>(Linear, 6, Method::Coupled, nv, integrator, &steps));
         }
     }
     for nv in [NodalVelocity::MassWeighted, NodalVelocity::LeastSquares] {
-        row(format!("3, linear, {nv:?}, leapfrog"), spin::<3, _>(Linear, 6, nv, IntegratorKind::Leapfrog, &steps));
+        for method in [Method::Mpm, Method::Coupled] {
+            let label = format!("3, linear, {nv:?}, leapfrog, {}", method.name());
+            row(label, spin::<3, _>(Linear, 6, method, nv, IntegratorKind::Leapfrog, &steps));
+        }
     }
 }

@@ -23,6 +23,15 @@
 //! is kept). With all weights equal to the mean's (β = 0, α = 1/Mᵢ) this is
 //! plain MPM.
 //!
+//! In the adjoint couplings the fit is the grid's velocity rule everywhere
+//! it appears: the grid rows of the strain-rate operator, the grid velocity
+//! material points move with (grid kinematics) and its adjoint (SPH
+//! reactions routed back through the grid with the same weights), and the
+//! band correction, whose kinematics and column targets (pure MPM on all
+//! particles) are then those of the fit. With the mean there, a rotating
+//! coupled body strains at its band by several ρcv; with the fit it stays at
+//! the centripetal stress.
+//!
 //! A node whose particles do not span a direction (a lone point in a cell,
 //! one row of points) cannot fit a slope along it; a small penalty on the
 //! slope, λ Mᵢ h², makes the fit fall back to the mean along that direction
@@ -114,6 +123,26 @@ pub struct FitInput<'a, const D: usize> {
     pub bcs: &'a [NodeVelocity],
 }
 
+/// λ h² of the slope penalty (per unit nodal mass).
+pub(crate) fn slope_penalty<const D: usize>(grid: &Grid<D>) -> f64 {
+    SLOPE_PENALTY * grid.dx * grid.dx
+}
+
+/// (αᵢ, βᵢ) = M⁻¹e₁ of a node with mass `m` = Σ w, first moment Σ w dx and
+/// second moment Σ w dx dxᵀ, by the Schur complement of the slope block
+/// (the slope penalised by `penalty`·m).
+pub(crate) fn coefficients<const D: usize>(
+    m: f64,
+    first: &Vector<D>,
+    second: &Matrix<D>,
+    penalty: f64,
+) -> (f64, Vector<D>) {
+    let s2 = second + Matrix::<D>::identity() * (penalty * m);
+    let z = s2.cholesky().map_or(Vector::zeros(), |ch| ch.solve(first));
+    let alpha = 1.0 / (m - first.dot(&z));
+    (alpha, z * -alpha)
+}
+
 #[inline]
 fn node_position<const D: usize>(grid: &Grid<D>, k: [usize; D]) -> Vector<D> {
     grid.origin + Vector::<D>::from_fn(|d, _| k[d] as f64 * grid.dx)
@@ -131,7 +160,7 @@ impl<const D: usize> LeastSquares<D> {
         self.moments.resize(n, Moments::zero());
         self.coef.clear();
         self.coef.resize(n, (0.0, Vector::zeros()));
-        let penalty = SLOPE_PENALTY * grid.dx * grid.dx;
+        let penalty = slope_penalty(grid);
         state.bins().scatter_at(
             Moments::zero(),
             inp.stencils,
@@ -159,12 +188,8 @@ impl<const D: usize> LeastSquares<D> {
                     return;
                 }
                 let mo = &self.moments[i];
-                let s2 = mo.second + Matrix::<D>::identity() * (penalty * m);
-                // (α, β) = M⁻¹e₁ by the Schur complement of the slope block;
+                let (alpha, beta) = coefficients(m, &mo.first, &mo.second, penalty);
                 // vᵢ = α pᵢ + (Σ w v dxᵀ) β is the fit's value at the node.
-                let z = s2.cholesky().map_or(Vector::zeros(), |ch| ch.solve(&mo.first));
-                let alpha = 1.0 / (m - mo.first.dot(&z));
-                let beta = z * -alpha;
                 *c = (alpha, beta);
                 *v = momentum[i] * alpha + mo.velocity * beta;
                 *a = if m > cutoff { force[i] } else { Vector::zeros() };
@@ -189,9 +214,16 @@ impl<const D: usize> LeastSquares<D> {
         x: &[Vector<D>],
         out: G2pOutput<'_, D>,
     ) {
-        crate::mpm::g2p_weighted(state, stencils, receive, out, |p, i, w, k| {
-            let (alpha, beta) = self.coef[i];
-            w * (alpha + beta.dot(&(x[p] - node_position(grid, k))))
-        });
+        crate::mpm::g2p_weighted(state, stencils, receive, out, |p, i, w, k| self.adjoint_weight(grid, &x[p], i, w, k));
+    }
+
+    /// S_ip (αᵢ + βᵢ·(x_p − xᵢ)) for a particle at `xp` and node `i` (multi-index
+    /// `k`) with weight `w` = S_ip: the weight of node i's force on the
+    /// particle, and (times m_p) of the particle's velocity in vᵢ. Valid after
+    /// [`LeastSquares::fit`].
+    #[inline]
+    pub(crate) fn adjoint_weight(&self, grid: &Grid<D>, xp: &Vector<D>, i: usize, w: f64, k: [usize; D]) -> f64 {
+        let (alpha, beta) = self.coef[i];
+        w * (alpha + beta.dot(&(xp - node_position(grid, k))))
     }
 }

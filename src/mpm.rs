@@ -290,7 +290,7 @@ pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[N
             velocity[n][bc.axis] = bc.value;
         }
     }
-    accelerations(mass, active, force, mass_cutoff, bcs, accel);
+    accelerations(mass, active, force, mass_cutoff, bcs, true, accel);
 }
 
 /// vᵢ += Δt aᵢ on every node: the grid kick of an update-stress-last step, so
@@ -310,11 +310,19 @@ fn accelerations<const D: usize>(
     force: &[Vector<D>],
     mass_cutoff: f64,
     bcs: &[NodeVelocity],
+    per_mass: bool,
     accel: &mut [Vector<D>],
 ) {
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, a)| {
         let m = mass[n];
-        *a = if active[n] && m > mass_cutoff && m > 0.0 { force[n] / m } else { Vector::zeros() };
+        let keep = active[n] && m > mass_cutoff && m > 0.0;
+        *a = if !keep {
+            Vector::zeros()
+        } else if per_mass {
+            force[n] / m
+        } else {
+            force[n]
+        };
     });
     for bc in bcs {
         for &n in &bc.nodes {
@@ -390,6 +398,39 @@ pub fn route_through_grid<const D: usize>(
     node_accel: &mut Vec<Vector<D>>,
     accel: &mut [Vector<D>],
 ) {
+    let per_mass = AdjointWeights { per_mass: true, weight: |_, _, w, _| w };
+    route_weighted(grid, stencils, scatter, force, mass_cutoff, bcs, node_force, node_accel, accel, per_mass);
+}
+
+/// A node weight `(particle, node, S_ip, node multi-index) → weight` chosen at
+/// run time (see [`AdjointWeights`]).
+pub(crate) type NodeWeight<'a, const D: usize> = &'a (dyn Fn(usize, usize, f64, [usize; D]) -> f64 + Sync);
+
+/// The adjoint of a nodal-velocity rule, as [`route_weighted`] applies it:
+/// the node's force divided by its mass or not, then weighted for particle p
+/// by `weight(p, node, S_ip, node multi-index)`.
+pub(crate) struct AdjointWeights<F> {
+    /// Divide the nodal force by the nodal mass (the mass-weighted rule).
+    pub per_mass: bool,
+    /// The weight of node n's (scaled) force for particle p.
+    pub weight: F,
+}
+
+/// [`route_through_grid`] for any nodal-velocity rule (the least-squares
+/// fit's adjoint weights, say).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn route_weighted<const D: usize, F: Fn(usize, usize, f64, [usize; D]) -> f64 + Sync>(
+    grid: &mut GridState<D>,
+    stencils: &[Stencil<D>],
+    scatter: &[bool],
+    force: &[Vector<D>],
+    mass_cutoff: f64,
+    bcs: &[NodeVelocity],
+    node_force: &mut Vec<Vector<D>>,
+    node_accel: &mut Vec<Vector<D>>,
+    accel: &mut [Vector<D>],
+    rule: AdjointWeights<F>,
+) {
     node_force.clear();
     node_force.resize(grid.mass.len(), Vector::zeros());
     grid.bins.scatter(
@@ -401,12 +442,12 @@ pub fn route_through_grid<const D: usize>(
         |f, w, _| f * w,
     );
     node_accel.resize(grid.mass.len(), Vector::zeros());
-    accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, node_accel);
+    accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, rule.per_mass, node_accel);
     let a: &[Vector<D>] = node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         *acc = Vector::zeros();
         if scatter[p] {
-            stencils[p].for_each(|n, w, _| *acc += a[n] * w);
+            stencils[p].for_each_at(|n, w, _, k| *acc += a[n] * (rule.weight)(p, n, w, k));
         }
     });
 }

@@ -199,9 +199,10 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub spacing: f64,
     /// Nodes lighter than this get no acceleration (kg); zero by default (see [`mpm::solve`]).
     pub mass_cutoff: f64,
-    /// How the one-way MPM pass forms nodal velocities (mass-weighted by
-    /// default); set by the builder, which checks it against the coupling and
-    /// the shape function.
+    /// How the grid forms nodal velocities, in the one-way MPM pass and in
+    /// the adjoint couplings' grid operator, kinematics and band correction
+    /// (mass-weighted by default); set by the builder, which checks it
+    /// against the shape function.
     nodal_velocity: NodalVelocity,
     /// Re-typing: after every step each particle takes the scheme this map
     /// gives at its position (`None`: schemes stay as built).
@@ -591,13 +592,26 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             },
         );
         grid_tractions(&self.shape, &self.grid, &self.particles, &self.bcs, x, t, &ws.grid_share, &mut ws.grid.force);
-        mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
-        mpm::g2p(
-            &ws.grid,
-            &ws.stencils,
-            &ws.scatter,
-            G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid },
-        );
+        let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
+        match self.nodal_velocity {
+            NodalVelocity::MassWeighted => {
+                mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
+                mpm::g2p(&ws.grid, &ws.stencils, &ws.scatter, out);
+            }
+            NodalVelocity::LeastSquares => {
+                let fit = FitInput {
+                    x,
+                    v,
+                    mass: &self.particles.mass,
+                    scatter: &ws.scatter,
+                    stencils: &ws.stencils,
+                    mass_cutoff: self.mass_cutoff,
+                    bcs: &self.node_bcs,
+                };
+                ws.least_squares.fit(&mut ws.grid, &self.grid, &fit);
+                ws.least_squares.g2p(&ws.grid, &self.grid, &ws.stencils, &ws.scatter, x, out);
+            }
+        }
         ws.clock.lap("grid transfer (P2G, nodes, G2P)");
     }
 
@@ -716,7 +730,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                     Vector::zeros()
                 };
             }
-            mpm::route_through_grid(
+            // The adjoint of the nodal rule the grid velocity was read with.
+            let (ls, grid, x) = (&ws.least_squares, &self.grid, &state.x);
+            let fit = move |p: usize, i: usize, w: f64, k: [usize; D]| ls.adjoint_weight(grid, &x[p], i, w, k);
+            let mean = |_: usize, _: usize, w: f64, _: [usize; D]| w;
+            let rule: mpm::AdjointWeights<mpm::NodeWeight<'_, D>> = match self.nodal_velocity {
+                NodalVelocity::MassWeighted => mpm::AdjointWeights { per_mass: true, weight: &mean },
+                NodalVelocity::LeastSquares => mpm::AdjointWeights { per_mass: false, weight: &fit },
+            };
+            mpm::route_weighted(
                 &mut ws.grid,
                 &ws.stencils,
                 &ws.scatter,
@@ -726,6 +748,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 &mut ws.node_force,
                 &mut ws.node_accel,
                 &mut ws.acc_route,
+                rule,
             );
             ws.clock.lap("forces routed through the grid");
         }
@@ -791,11 +814,23 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let h = self.grid.dx;
         let mass = &self.particles.mass;
         // A free node's velocity as weights on particle velocities,
-        // vᵢ = Σ_r (m_r Sᵢr / Mᵢ) v_r; `None` for a node whose velocity is
-        // prescribed or zero (as in mpm::solve).
-        let node_average = |i: usize| -> Option<(f64, &[(u32, f64)])> {
+        // vᵢ = Σ_r Kᵢr v_r: the particles (r, Sᵢr) of a node whose velocity is
+        // not prescribed or zero (as in mpm::solve), and `pre` Kᵢr, with
+        // Kᵢr = m_r Sᵢr / Mᵢ for the mean, m_r Sᵢr (αᵢ + βᵢ·(x_r − xᵢ)) for the
+        // least-squares fit.
+        let node_list = |i: usize| -> Option<&[(u32, f64)]> {
             let mi = ws.grid.mass[i];
-            (!bc_node[i] && mi > 0.0 && ws.grid.active[i]).then(|| (1.0 / mi, &list[start[i]..start[i + 1]]))
+            (!bc_node[i] && mi > 0.0 && ws.grid.active[i]).then(|| &list[start[i]..start[i + 1]])
+        };
+        let (grid, nodal_velocity) = (&self.grid, self.nodal_velocity);
+        let node_weight = |i: usize, r: u32, s: f64, pre: f64| -> f64 {
+            let r = r as usize;
+            match nodal_velocity {
+                NodalVelocity::MassWeighted => pre * mass[r] * s * (1.0 / ws.grid.mass[i]),
+                NodalVelocity::LeastSquares => {
+                    pre * mass[r] * ws.least_squares.adjoint_weight(grid, &state.x[r], i, s, grid.multi(i))
+                }
+            }
         };
         // The velocity SPH rows (and the correction) read for particle q, as
         // weights on the particle velocities: its own, or with grid kinematics
@@ -810,9 +845,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 k.insert(q as u32, aq);
             }
             for (i, wq, _) in ws.stencils[q].iter() {
-                if let Some((inv_m, avg)) = node_average(i) {
+                if let Some(avg) = node_list(i) {
                     for &(r, sr) in avg {
-                        *k.entry(r).or_insert(0.0) += (1.0 - aq) * wq * mass[r as usize] * sr * inv_m;
+                        *k.entry(r).or_insert(0.0) += node_weight(i, r, sr, (1.0 - aq) * wq);
                     }
                 }
             }
@@ -839,10 +874,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             }
             if a < 1.0 {
                 for (i, _, gip) in ws.stencils[p].iter() {
-                    if let Some((inv_m, avg)) = node_average(i) {
+                    if let Some(avg) = node_list(i) {
                         for &(q, s) in avg {
-                            *row.entry(q).or_insert_with(Vector::zeros) +=
-                                gip * ((1.0 - a) * mass[q as usize] * s * inv_m);
+                            *row.entry(q).or_insert_with(Vector::zeros) += gip * node_weight(i, q, s, 1.0 - a);
                         }
                     }
                 }
@@ -869,12 +903,30 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         all_pairs.build(&state.x, &ws.all, &ws.all, h);
         let mut full_mass = vec![0.0; nn];
         let mut b = vec![Vector::<D>::zeros(); nn];
+        // First and second moments about the node, for the least-squares rule.
+        let mut first = vec![Vector::<D>::zeros(); nn];
+        let mut second = vec![Matrix::<D>::zeros(); nn];
         for p in 0..n {
             for (i, w, g) in full_stencils[p].iter() {
                 full_mass[i] += mass[p] * w;
                 b[i] += g * volume[p];
+                if nodal_velocity == NodalVelocity::LeastSquares {
+                    let wdx = (state.x[p] - grid.node_position(i)) * (mass[p] * w);
+                    first[i] += wdx;
+                    second[i] += wdx * (state.x[p] - grid.node_position(i)).transpose();
+                }
             }
         }
+        // Kᵢq / m_q of pure MPM on all particles under the scene's rule.
+        let penalty = crate::least_squares::slope_penalty(grid);
+        let full_coef: Vec<(f64, Vector<D>)> = (0..nn)
+            .map(|i| match nodal_velocity {
+                NodalVelocity::LeastSquares if full_mass[i] > 0.0 => {
+                    crate::least_squares::coefficients(full_mass[i], &first[i], &second[i], penalty)
+                }
+                _ => (0.0, Vector::zeros()),
+            })
+            .collect();
         // SPH columns target the column sums of pure SPH on all particles
         // (rows with the same gradient correction), MPM columns those of pure
         // MPM: zero inside either, each scheme's own boundary term at a surface.
@@ -911,7 +963,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 let mut t = Vector::<D>::zeros();
                 for (i, w, _) in ws.stencils[q].iter() {
                     if full_mass[i] > 0.0 {
-                        t += b[i] * (mass[q] * w / full_mass[i]);
+                        t += match nodal_velocity {
+                            NodalVelocity::MassWeighted => b[i] * (mass[q] * w / full_mass[i]),
+                            NodalVelocity::LeastSquares => {
+                                let (alpha, beta) = full_coef[i];
+                                b[i] * (mass[q] * w * (alpha + beta.dot(&(state.x[q] - grid.node_position(i)))))
+                            }
+                        };
                     }
                 }
                 t
@@ -1656,7 +1714,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self
     }
     /// How nodal velocities are formed (see [`crate::least_squares`]); the
-    /// least-squares fit needs a one-way coupling where SPH particles exist.
+    /// least-squares fit needs linear hats.
     pub fn nodal_velocity(mut self, nv: NodalVelocity) -> Self {
         self.nodal_velocity = nv;
         self
@@ -1734,12 +1792,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             return Err(Error::invalid("retype", retype_needs_one_way(self.coupling.name())));
         }
         if self.nodal_velocity == NodalVelocity::LeastSquares {
-            if self.coupling.adjoint().is_some() && self.particles.scheme.contains(&Scheme::Sph) {
-                return Err(Error::invalid(
-                    "nodal_velocity",
-                    "least-squares nodal velocities are fitted in the one-way MPM pass; with SPH particles they need a one-way coupling (`paper` or `uncoupled`): the adjoint couplings' band operator is built on mass-weighted nodal velocities",
-                ));
-            }
             let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
             if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {
                 return Err(Error::invalid(

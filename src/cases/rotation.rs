@@ -7,7 +7,10 @@
 //! MPM's mass-weighted nodal velocities are the field at the particles'
 //! centroid, which at a free surface is not the node, so a rotation strains
 //! the surface layer; least-squares nodal velocities
-//! ([`crate::least_squares`]) reproduce it.
+//! ([`crate::least_squares`]) reproduce it. The coupled body (SPH in one
+//! half, MPM in the other, the consistent coupling) needs them too: its
+//! grid kinematics and its band correction are built on the nodal rule, and
+//! with the mean its band strains at several ρcv.
 
 use crate::cases::bar::{DENSITY, Method};
 use crate::cases::block::{self, BlockSpec};
@@ -44,13 +47,15 @@ pub struct SpinResult {
     pub energy_rel: f64,
 }
 
-/// Spin a pure-MPM body of `cells` cells per edge (two points per cell and
-/// axis) about the axis through its centre along the last axis (z in 3-D),
+/// Spin a body of `cells` cells per edge (two points per cell and axis)
+/// about the axis through its centre along the last axis (z in 3-D),
 /// undamped, Courant 0.2, and measure after each count of `checkpoints`
-/// (steps, increasing).
+/// (steps, increasing). `method`: pure MPM, pure SPH, or coupled (SPH for
+/// x < half the side, the consistent coupling; see [`Method`]).
 pub fn spin<const D: usize, S: ShapeFn<D>>(
     shape: S,
     cells: usize,
+    method: Method,
     nodal_velocity: NodalVelocity,
     integrator: IntegratorKind,
     checkpoints: &[u64],
@@ -66,7 +71,7 @@ where
     // over a quarter turn.
     let spec = BlockSpec { size: SIZE, cell, spacing: 0.5 * cell, interface: 0.5 * SIZE, padding: 2.0 };
     let mut sim =
-        block::builder::<D, _>(&spec, Method::Mpm, shape)?.nodal_velocity(nodal_velocity).build(integrator, 0.2)?;
+        block::builder::<D, _>(&spec, method, shape)?.nodal_velocity(nodal_velocity).build(integrator, 0.2)?;
     let c = 0.5 * SIZE;
     let omega = EDGE_SPEED / c;
     for p in 0..sim.state().len() {

@@ -132,19 +132,26 @@ where
     let integrators: &[IntegratorKind] =
         if D == 2 { &[IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler] } else { &[IntegratorKind::Leapfrog] };
     for &integrator in integrators {
-        let r = spin::<D, _>(Linear, 6, LeastSquares, integrator, steps).unwrap();
-        eprintln!("spin D = {D}, linear, least squares, {}: {r:?} (bound {bound:.2e})", integrator.name());
-        assert!(r.stress.iter().all(|&s| s < bound), "{}: {r:?}", integrator.name());
-        assert!(r.momentum_rel < 1e-12, "momentum {:e}", r.momentum_rel);
-        // The fit's forces are its exact adjoint: the leapfrog keeps the
-        // energy of this nearly rigid motion to far below its ~1e-6 bound.
-        if integrator == IntegratorKind::Leapfrog {
-            assert!(r.energy_rel < 1e-8, "energy {:e}", r.energy_rel);
+        // Pure MPM, and the coupled body (SPH half, MPM half, consistent
+        // coupling), whose grid kinematics and band correction use the fit.
+        for method in [Method::Mpm, Method::Coupled] {
+            let r = spin::<D, _>(Linear, 6, method, LeastSquares, integrator, steps).unwrap();
+            let label = format!("{} {}", method.name(), integrator.name());
+            eprintln!("spin D = {D}, {label}, linear, least squares: {r:?} (bound {bound:.2e})");
+            assert!(r.stress.iter().all(|&s| s < bound), "{label}: {r:?}");
+            assert!(r.momentum_rel < 1e-12, "{label}: momentum {:e}", r.momentum_rel);
+            // The fit's forces are its exact adjoint: the leapfrog keeps the
+            // energy of this nearly rigid motion to far below its ~1e-6 bound.
+            if integrator == IntegratorKind::Leapfrog {
+                assert!(r.energy_rel < 1e-8, "{label}: energy {:e}", r.energy_rel);
+            }
         }
     }
-    let mean = spin::<D, _>(Linear, 6, MassWeighted, IntegratorKind::Leapfrog, &steps[..1]).unwrap();
-    eprintln!("spin D = {D}, linear, mass-weighted, leapfrog: {mean:?}");
-    assert!(mean.stress[0] > 50.0 * bound, "the mean strains nothing: {mean:?}");
+    for method in [Method::Mpm, Method::Coupled] {
+        let mean = spin::<D, _>(Linear, 6, method, MassWeighted, IntegratorKind::Leapfrog, &steps[..1]).unwrap();
+        eprintln!("spin D = {D}, {}, linear, mass-weighted, leapfrog: {mean:?}", method.name());
+        assert!(mean.stress[0] > 50.0 * bound, "{}: the mean strains nothing: {mean:?}", method.name());
+    }
 }
 
 #[test]
@@ -154,6 +161,7 @@ fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velociti
     let e = mpmsph::cases::rotation::spin::<2, _>(
         Gimp,
         6,
+        Method::Mpm,
         mpmsph::least_squares::NodalVelocity::LeastSquares,
         IntegratorKind::Leapfrog,
         &[1],
