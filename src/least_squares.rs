@@ -66,6 +66,41 @@ pub enum NodalVelocity {
     LeastSquares,
 }
 
+impl NodalVelocity {
+    /// After P2G, the grid update and G2P under this rule: nodal velocities
+    /// and accelerations (the mean's [`crate::mpm::solve`], or the fit), an
+    /// optional explicit kick of the nodal velocities by `kick` × the
+    /// acceleration (the mean only: the fit's velocities are not a nodal
+    /// momentum), then each receiving particle's acceleration, grid
+    /// velocity and velocity gradient (the fit with its adjoint weights).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn update_nodes_and_g2p<const D: usize>(
+        self,
+        fit: &mut LeastSquares<D>,
+        state: &mut GridState<D>,
+        grid: &Grid<D>,
+        inp: &FitInput<'_, D>,
+        kick: Option<f64>,
+        receive: &[bool],
+        out: G2pOutput<'_, D>,
+    ) {
+        match self {
+            NodalVelocity::MassWeighted => {
+                crate::mpm::solve(state, inp.mass_cutoff, inp.bcs);
+                if let Some(dt) = kick {
+                    crate::mpm::kick(state, dt);
+                }
+                crate::mpm::g2p(state, inp.stencils, receive, out);
+            }
+            NodalVelocity::LeastSquares => {
+                debug_assert!(kick.is_none(), "a kick is never fused with the least-squares fit");
+                fit.fit(state, grid, inp);
+                fit.g2p(state, grid, inp.stencils, receive, inp.x, out);
+            }
+        }
+    }
+}
+
 /// Penalty λ on the fitted slope, relative to Mᵢ h²: the fit treats a
 /// spread of points below ~√λ h as none.
 const SLOPE_PENALTY: f64 = 1e-6;

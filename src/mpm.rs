@@ -19,6 +19,7 @@
 //! do not depend on threads.
 
 use crate::grid::Grid;
+use crate::least_squares::LeastSquares;
 use crate::math::{Matrix, Vector};
 use crate::scatter::Bins;
 use crate::shape::{ShapeFn, Stencil, node_range};
@@ -398,28 +399,60 @@ pub fn route_through_grid<const D: usize>(
     node_accel: &mut Vec<Vector<D>>,
     accel: &mut [Vector<D>],
 ) {
-    let per_mass = AdjointWeights { per_mass: true, weight: |_, _, w, _| w };
-    route_weighted(grid, stencils, scatter, force, mass_cutoff, bcs, node_force, node_accel, accel, per_mass);
+    route_weighted(
+        grid,
+        stencils,
+        scatter,
+        force,
+        mass_cutoff,
+        bcs,
+        node_force,
+        node_accel,
+        accel,
+        AdjointWeights::Mean,
+    );
 }
 
-/// A node weight `(particle, node, S_ip, node multi-index) → weight` chosen at
-/// run time (see [`AdjointWeights`]).
-pub(crate) type NodeWeight<'a, const D: usize> = &'a (dyn Fn(usize, usize, f64, [usize; D]) -> f64 + Sync);
-
 /// The adjoint of a nodal-velocity rule, as [`route_weighted`] applies it:
-/// the node's force divided by its mass or not, then weighted for particle p
-/// by `weight(p, node, S_ip, node multi-index)`.
-pub(crate) struct AdjointWeights<F> {
-    /// Divide the nodal force by the nodal mass (the mass-weighted rule).
-    pub per_mass: bool,
-    /// The weight of node n's (scaled) force for particle p.
-    pub weight: F,
+/// which nodal force a particle receives, and with what weight.
+#[derive(Clone, Copy)]
+pub(crate) enum AdjointWeights<'a, const D: usize> {
+    /// The mass-weighted mean: the node's force over its mass, weighted by
+    /// S_ip.
+    Mean,
+    /// The least-squares fit: the node's force itself, weighted by
+    /// S_ip (αᵢ + βᵢ·(x_p − xᵢ)) (valid after [`LeastSquares::fit`]).
+    Fit {
+        /// The fit's coefficients.
+        ls: &'a LeastSquares<D>,
+        /// The grid.
+        grid: &'a Grid<D>,
+        /// Particle positions.
+        x: &'a [Vector<D>],
+    },
+}
+
+impl<const D: usize> AdjointWeights<'_, D> {
+    /// Whether the nodal force is divided by the nodal mass.
+    fn per_mass(&self) -> bool {
+        matches!(self, Self::Mean)
+    }
+
+    /// The weight of node `i`'s (scaled) force on particle `p`, whose shape
+    /// weight at the node (multi-index `k`) is `w`.
+    #[inline]
+    fn weight(&self, p: usize, i: usize, w: f64, k: [usize; D]) -> f64 {
+        match self {
+            Self::Mean => w,
+            Self::Fit { ls, grid, x } => ls.adjoint_weight(grid, &x[p], i, w, k),
+        }
+    }
 }
 
 /// [`route_through_grid`] for any nodal-velocity rule (the least-squares
 /// fit's adjoint weights, say).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn route_weighted<const D: usize, F: Fn(usize, usize, f64, [usize; D]) -> f64 + Sync>(
+pub(crate) fn route_weighted<const D: usize>(
     grid: &mut GridState<D>,
     stencils: &[Stencil<D>],
     scatter: &[bool],
@@ -429,7 +462,7 @@ pub(crate) fn route_weighted<const D: usize, F: Fn(usize, usize, f64, [usize; D]
     node_force: &mut Vec<Vector<D>>,
     node_accel: &mut Vec<Vector<D>>,
     accel: &mut [Vector<D>],
-    rule: AdjointWeights<F>,
+    rule: AdjointWeights<'_, D>,
 ) {
     node_force.clear();
     node_force.resize(grid.mass.len(), Vector::zeros());
@@ -442,12 +475,12 @@ pub(crate) fn route_weighted<const D: usize, F: Fn(usize, usize, f64, [usize; D]
         |f, w, _| f * w,
     );
     node_accel.resize(grid.mass.len(), Vector::zeros());
-    accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, rule.per_mass, node_accel);
+    accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, rule.per_mass(), node_accel);
     let a: &[Vector<D>] = node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         *acc = Vector::zeros();
         if scatter[p] {
-            stencils[p].for_each_at(|n, w, _, k| *acc += a[n] * (rule.weight)(p, n, w, k));
+            stencils[p].for_each_at(|n, w, _, k| *acc += a[n] * rule.weight(p, n, w, k));
         }
     });
 }

@@ -434,41 +434,33 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             active.par_iter_mut().zip(&*mass).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &m)| *a = m > 0.0);
         }
         ws.clock.lap("P2G");
-        match self.nodal_velocity {
-            NodalVelocity::MassWeighted => {
-                mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
-                if let Some(dt) = kick {
-                    mpm::kick(&mut ws.grid, dt);
-                }
-                ws.clock.lap("grid nodes");
-                let g2p_out = G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad };
-                mpm::g2p(&ws.grid, &ws.stencils, &ws.mpm, g2p_out);
-            }
-            NodalVelocity::LeastSquares => {
-                // A kick is never fused here (see `kicked_rates`).
-                debug_assert!(kick.is_none());
-                let fit = FitInput {
-                    x: &state.x,
-                    v: &state.v,
-                    mass: &self.particles.mass,
-                    scatter: &ws.scatter,
-                    stencils: &ws.stencils,
-                    mass_cutoff: self.mass_cutoff,
-                    bcs: &self.node_bcs,
-                };
-                ws.least_squares.fit(&mut ws.grid, &self.grid, &fit);
-                ws.clock.lap("grid nodes");
-                let g2p_out = G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad };
-                ws.least_squares.g2p(&ws.grid, &self.grid, &ws.stencils, &ws.mpm, &state.x, g2p_out);
-            }
-        }
+        // A kick is fused only with the mean (see `kicked_rates`).
+        let fit = FitInput {
+            x: &state.x,
+            v: &state.v,
+            mass: &self.particles.mass,
+            scatter: &ws.scatter,
+            stencils: &ws.stencils,
+            mass_cutoff: self.mass_cutoff,
+            bcs: &self.node_bcs,
+        };
+        let g2p_out = G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut ws.vel_grad };
+        self.nodal_velocity.update_nodes_and_g2p(
+            &mut ws.least_squares,
+            &mut ws.grid,
+            &self.grid,
+            &fit,
+            kick,
+            &ws.mpm,
+            g2p_out,
+        );
         let (mpm, vel_grad) = (&ws.mpm, &ws.vel_grad);
         out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
             if mpm[p] {
                 *d = -state.density[p] * vel_grad[p].trace();
             }
         });
-        ws.clock.lap("G2P");
+        ws.clock.lap("grid nodes and G2P");
         Ok(())
     }
 
@@ -592,26 +584,25 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             },
         );
         grid_tractions(&self.shape, &self.grid, &self.particles, &self.bcs, x, t, &ws.grid_share, &mut ws.grid.force);
+        let fit = FitInput {
+            x,
+            v,
+            mass: &self.particles.mass,
+            scatter: &ws.scatter,
+            stencils: &ws.stencils,
+            mass_cutoff: self.mass_cutoff,
+            bcs: &self.node_bcs,
+        };
         let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
-        match self.nodal_velocity {
-            NodalVelocity::MassWeighted => {
-                mpm::solve(&mut ws.grid, self.mass_cutoff, &self.node_bcs);
-                mpm::g2p(&ws.grid, &ws.stencils, &ws.scatter, out);
-            }
-            NodalVelocity::LeastSquares => {
-                let fit = FitInput {
-                    x,
-                    v,
-                    mass: &self.particles.mass,
-                    scatter: &ws.scatter,
-                    stencils: &ws.stencils,
-                    mass_cutoff: self.mass_cutoff,
-                    bcs: &self.node_bcs,
-                };
-                ws.least_squares.fit(&mut ws.grid, &self.grid, &fit);
-                ws.least_squares.g2p(&ws.grid, &self.grid, &ws.stencils, &ws.scatter, x, out);
-            }
-        }
+        self.nodal_velocity.update_nodes_and_g2p(
+            &mut ws.least_squares,
+            &mut ws.grid,
+            &self.grid,
+            &fit,
+            None,
+            &ws.scatter,
+            out,
+        );
         ws.clock.lap("grid transfer (P2G, nodes, G2P)");
     }
 
@@ -731,12 +722,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 };
             }
             // The adjoint of the nodal rule the grid velocity was read with.
-            let (ls, grid, x) = (&ws.least_squares, &self.grid, &state.x);
-            let fit = move |p: usize, i: usize, w: f64, k: [usize; D]| ls.adjoint_weight(grid, &x[p], i, w, k);
-            let mean = |_: usize, _: usize, w: f64, _: [usize; D]| w;
-            let rule: mpm::AdjointWeights<mpm::NodeWeight<'_, D>> = match self.nodal_velocity {
-                NodalVelocity::MassWeighted => mpm::AdjointWeights { per_mass: true, weight: &mean },
-                NodalVelocity::LeastSquares => mpm::AdjointWeights { per_mass: false, weight: &fit },
+            let rule = match self.nodal_velocity {
+                NodalVelocity::MassWeighted => mpm::AdjointWeights::Mean,
+                NodalVelocity::LeastSquares => {
+                    mpm::AdjointWeights::Fit { ls: &ws.least_squares, grid: &self.grid, x: &state.x }
+                }
             };
             mpm::route_weighted(
                 &mut ws.grid,
