@@ -1,19 +1,26 @@
-//! SPH in clear tension (`scenes/hard/tension_2d.toml`): a square pulled by
-//! 1 GPa on every edge, three particles per cell, run with each cure of the
-//! tensile instability, measuring pairing and the stress at rest.
+//! SPH in clear tension (`scenes/hard/tension_{1,2,3}d.toml`): a bar, square
+//! or cube pulled by 1 GPa on every end, edge or face, three particles per
+//! cell, run with each cure of the tensile instability, measuring pairing
+//! and the stress at rest. One generic run for every dimension.
 
 use super::bar::embedded;
 use crate::adjoint::Hourglass;
 use crate::error::Error;
 use crate::kernel::CubicSpline;
+use crate::math::Dim;
 use crate::neighbors::nearest_neighbour_ratio;
 use crate::particles::Scheme;
-use crate::scene::{Scene, SchemeName};
+use crate::scene::{Scene, SchemeName, ShapeSpec};
 use crate::shape::Gimp;
 use crate::sph::ArtificialStress;
+use nalgebra::Const;
 
-/// The case as a scene file.
+/// The 1-D case as a scene file.
+pub const SCENE_1D: &str = include_str!("../../scenes/hard/tension_1d.toml");
+/// The 2-D case as a scene file.
 pub const SCENE: &str = include_str!("../../scenes/hard/tension_2d.toml");
+/// The 3-D case as a scene file.
+pub const SCENE_3D: &str = include_str!("../../scenes/hard/tension_3d.toml");
 
 /// What holds the particles apart.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,12 +57,21 @@ pub struct TensionResult {
     /// Smallest nearest-neighbour distance over its initial value, over the
     /// SPH particles and over the run (sampled every 200 steps and at the end).
     pub nearest_neighbour_ratio: f64,
-    /// Smallest and largest σxx, σyy over the load, SPH particles of the
-    /// central 0.4 × 0.4 m, at the end.
+    /// Smallest and largest normal stress (σxx, σyy, σzz) over the load, SPH
+    /// particles of the interior (the SPH region less its band, one cell
+    /// wide), at the end.
     pub stress_range: (f64, f64),
     /// Their mean.
     pub stress_mean: f64,
+    /// The step at which an uncured body came apart after pairing (a piece
+    /// left the grid or the state went non-finite); the stresses are then
+    /// those of the last sample before it.
+    pub broke_at: Option<u64>,
 }
+
+/// A nearest-neighbour ratio below this is pairing: the cured runs stay
+/// within 10 % of the initial spacing.
+pub const PAIRED: f64 = 0.9;
 
 impl TensionResult {
     /// Largest departure of the central stress from the load.
@@ -64,10 +80,15 @@ impl TensionResult {
     }
 }
 
-/// The scene with a cure, and in pure SPH (`pure_sph`) or SPH inside the
-/// scene's MPM shell.
-pub fn scene(cure: Cure, pure_sph: bool) -> Result<Scene, Error> {
-    let mut s = embedded(SCENE, "scenes/hard/tension_2d.toml")?;
+/// The scene in `dimension` D with a cure, and in pure SPH (`pure_sph`) or SPH
+/// inside the scene's MPM shell.
+pub fn scene(dimension: usize, cure: Cure, pure_sph: bool) -> Result<Scene, Error> {
+    let mut s = match dimension {
+        1 => embedded(SCENE_1D, "scenes/hard/tension_1d.toml")?,
+        2 => embedded(SCENE, "scenes/hard/tension_2d.toml")?,
+        3 => embedded(SCENE_3D, "scenes/hard/tension_3d.toml")?,
+        d => return Err(Error::invalid("dimension", format!("the tension case is 1-, 2- or 3-D, got {d}"))),
+    };
     if pure_sph {
         s.default_scheme = SchemeName::Sph;
         s.regions.clear();
@@ -83,25 +104,61 @@ pub fn scene(cure: Cure, pure_sph: bool) -> Result<Scene, Error> {
     Ok(s)
 }
 
-/// Run the case with a cure to the scene's end time.
-pub fn run(cure: Cure, pure_sph: bool) -> Result<TensionResult, Error> {
-    let s = scene(cure, pure_sph)?;
+/// Run the case in `dimension` D with a cure to the scene's end time.
+pub fn run(dimension: usize, cure: Cure, pure_sph: bool) -> Result<TensionResult, Error> {
+    let s = scene(dimension, cure, pure_sph)?;
+    // Stresses are read in the SPH interior: the coupled scene's SPH region
+    // less the band, one cell wide (the same particles in pure SPH).
+    let coupled = scene(dimension, cure, false)?;
+    let interior = match coupled.regions.first().map(|r| &r.shape) {
+        Some(ShapeSpec::Box { lo, hi }) => {
+            let h = coupled.grid.cell;
+            (lo.iter().map(|c| c + h).collect::<Vec<_>>(), hi.iter().map(|c| c - h).collect::<Vec<_>>())
+        }
+        _ => return Err(Error::invalid("regions", "the tension case needs its SPH region as a box")),
+    };
+    match dimension {
+        1 => run_with::<1>(&s, &interior),
+        2 => run_with::<2>(&s, &interior),
+        _ => run_with::<3>(&s, &interior),
+    }
+}
+
+fn run_with<const D: usize>(s: &Scene, (lo, hi): &(Vec<f64>, Vec<f64>)) -> Result<TensionResult, Error>
+where
+    Const<D>: Dim<D>,
+{
     let load = s.traction[0].stress;
-    let mut sim = crate::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp)?;
+    let mut sim = crate::scene::simulation::<D, _, _>(s, CubicSpline, Gimp)?;
     let x0 = sim.state().x.clone();
     let sph: Vec<bool> = sim.model.particles.scheme.iter().map(|&s| s == Scheme::Sph).collect();
     let h = sim.model.grid.dx;
+    // Sampled every 200 steps. An uncured body can come apart (pieces
+    // pulled off the grid, or a non-finite state): once pairing has been seen
+    // that is the instability's end, reported as `broke_at` with the stress
+    // of the last sample; before it, it is an error.
+    let every = 200;
+    let total = s.run.total_steps(sim.dt());
     let mut worst = f64::INFINITY;
-    sim.run(s.run.total_steps(sim.dt()), |s| {
-        if s.step % 200 == 0 {
-            worst = worst.min(nearest_neighbour_ratio(&s.state().x, &x0, &sph, h));
+    let mut last = sim.state().clone();
+    let mut broke_at = None;
+    while sim.step < total {
+        match sim.run(every.min(total - sim.step), |_| {}) {
+            Ok(()) => {
+                worst = worst.min(nearest_neighbour_ratio(&sim.state().x, &x0, &sph, h));
+                last = sim.state().clone();
+            }
+            Err(_) if worst < PAIRED => {
+                broke_at = Some(sim.step);
+                break;
+            }
+            Err(e) => return Err(e),
         }
-    })?;
-    let st = sim.state();
-    worst = worst.min(nearest_neighbour_ratio(&st.x, &x0, &sph, h));
+    }
+    let st = &last;
     let centre: Vec<f64> = (0..st.len())
-        .filter(|&p| sph[p] && (st.x[p][0] - 0.5).abs() < 0.2 && (st.x[p][1] - 0.5).abs() < 0.2)
-        .flat_map(|p| [st.stress[p][(0, 0)] / load, st.stress[p][(1, 1)] / load])
+        .filter(|&p| sph[p] && (0..D).all(|d| st.x[p][d] > lo[d] && st.x[p][d] < hi[d]))
+        .flat_map(|p| (0..D).map(move |d| st.stress[p][(d, d)] / load))
         .collect();
     let lo = centre.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = centre.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -109,5 +166,6 @@ pub fn run(cure: Cure, pure_sph: bool) -> Result<TensionResult, Error> {
         nearest_neighbour_ratio: worst,
         stress_range: (lo, hi),
         stress_mean: centre.iter().sum::<f64>() / centre.len() as f64,
+        broke_at,
     })
 }

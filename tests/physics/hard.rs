@@ -302,38 +302,77 @@ fn the_free_wave_is_right_in_sph_and_the_coupled_one_needs_hourglass_control() {
     assert!(held[2] < 0.25 * held[0] && held[2] < 1e-2, "with hourglass control: {held:?}");
 }
 
-#[test]
-fn sph_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_elastic_stress_with_one() {
-    // `scenes/hard/tension_2d.toml`: 1 GPa biaxial tension, support at three
-    // spacings, SPH inside an MPM shell. Pairing: the smallest
-    // nearest-neighbour distance over its initial value. The elastic
-    // solution is the load itself, uniform; the traction is per initial
-    // area, so at this strain (3.6e-3) the Cauchy stress is 0.4 % lower, and
-    // the band adds its own few 1e-3: 2 % is the bound.
-    use mpmsph::cases::tension::{Cure, run};
-    for cure in Cure::ALL {
-        let r = run(cure, false).unwrap();
+/// `scenes/hard/tension_{D}d.toml`: 1 GPa tension on every end, edge or
+/// face, support at three spacings, SPH inside an MPM shell (or, with
+/// `pure_sph`, SPH everywhere). Pairing: the
+/// smallest nearest-neighbour distance over its initial value, `paired` the
+/// bound an uncured run must fall below. The elastic solution is the load
+/// itself, uniform; the traction is per initial area, so at these strains
+/// (3.6e-3 in 2-D) the Cauchy stress is a few 1e-3 lower, and the band adds
+/// its own few 1e-3: 2 % bounds the SPH interior's stress.
+fn tension(d: usize, pure_sph: bool, cures: &[mpmsph::cases::tension::Cure], paired: f64) {
+    use mpmsph::cases::tension::{Cure, PAIRED, run};
+    for &cure in cures {
+        let r = run(d, cure, pure_sph).unwrap();
         eprintln!(
-            "tension, {}: nearest neighbour ≥ {:.4} of initial, central stress {:.4}..{:.4} (mean {:.4}) of the load",
+            "tension {d}-D{}, {}: nearest neighbour ≥ {:.4} of initial, interior stress {:.4}..{:.4} (mean {:.4}) of the load{}",
+            if pure_sph { " (pure SPH)" } else { "" },
             cure.name(),
             r.nearest_neighbour_ratio,
             r.stress_range.0,
             r.stress_range.1,
-            r.stress_mean
+            r.stress_mean,
+            r.broke_at.map(|s| format!(", came apart at step {s}")).unwrap_or_default()
         );
         match cure {
             // The instability is there to be cured, and the measure sees it.
-            Cure::None => assert!(r.nearest_neighbour_ratio < 0.5, "no pairing: {}", r.nearest_neighbour_ratio),
+            Cure::None => {
+                assert!(r.nearest_neighbour_ratio < paired, "{d}-D: no pairing: {}", r.nearest_neighbour_ratio)
+            }
             // Monaghan's form keeps the spacing but biases the stress (its
             // f = 1 at rest acts as a (1 − ε) softening at surfaces and the
             // band): only the spacing is asserted, the bias is reported.
-            Cure::ArtificialStress => assert!(r.nearest_neighbour_ratio > 0.9, "{}", r.nearest_neighbour_ratio),
+            Cure::ArtificialStress => {
+                assert!(r.nearest_neighbour_ratio > PAIRED, "{d}-D: {}", r.nearest_neighbour_ratio)
+            }
             Cure::VanishingArtificialStress | Cure::Hourglass => {
-                assert!(r.nearest_neighbour_ratio > 0.9, "{}: pairing {}", cure.name(), r.nearest_neighbour_ratio);
-                assert!(r.stress_error() < 0.02, "{}: stress off by {:.3e}", cure.name(), r.stress_error());
+                assert!(r.broke_at.is_none(), "{d}-D, {}: came apart", cure.name());
+                assert!(
+                    r.nearest_neighbour_ratio > PAIRED,
+                    "{d}-D, {}: pairing {}",
+                    cure.name(),
+                    r.nearest_neighbour_ratio
+                );
+                assert!(r.stress_error() < 0.02, "{d}-D, {}: stress off by {:.3e}", cure.name(), r.stress_error());
             }
         }
     }
+}
+
+#[test]
+fn sph_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_elastic_stress_with_one() {
+    tension(2, false, &mpmsph::cases::tension::Cure::ALL, 0.5);
+}
+
+#[test]
+fn a_bar_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_elastic_stress_with_one() {
+    use mpmsph::cases::tension::Cure;
+    tension(1, false, &Cure::ALL, 0.5);
+    tension(1, true, &Cure::ALL, 0.5);
+}
+
+// The cube, for time: pairing in pure SPH (33 s), the cure in the coupled
+// cube (160 s, a third of it the band solve), as two tests that run side by
+// side. The other cures are in the book (`--example tension -- 3`): in 3-D
+// only hourglass control keeps the coupled interior within 2 %.
+#[test]
+fn a_cube_of_pure_sph_in_clear_tension_pairs_without_a_cure() {
+    tension(3, true, &[mpmsph::cases::tension::Cure::None], 0.5);
+}
+
+#[test]
+fn a_coupled_cube_in_clear_tension_keeps_its_spacing_and_the_elastic_stress_with_hourglass_control() {
+    tension(3, false, &[mpmsph::cases::tension::Cure::Hourglass], 0.5);
 }
 
 #[test]
