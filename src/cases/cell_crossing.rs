@@ -1,4 +1,4 @@
-//! Cell crossing (`scenes/hard/cell_crossing_1d.toml`, `…_2d.toml`): a free
+//! Cell crossing (`scenes/hard/cell_crossing_{1d,2d,3d}.toml`): a free
 //! body vibrating in its first mode while it translates several cells.
 //!
 //! Galilean invariance gives the reference without an analytic solution: the
@@ -23,6 +23,8 @@ use nalgebra::Const;
 pub const SCENE_1D: &str = include_str!("../../scenes/hard/cell_crossing_1d.toml");
 /// The 2-D case as a scene file.
 pub const SCENE_2D: &str = include_str!("../../scenes/hard/cell_crossing_2d.toml");
+/// The 3-D case as a scene file.
+pub const SCENE_3D: &str = include_str!("../../scenes/hard/cell_crossing_3d.toml");
 
 /// What a pair of runs (at rest, translating) measured.
 #[derive(Clone, Copy, Debug)]
@@ -42,12 +44,13 @@ pub struct CrossingResult {
     pub steps: u64,
 }
 
-/// The case's scene in `dimension` 1 or 2 with a shape function.
+/// The case's scene in `dimension` 1, 2 or 3 with a shape function.
 pub fn scene(dimension: usize, shape: ShapeFnName) -> Result<Scene, Error> {
     let mut s = match dimension {
         1 => embedded(SCENE_1D, "scenes/hard/cell_crossing_1d.toml")?,
         2 => embedded(SCENE_2D, "scenes/hard/cell_crossing_2d.toml")?,
-        d => return Err(Error::invalid("cell crossing", format!("defined for D = 1 and 2, got {d}"))),
+        3 => embedded(SCENE_3D, "scenes/hard/cell_crossing_3d.toml")?,
+        d => return Err(Error::invalid("cell crossing", format!("defined for D = 1, 2 and 3, got {d}"))),
     };
     s.numerics.shape_function = shape;
     Ok(s)
@@ -69,7 +72,9 @@ pub fn run(scene: &Scene, every: u64) -> Result<CrossingResult, Error> {
         (1, ShapeFnName::Linear) => run_with::<1, _>(scene, Linear, every),
         (2, ShapeFnName::Gimp) => run_with::<2, _>(scene, Gimp, every),
         (2, ShapeFnName::Linear) => run_with::<2, _>(scene, Linear, every),
-        (d, _) => Err(Error::invalid("dimension", format!("the cell-crossing case is 1-D or 2-D, got {d}"))),
+        (3, ShapeFnName::Gimp) => run_with::<3, _>(scene, Gimp, every),
+        (3, ShapeFnName::Linear) => run_with::<3, _>(scene, Linear, every),
+        (d, _) => Err(Error::invalid("dimension", format!("the cell-crossing case is 1-, 2- or 3-D, got {d}"))),
     }
 }
 

@@ -376,6 +376,43 @@ fn a_coupled_cube_in_clear_tension_keeps_its_spacing_and_the_elastic_stress_with
 }
 
 #[test]
+fn points_crossing_cells_in_3d_keep_gimp_under_the_2d_bound_at_the_same_cell() {
+    // `scenes/hard/cell_crossing_3d.toml`: the block of the 2-D case in 3-D,
+    // at 20 cells along x (level 0) and 40 (level 1, the 2-D case's cell),
+    // crossing node lines along all three axes. At the 2-D case's cell GIMP
+    // stays under the 2-D bound (15 % largest, 3 % rms), and its noise falls
+    // at first order; linear hats with the one-transfer step need the
+    // node-mass cut-off there too.
+    use mpmsph::cases::cell_crossing::{run, scene};
+    use mpmsph::scene::ShapeFnName::{Gimp, Linear};
+    let level = |shape, l: i32, integrator: IntegratorKind, cutoff: f64| {
+        let mut s = scene(3, shape).unwrap().refined(2f64.powi(l));
+        s.numerics.integrator = integrator;
+        s.numerics.node_mass_cutoff = cutoff;
+        let r = run(&s, 10).unwrap();
+        eprintln!(
+            "cell crossing D = 3, {shape:?}, level {l}, {}, cut-off {cutoff}: noise max {:.3e}, rms {:.3e} ({:.1} cells crossed)",
+            integrator.name(),
+            r.noise_max,
+            r.noise_rms,
+            r.cells_crossed
+        );
+        r
+    };
+    let (pc, se) = (IntegratorKind::PredictorCorrector, IntegratorKind::SymplecticEuler);
+    let coarse = level(Gimp, 0, se, 0.0);
+    let fine = level(Gimp, 1, se, 0.0);
+    assert!(fine.noise_max < 0.15 && fine.noise_rms < 0.03, "3-D GIMP at 40 cells: {fine:?}");
+    assert!(fine.noise_rms < coarse.noise_rms / 1.7, "3-D GIMP noise does not fall: {coarse:?} -> {fine:?}");
+    let lin_pc = level(Linear, 0, pc, 0.0);
+    let lin_se = level(Linear, 0, se, 0.0);
+    let lin_cut = level(Linear, 0, se, 0.05);
+    assert!(lin_se.noise_max > 10.0 * lin_pc.noise_max, "no blow-up of linear hats, one transfer: {lin_se:?}");
+    assert!(lin_cut.noise_max < 1.5 * lin_pc.noise_max, "cut-off: {lin_cut:?} vs {lin_pc:?}");
+    assert!(coarse.noise_rms < lin_cut.noise_rms, "GIMP not quieter: {coarse:?} vs {lin_cut:?}");
+}
+
+#[test]
 fn points_crossing_cells_make_linear_hats_noisy_at_every_resolution_and_gimp_quiet_and_converging() {
     // `scenes/hard/cell_crossing_{1d,2d}.toml`: the first mode of a free body
     // (strain 1e-3) translating four cells per period, against the same body
