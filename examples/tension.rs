@@ -2,7 +2,7 @@
 //! of the tensile instability, coupled (SPH inside an MPM shell) and pure
 //! SPH: prints the book's table (pairing and the interior stress at rest
 //! against the load) for the dimension given (default 2). About a minute
-//! for the eight runs in 2-D, a second in 1-D, ten minutes in 3-D.
+//! for the eight runs in 2-D, a second in 1-D, a quarter of an hour in 3-D.
 //!
 //! `cargo run --release --example tension -- [1|2|3]`
 

@@ -149,7 +149,8 @@ where
                 last = sim.state().clone();
             }
             Err(_) if worst < PAIRED => {
-                broke_at = Some(sim.step);
+                // The step that failed: the last one completed is sim.step.
+                broke_at = Some(sim.step + 1);
                 break;
             }
             Err(e) => return Err(e),
