@@ -19,7 +19,7 @@
 //! do not depend on threads.
 
 use crate::grid::Grid;
-use crate::least_squares::LeastSquares;
+use crate::least_squares::{LeastSquares, NodalVelocity};
 use crate::math::{Matrix, Vector};
 use crate::scatter::Bins;
 use crate::shape::{ShapeFn, Stencil, node_range};
@@ -432,16 +432,25 @@ pub(crate) enum AdjointWeights<'a, const D: usize> {
     },
 }
 
-impl<const D: usize> AdjointWeights<'_, D> {
+impl<'a, const D: usize> AdjointWeights<'a, D> {
+    /// The adjoint weights of the nodal rule `rule` (the fit's read `ls`,
+    /// valid after [`LeastSquares::fit`], with particle positions `x`).
+    pub(crate) fn of(rule: NodalVelocity, ls: &'a LeastSquares<D>, grid: &'a Grid<D>, x: &'a [Vector<D>]) -> Self {
+        match rule {
+            NodalVelocity::MassWeighted => Self::Mean,
+            NodalVelocity::LeastSquares => Self::Fit { ls, grid, x },
+        }
+    }
+
     /// Whether the nodal force is divided by the nodal mass.
-    fn per_mass(&self) -> bool {
+    pub(crate) fn per_mass(&self) -> bool {
         matches!(self, Self::Mean)
     }
 
     /// The weight of node `i`'s (scaled) force on particle `p`, whose shape
     /// weight at the node (multi-index `k`) is `w`.
     #[inline]
-    fn weight(&self, p: usize, i: usize, w: f64, k: [usize; D]) -> f64 {
+    pub(crate) fn weight(&self, p: usize, i: usize, w: f64, k: [usize; D]) -> f64 {
         match self {
             Self::Mean => w,
             Self::Fit { ls, grid, x } => ls.adjoint_weight(grid, &x[p], i, w, k),

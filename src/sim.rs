@@ -722,12 +722,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 };
             }
             // The adjoint of the nodal rule the grid velocity was read with.
-            let rule = match self.nodal_velocity {
-                NodalVelocity::MassWeighted => mpm::AdjointWeights::Mean,
-                NodalVelocity::LeastSquares => {
-                    mpm::AdjointWeights::Fit { ls: &ws.least_squares, grid: &self.grid, x: &state.x }
-                }
-            };
+            let rule = mpm::AdjointWeights::of(self.nodal_velocity, &ws.least_squares, &self.grid, &state.x);
             mpm::route_weighted(
                 &mut ws.grid,
                 &ws.stencils,
@@ -813,14 +808,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             (!bc_node[i] && mi > 0.0 && ws.grid.active[i]).then(|| &list[start[i]..start[i + 1]])
         };
         let (grid, nodal_velocity) = (&self.grid, self.nodal_velocity);
+        // Kᵢr is m_r times the rule's adjoint weight (the same weights the
+        // routing uses), over Mᵢ for the mean.
+        let rule = mpm::AdjointWeights::of(nodal_velocity, &ws.least_squares, grid, &state.x);
         let node_weight = |i: usize, r: u32, s: f64, pre: f64| -> f64 {
             let r = r as usize;
-            match nodal_velocity {
-                NodalVelocity::MassWeighted => pre * mass[r] * s * (1.0 / ws.grid.mass[i]),
-                NodalVelocity::LeastSquares => {
-                    pre * mass[r] * ws.least_squares.adjoint_weight(grid, &state.x[r], i, s, grid.multi(i))
-                }
-            }
+            let per_mass = if rule.per_mass() { 1.0 / ws.grid.mass[i] } else { 1.0 };
+            pre * mass[r] * rule.weight(r, i, s, grid.multi(i)) * per_mass
         };
         // The velocity SPH rows (and the correction) read for particle q, as
         // weights on the particle velocities: its own, or with grid kinematics
