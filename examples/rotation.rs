@@ -8,7 +8,7 @@
 //! `cargo run --release --example rotation`
 
 use mpmsph::cases::bar::Method;
-use mpmsph::cases::rotation::{SpinResult, centripetal_ratio, spin};
+use mpmsph::cases::rotation::{Spin, SpinResult, centripetal_ratio, spin, spin_with};
 use mpmsph::error::Error;
 use mpmsph::integrate::IntegratorKind;
 use mpmsph::least_squares::NodalVelocity;
@@ -43,6 +43,18 @@ fn main() {
             }
             row(name("linear, coupled"), spin::<2, _>(Linear, 6, Method::Coupled, nv, integrator, &steps));
         }
+    }
+    // The coupled square turning through regions fixed in space, re-typed:
+    // the plane 0.012 m right of the centre, so points cross it early.
+    for cells in [6, 12] {
+        let mut s = Spin::new(cells, Method::Coupled, NodalVelocity::LeastSquares, IntegratorKind::Leapfrog);
+        s.retype = true;
+        s.interface = 0.52;
+        let r = spin_with::<2, _>(Linear, &s, &steps);
+        if let Ok(r) = &r {
+            println!("({cells} cells, re-typed: {} switches on {} steps)", r.retyped, r.retype_steps);
+        }
+        row(format!("2, linear, LeastSquares, leapfrog, coupled, re-typed, {cells} cells"), r);
     }
     for nv in [NodalVelocity::MassWeighted, NodalVelocity::LeastSquares] {
         for method in [Method::Mpm, Method::Coupled] {

@@ -340,9 +340,22 @@ pub fn solve<const D: usize>(
     let g0 = gamma.sqrt().max(f64::MIN_POSITIVE);
     let mut q = vec![0.0; m];
     let mut iterations = 0;
+    // ‖r‖² falls monotonically. Constraints that cannot all be met leave it
+    // on a plateau, the least-squares misfit, which the normal residual
+    // approaches only slowly: stop when a window of iterations has lowered
+    // it by less than a part in 10⁶.
+    const WINDOW: usize = 100;
+    let mut rr_window = f64::INFINITY;
     for it in 0..(20 * m).max(200) {
         if gamma.sqrt() <= 1e-14 * g0 {
             break;
+        }
+        if it % WINDOW == 0 {
+            let rr: f64 = r.iter().map(|x| x * x).sum();
+            if rr > (1.0 - 1e-6) * rr_window {
+                break;
+            }
+            rr_window = rr;
         }
         apply_a(&pdir, &mut q);
         let qq: f64 = q.iter().map(|x| x * x).sum();
@@ -364,6 +377,29 @@ pub fn solve<const D: usize>(
         }
         gamma = gamma_new;
         iterations = it + 1;
+    }
+    // A translation must strain nothing and the forces must sum to zero,
+    // whether or not every constraint could be met: when they cannot (a
+    // region thinner than the band, as re-typing leaves behind) the
+    // compromise spreads its misfit over the row sums too, and a uniform
+    // motion then strains the body at a rate ~ misfit · |v| / h. So each
+    // row's translation condition is restored exactly, by the smallest change
+    // of that row (a no-op, to round-off, when the solve converged).
+    for (ri, &p) in rows.iter().enumerate() {
+        let es = row_start[ri]..row_start[ri + 1];
+        let (mut sum, mut tt) = (Vector::<D>::zeros(), 0.0);
+        for e in es.clone() {
+            sum += u[e] * coef[e].1;
+            tt += coef[e].1 * coef[e].1;
+        }
+        if tt > 0.0 {
+            let base = ri * per;
+            let target = Vector::<D>::from_fn(|j, _| if inp.exact_rows[p as usize] { rhs[base + j] } else { 0.0 });
+            let fix = (sum - target) / tt;
+            for e in es {
+                u[e] -= fix * coef[e].1;
+            }
+        }
     }
     let mut check = vec![0.0; m];
     apply_a(&u, &mut check);

@@ -5,9 +5,11 @@
 //! time and the time step, what the integrator carries between steps (the
 //! leapfrog's last acceleration) and each material's history variables. What
 //! it does not hold is rebuilt from the scene: the particles' masses and
-//! schemes, the grid, and the caches fixed at the first rate evaluation (the
-//! coupling shares and the band correction), which [`crate::sim::Simulation::restore`]
-//! recomputes from the initial state exactly as the original run did.
+//! schemes, the grid, and the caches of an adjoint coupling (its shares and
+//! band correction), which [`crate::sim::Simulation::restore`] recomputes
+//! exactly as the original run did: from the initial state, or, when
+//! re-typing has rebuilt them since, from the state they were last rebuilt
+//! from, which the checkpoint then holds.
 //!
 //! The encoding is postcard: f64 values as their 8 bytes, so nothing is
 //! rounded on the way.
@@ -40,6 +42,10 @@ pub struct Checkpoint {
     pub integrator_cache: Vec<f64>,
     /// History variables of each body's material, in body order.
     pub histories: Vec<Vec<f64>>,
+    /// The fields (as in `fields`) of the state an adjoint coupling's shares
+    /// and band correction were last rebuilt from, when re-typing rebuilt
+    /// them; `None` when they are still those of the initial state.
+    pub coupling_reference: Option<[Vec<f64>; 6]>,
 }
 
 impl Checkpoint {
@@ -58,6 +64,16 @@ impl Checkpoint {
     /// Rebuild a state from the fields; refused if the lengths do not fit `D`
     /// and the particle count.
     pub fn state<const D: usize>(&self) -> Result<State<D>, Error> {
+        self.state_of(&self.fields)
+    }
+
+    /// The state the adjoint coupling was last rebuilt from, if it was
+    /// rebuilt (checked as [`Checkpoint::state`]).
+    pub fn coupling_reference<const D: usize>(&self) -> Result<Option<State<D>>, Error> {
+        self.coupling_reference.as_ref().map(|f| self.state_of(f)).transpose()
+    }
+
+    fn state_of<const D: usize>(&self, fields: &[Vec<f64>; 6]) -> Result<State<D>, Error> {
         let n = self.particles;
         if self.dimension != D {
             return Err(Error::invalid(
@@ -67,7 +83,7 @@ impl Checkpoint {
         }
         let names = ["x", "v", "density", "stress", "strain", "work"];
         let per = [D, D, 1, D * D, D * D, 1];
-        for ((f, name), k) in self.fields.iter().zip(names).zip(per) {
+        for ((f, name), k) in fields.iter().zip(names).zip(per) {
             if f.len() != n * k {
                 return Err(Error::invalid(
                     format!("checkpoint field `{name}`"),
@@ -76,12 +92,12 @@ impl Checkpoint {
             }
         }
         Ok(State {
-            x: unflatten(&self.fields[0]),
-            v: unflatten(&self.fields[1]),
-            density: self.fields[2].clone(),
-            stress: unflatten(&self.fields[3]),
-            strain: unflatten(&self.fields[4]),
-            work: self.fields[5].clone(),
+            x: unflatten(&fields[0]),
+            v: unflatten(&fields[1]),
+            density: fields[2].clone(),
+            stress: unflatten(&fields[3]),
+            strain: unflatten(&fields[4]),
+            work: fields[5].clone(),
         })
     }
 }

@@ -97,14 +97,6 @@ impl StageClock {
 /// re-types particles as they move (see [`SimulationBuilder::retype`]).
 pub type SchemeMap<const D: usize> = Box<dyn Fn(&Vector<D>) -> Scheme + Send + Sync>;
 
-/// Why re-typing and an adjoint coupling are refused together (the builder's
-/// and the scene's check).
-pub(crate) fn retype_needs_one_way(coupling: &str) -> String {
-    format!(
-        "re-typing needs a one-way coupling (`paper` or `uncoupled`), not `{coupling}`: an adjoint coupling's shares and band correction are built once, from the initial configuration"
-    )
-}
-
 #[derive(Default)]
 struct Workspace<const D: usize> {
     clock: StageClock,
@@ -207,6 +199,10 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// Re-typing: after every step each particle takes the scheme this map
     /// gives at its position (`None`: schemes stay as built).
     retype: Option<SchemeMap<D>>,
+    /// The state an adjoint coupling's shares and band correction were last
+    /// rebuilt from by re-typing (`None`: built from the state of the first
+    /// evaluation, the initial one).
+    coupling_reference: Option<State<D>>,
     ws: Workspace<D>,
 }
 
@@ -978,6 +974,27 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.ws.band.as_ref().map(|b| b.report)
     }
 
+    /// Rebuild what an adjoint coupling fixes from one configuration, its
+    /// shares and band correction, from `state` (after re-typing changed a
+    /// scheme), and keep `state` as their reference for checkpoints. A
+    /// one-way coupling only recomputes its shares, at the next evaluation.
+    ///
+    /// Energy stays balanced across a rebuild: the forces of every evaluation
+    /// are the exact adjoint of that evaluation's operator, so the power of
+    /// the forces is minus the stress power whatever operator it is.
+    fn rebuild_coupling(&mut self, state: &State<D>) -> Result<(), Error> {
+        let Some(form) = self.coupling.adjoint() else { return Ok(()) };
+        self.resize(state.len());
+        self.ws.alpha.clear();
+        self.ws.band = None;
+        self.ensure_shares(&state.x, Some(form));
+        if form.band_correction && self.ws.any_sph_share {
+            self.ws.band = Some(self.band_correction(state, form)?);
+        }
+        self.coupling_reference = Some(state.clone());
+        Ok(())
+    }
+
     /// Give every particle the scheme of the re-typing map at `x`; returns
     /// how many changed. The per-scheme flags and the shares are rebuilt
     /// only when one did.
@@ -1428,6 +1445,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             // Rates cached by the integrator were for the old schemes.
             self.integrator.invalidate();
             self.retyped += changed as u64;
+            let state = std::mem::take(&mut self.state);
+            let rebuilt = self.model.rebuild_coupling(&state);
+            self.state = state;
+            rebuilt.map_err(|e| match e {
+                Error::ParticleOutsideGrid { particle, position, .. } => {
+                    Error::ParticleOutsideGrid { step: self.step, particle, position }
+                }
+                e => e,
+            })?;
         }
         Ok(())
     }
@@ -1461,14 +1487,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             fields: crate::checkpoint::Checkpoint::fields_of(&self.state),
             integrator_cache: self.integrator.save(),
             histories: self.model.bodies.iter().map(|b| b.material.save_history()).collect(),
+            coupling_reference: self.model.coupling_reference.as_ref().map(crate::checkpoint::Checkpoint::fields_of),
         }
     }
     /// Continue from a checkpoint. `self` must be freshly built from the same
-    /// scene (step 0): the caches fixed at the first rate evaluation (coupling
-    /// shares, band correction) are computed here from that initial state,
-    /// as the original run computed them, and then the checkpointed state,
-    /// time, step, integrator cache and material histories replace the
-    /// current ones. The run then continues bit for bit.
+    /// scene (step 0): the caches an adjoint coupling fixes from one
+    /// configuration (coupling shares, band correction) are computed here
+    /// from the state the original run last computed them from (the initial
+    /// state, or the one the checkpoint holds when re-typing rebuilt them),
+    /// and then the checkpointed state, time, step, integrator cache and
+    /// material histories replace the current ones. The run then continues
+    /// bit for bit.
     pub fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error> {
         if self.step != 0 {
             return Err(Error::invalid("restore", "needs a freshly built simulation (step 0)"));
@@ -1496,7 +1525,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             ));
         }
         let state = cp.state::<D>()?;
-        self.rates()?;
+        match cp.coupling_reference::<D>()? {
+            Some(reference) => {
+                // Re-typing rebuilt the coupling from this state, with the
+                // schemes of its positions (which the checkpointed state has
+                // too: any later change would have rebuilt it again).
+                self.model.retype_particles(&reference.x);
+                self.model.rebuild_coupling(&reference)?;
+            }
+            None => {
+                self.rates()?;
+            }
+        }
         for (b, h) in self.model.bodies.iter_mut().zip(&cp.histories) {
             b.material.load_history(h)?;
         }
@@ -1690,9 +1730,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
     }
     /// Re-type particles as they move: after every step each particle takes
     /// the scheme `map` gives at its position, keeping its whole state (so
-    /// velocity and stress are continuous by construction). Needs a one-way
-    /// coupling: an adjoint coupling's shares and band correction are built
-    /// once, from the initial configuration.
+    /// velocity and stress are continuous by construction). With an adjoint
+    /// coupling a step that changes a scheme also rebuilds the shares and
+    /// the band correction from the new configuration (one band solve).
     pub fn retype(mut self, map: SchemeMap<D>) -> Self {
         self.retype = Some(map);
         self
@@ -1772,9 +1812,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 ),
             ));
         }
-        if self.retype.is_some() && self.coupling.adjoint().is_some() {
-            return Err(Error::invalid("retype", retype_needs_one_way(self.coupling.name())));
-        }
         if self.nodal_velocity == NodalVelocity::LeastSquares {
             let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
             if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {
@@ -1811,6 +1848,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             mass_cutoff: 0.0,
             nodal_velocity: self.nodal_velocity,
             retype: self.retype,
+            coupling_reference: None,
             ws: Workspace::default(),
         };
         // Material points must start with their whole support on the grid.

@@ -18,6 +18,7 @@ use crate::error::Error;
 use crate::integrate::IntegratorKind;
 use crate::least_squares::NodalVelocity;
 use crate::math::{Dim, Vector};
+use crate::particles::Scheme;
 use crate::shape::ShapeFn;
 use nalgebra::Const;
 
@@ -45,6 +46,45 @@ pub struct SpinResult {
     pub momentum_rel: f64,
     /// Largest |E − E₀| / E₀ at the checkpoints (kinetic plus stored).
     pub energy_rel: f64,
+    /// Scheme changes made by re-typing (0 without it).
+    pub retyped: u64,
+    /// Steps on which re-typing changed a scheme (with an adjoint coupling,
+    /// each one rebuilt the shares and the band correction).
+    pub retype_steps: u64,
+}
+
+/// A spin: the body, how it is discretised, how fast it turns.
+#[derive(Clone, Copy, Debug)]
+pub struct Spin {
+    /// Cells per edge (two points per cell and axis).
+    pub cells: usize,
+    /// Pure MPM, pure SPH, or coupled (SPH for x < half the side, the
+    /// consistent coupling; see [`Method`]).
+    pub method: Method,
+    /// How the grid forms nodal velocities.
+    pub nodal_velocity: NodalVelocity,
+    /// Time integrator.
+    pub integrator: IntegratorKind,
+    /// Speed at the middle of an edge (m/s); [`EDGE_SPEED`] by default.
+    pub edge_speed: f64,
+    /// Coupled only: fix the regions in space (SPH for x below
+    /// `interface`) and re-type particles as the body turns through them.
+    pub retype: bool,
+    /// Coupled only: the plane x = `interface` × side between the SPH and
+    /// the MPM region (0.5, through the centre, by default).
+    pub interface: f64,
+}
+
+impl Spin {
+    /// A spin at [`EDGE_SPEED`], without re-typing.
+    pub fn new(cells: usize, method: Method, nodal_velocity: NodalVelocity, integrator: IntegratorKind) -> Self {
+        Self { cells, method, nodal_velocity, integrator, edge_speed: EDGE_SPEED, retype: false, interface: 0.5 }
+    }
+
+    /// ρv² over ρcv at this spin's edge speed, i.e. v/c.
+    pub fn centripetal_ratio(&self) -> f64 {
+        self.edge_speed / crate::cases::bar::wave_speed()
+    }
 }
 
 /// Spin a body of `cells` cells per edge (two points per cell and axis)
@@ -63,17 +103,33 @@ pub fn spin<const D: usize, S: ShapeFn<D>>(
 where
     Const<D>: Dim<D>,
 {
+    spin_with::<D, S>(shape, &Spin::new(cells, method, nodal_velocity, integrator), checkpoints)
+}
+
+/// [`spin`] with every parameter of a [`Spin`]; stresses are still over the
+/// ρcv of the edge speed.
+pub fn spin_with<const D: usize, S: ShapeFn<D>>(shape: S, spec: &Spin, checkpoints: &[u64]) -> Result<SpinResult, Error>
+where
+    Const<D>: Dim<D>,
+{
     if D < 2 {
         return Err(Error::invalid("dimension", "a rotation needs D ≥ 2"));
     }
-    let cell = SIZE / cells as f64;
+    if spec.retype && spec.method != Method::Coupled {
+        return Err(Error::invalid("retype", "re-typing a spin needs the coupled body (two regions)"));
+    }
+    let cell = SIZE / spec.cells as f64;
     // Two cells of padding: the corners swing out by (√2 − 1)/2 of the side
     // over a quarter turn.
-    let spec = BlockSpec { size: SIZE, cell, spacing: 0.5 * cell, interface: 0.5 * SIZE, padding: 2.0 };
-    let mut sim =
-        block::builder::<D, _>(&spec, method, shape)?.nodal_velocity(nodal_velocity).build(integrator, 0.2)?;
+    let block = BlockSpec { size: SIZE, cell, spacing: 0.5 * cell, interface: spec.interface * SIZE, padding: 2.0 };
+    let mut b = block::builder::<D, _>(&block, spec.method, shape)?.nodal_velocity(spec.nodal_velocity);
+    if spec.retype {
+        let plane = block.interface;
+        b = b.retype(Box::new(move |x: &Vector<D>| if x[0] < plane { Scheme::Sph } else { Scheme::Mpm }));
+    }
+    let mut sim = b.build(spec.integrator, 0.2)?;
     let c = 0.5 * SIZE;
-    let omega = EDGE_SPEED / c;
+    let omega = spec.edge_speed / c;
     for p in 0..sim.state().len() {
         let x = sim.state().x[p];
         let mut v = Vector::<D>::zeros();
@@ -82,16 +138,29 @@ where
         sim.state_mut().v[p] = v;
     }
     sim.set_courant(0.2)?;
+    let scale = DENSITY * crate::cases::bar::wave_speed() * spec.edge_speed;
     let e0 = sim.diagnostics().energy();
     let (mut done, mut stress, mut energy_rel) = (0, Vec::new(), 0.0f64);
+    let (mut last, mut retype_steps) = (0, 0);
     for &n in checkpoints {
-        sim.run(n.saturating_sub(done), |_| {})?;
+        sim.run(n.saturating_sub(done), |s| {
+            if s.retyped() != last {
+                retype_steps += 1;
+                last = s.retyped();
+            }
+        })?;
         done = n.max(done);
-        stress.push(sim.state().stress.iter().map(|s| s.amax()).fold(0.0, f64::max) / stress_scale());
+        stress.push(sim.state().stress.iter().map(|s| s.amax()).fold(0.0, f64::max) / scale);
         energy_rel = energy_rel.max((sim.diagnostics().energy() / e0 - 1.0).abs());
     }
     let st = sim.state();
     let mass = &sim.model.particles.mass;
-    let scale: f64 = (0..st.len()).map(|p| mass[p] * st.v[p].norm()).sum();
-    Ok(SpinResult { stress, momentum_rel: sim.diagnostics().momentum.norm() / scale, energy_rel })
+    let total: f64 = (0..st.len()).map(|p| mass[p] * st.v[p].norm()).sum();
+    Ok(SpinResult {
+        stress,
+        momentum_rel: sim.diagnostics().momentum.norm() / total,
+        energy_rel,
+        retyped: sim.retyped(),
+        retype_steps,
+    })
 }

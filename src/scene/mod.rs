@@ -829,9 +829,6 @@ impl Scene {
                 "re-typing assigns the scheme of the region a particle is in: name at least one region",
             ));
         }
-        if self.retype && crate::coupling::by_name(&self.numerics.coupling).is_some_and(|c| c.adjoint().is_some()) {
-            return Err(Error::invalid("retype", crate::sim::retype_needs_one_way(&self.numerics.coupling)));
-        }
         if !(0.0..1.0).contains(&self.numerics.node_mass_cutoff) {
             return Err(Error::invalid(
                 "numerics.node_mass_cutoff",

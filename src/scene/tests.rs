@@ -149,23 +149,25 @@ fn least_squares_nodal_velocities_are_refused_with_gimp_and_named_by_their_scene
 #[test]
 fn a_scene_that_retypes_switches_the_particles_that_cross_into_another_region() {
     let text = include_str!("../../scenes/hard/through_regions_2d.toml");
-    let scene = Scene::from_toml(text, "through_regions_2d.toml").unwrap();
-    let mut sim = runner::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Gimp).unwrap();
-    let x0 = sim.state().x.clone();
-    let steps = scene.run.total_steps(sim.dt());
-    sim.run(steps, |_| {}).unwrap();
-    let crossed = (0..x0.len()).filter(|&p| x0[p][0] < 0.3 && sim.state().x[p][0] >= 0.3).count();
-    assert!(crossed > 0 && sim.retyped() == crossed as u64, "{} switches, {crossed} crossed", sim.retyped());
-    let smax = sim.state().stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
-    assert!(smax < 1e-12 * 8960.0 * 3779.6 * 150.0, "stress {smax:e}");
-    // Re-typing without regions, or with an adjoint coupling, is refused.
-    let e = err(&text
-        .replace(
-            "retype = true",
-            "retype = true\n[[regions]]\nscheme = \"sph\"\nshape = { box = { lo = [0.0, 0.0], hi = [0.0, 0.0] } }",
-        )
-        .replace("coupling = \"paper\"", "coupling = \"consistent\""));
-    assert!(e.contains("retype") && e.contains("one-way coupling"), "{e}");
+    // The scene's one-way coupling, and the consistent one, which rebuilds
+    // its shares and band correction on every step that switches a particle.
+    for coupling in ["paper", "consistent"] {
+        let text = text.replace("coupling = \"paper\"", &format!("coupling = \"{coupling}\""));
+        let scene = Scene::from_toml(&text, "through_regions_2d.toml").unwrap();
+        let mut sim = runner::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Gimp).unwrap();
+        let x0 = sim.state().x.clone();
+        let steps = scene.run.total_steps(sim.dt());
+        sim.run(steps, |_| {}).unwrap();
+        let crossed = (0..x0.len()).filter(|&p| x0[p][0] < 0.3 && sim.state().x[p][0] >= 0.3).count();
+        assert!(
+            crossed > 0 && sim.retyped() == crossed as u64,
+            "{coupling}: {} switches, {crossed} crossed",
+            sim.retyped()
+        );
+        let smax = sim.state().stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
+        assert!(smax < 1e-12 * 8960.0 * 3779.6 * 150.0, "{coupling}: stress {smax:e}");
+    }
+    // Re-typing without regions is refused.
     let no_regions = text
         .lines()
         .filter(|l| {

@@ -57,9 +57,14 @@ where
 }
 
 /// The same block translating out of an SPH half into an MPM half with
-/// re-typing: the particles that cross the plane become material points
-/// (each keeps its state), and stress and velocity stay as they were.
-fn translate_retyped<const D: usize>()
+/// re-typing under `coupling`: the particles that cross the plane become
+/// material points (each keeps its state), and stress and velocity stay as
+/// they were.
+/// The 6-cell block, SPH for x below its middle, re-typed by that plane.
+fn retyped_block<const D: usize>(
+    coupling: impl Coupling + 'static,
+    integrator: IntegratorKind,
+) -> (Simulation<D, CubicSpline, Gimp>, BlockSpec)
 where
     Const<D>: Dim<D>,
 {
@@ -67,38 +72,75 @@ where
     spec.padding = 3.0;
     let plane = spec.interface;
     let side = move |x: &Vector<D>| if x[0] < plane { Scheme::Sph } else { Scheme::Mpm };
-    let mut sim = block::builder_with::<D, _>(&spec, Gimp, side)
+    let sim = block::builder_with::<D, _>(&spec, Gimp, side)
         .unwrap()
-        .coupling(Paper)
+        .coupling(coupling)
         .retype(Box::new(side))
-        .build(IntegratorKind::PredictorCorrector, 0.2)
+        .build(integrator, 0.2)
         .unwrap();
+    (sim, spec)
+}
+
+fn translate_retyped<const D: usize>(coupling: impl Coupling + 'static)
+where
+    Const<D>: Dim<D>,
+{
+    let coupling_name = coupling.name();
+    let (mut sim, spec) = retyped_block::<D>(coupling, IntegratorKind::PredictorCorrector);
+    let plane = spec.interface;
     let mut u = Vector::<D>::zeros();
     u[0] = 150.0;
-    let x0 = move_rigidly(&mut sim, &spec, u, ", re-typed");
+    let label = format!(", re-typed, {}", coupling_name);
+    let x0 = move_rigidly(&mut sim, &spec, u, &label);
     let st = sim.state();
     let crossed = (0..st.len()).filter(|&p| x0[p][0] < plane && st.x[p][0] >= plane).count();
     let now_mpm = sim.model.particles.scheme.iter().filter(|&&s| s == Scheme::Mpm).count();
     let was_mpm = x0.iter().filter(|x| x[0] >= plane).count();
-    eprintln!("D = {D}, re-typed: {} switches ({crossed} crossed)", sim.retyped());
+    eprintln!("D = {D}{label}: {} switches ({crossed} crossed)", sim.retyped());
     assert!(crossed > 0 && sim.retyped() == crossed as u64, "{} switches, {crossed} crossed", sim.retyped());
     assert_eq!(now_mpm, was_mpm + crossed);
 }
 
 #[test]
 fn particles_crossing_into_the_grid_region_switch_scheme_without_a_jump_1d_2d_3d() {
-    translate_retyped::<1>();
-    translate_retyped::<2>();
-    translate_retyped::<3>();
-    // An adjoint coupling builds its band once: refused, with the reason.
-    let spec = BlockSpec::cells(4);
-    let e = block::builder::<2, _>(&spec, Method::Coupled, Gimp)
-        .unwrap()
-        .retype(Box::new(|_: &Vector<2>| Scheme::Sph))
-        .build(IntegratorKind::PredictorCorrector, 0.2)
-        .err()
-        .unwrap();
-    assert!(e.to_string().contains("one-way coupling"), "{e}");
+    translate_retyped::<1>(Paper);
+    translate_retyped::<2>(Paper);
+    translate_retyped::<3>(Paper);
+    // The consistent coupling rebuilds its shares and band correction on
+    // every step that switches a particle.
+    translate_retyped::<1>(Consistent);
+    translate_retyped::<2>(Consistent);
+}
+
+/// A re-typed run of the consistent coupling stopped after its band was
+/// rebuilt continues bit for bit from its checkpoint (which then carries the
+/// state the band was rebuilt from).
+#[test]
+fn a_retyped_consistent_run_resumes_bit_for_bit_after_a_band_rebuild() {
+    let u = Vector::<2>::new(150.0, 40.0);
+    let start = |sim: &mut Simulation<2, CubicSpline, Gimp>| {
+        for v in sim.state_mut().v.iter_mut() {
+            *v = u;
+        }
+    };
+    let (mut whole, _) = retyped_block::<2>(Consistent, IntegratorKind::Leapfrog);
+    start(&mut whole);
+    let mut checkpoint = None;
+    let mut switched_before = 0;
+    for _ in 0..450 {
+        whole.advance().unwrap();
+        if whole.step == 300 {
+            switched_before = whole.retyped();
+            checkpoint = Some(whole.checkpoint());
+        }
+    }
+    let cp = checkpoint.unwrap();
+    assert!(switched_before > 0 && whole.retyped() > switched_before, "{switched_before} then {}", whole.retyped());
+    assert!(cp.coupling_reference.is_some(), "the checkpoint does not carry the rebuilt band's state");
+    let (mut resumed, _) = retyped_block::<2>(Consistent, IntegratorKind::Leapfrog);
+    resumed.restore(&cp).unwrap();
+    resumed.run(150, |_| {}).unwrap();
+    assert_eq!(resumed.state(), whole.state(), "the resumed run left the uninterrupted one");
 }
 
 #[test]
@@ -168,6 +210,31 @@ fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velociti
     )
     .unwrap_err();
     assert!(e.to_string().contains("support is the cell"), "{e}");
+}
+
+/// The coupled square turning through regions fixed in space: SPH for x
+/// below a plane 0.012 m right of the centre, so that points cross it within
+/// the first degrees of turn (the rotation itself holds only a few degrees,
+/// see the book). Under the consistent coupling every step that switches a
+/// particle rebuilds the band from the rotated configuration; the stress
+/// stays within the centripetal overshoot 2ρv², the leapfrog keeps the
+/// energy and momentum stays at round-off. (At 6 cells the band covers 100
+/// of the 144 points, its rebuilt constraints cannot all be met, misfit
+/// 2e-4 to 2e-3, and the square strains to 13 ρv² over the same turn.)
+#[test]
+fn a_square_turning_through_fixed_regions_switches_scheme_at_the_centripetal_stress() {
+    use mpmsph::cases::rotation::{Spin, spin_with};
+    let mut spin =
+        Spin::new(12, Method::Coupled, mpmsph::least_squares::NodalVelocity::LeastSquares, IntegratorKind::Leapfrog);
+    spin.retype = true;
+    spin.interface = 0.52;
+    let r = spin_with::<2, _>(Linear, &spin, &[2500, 5000, 7500, 10000]).unwrap();
+    let bound = 2.0 * spin.centripetal_ratio();
+    eprintln!("re-typed spin: {r:?} (bound {bound:.2e})");
+    assert!(r.retyped >= 5 && r.retype_steps >= 5, "too few switches to test: {r:?}");
+    assert!(r.stress.iter().all(|&s| s < bound), "{r:?}");
+    assert!(r.momentum_rel < 1e-12, "momentum {:e}", r.momentum_rel);
+    assert!(r.energy_rel < 1e-8, "energy {:e}", r.energy_rel);
 }
 
 #[test]
