@@ -3,7 +3,8 @@
 //! each integrator, and of the coupled square (SPH half, MPM half, the
 //! consistent coupling): prints the book's table, the largest stress over
 //! ρcv after 2,500, 5,000 and 10,000 steps, against the centripetal scale
-//! ρv² = (v/c) ρcv. About eight minutes.
+//! ρv² = (v/c) ρcv; and the coupled square re-typed as it turns through
+//! regions fixed in space (6 and 12 cells). About nine minutes.
 //!
 //! `cargo run --release --example rotation`
 

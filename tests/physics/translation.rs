@@ -218,9 +218,10 @@ fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velociti
 /// see the book). Under the consistent coupling every step that switches a
 /// particle rebuilds the band from the rotated configuration; the stress
 /// stays within the centripetal overshoot 2ρv², the leapfrog keeps the
-/// energy and momentum stays at round-off. (At 6 cells the band covers 100
-/// of the 144 points, its rebuilt constraints cannot all be met, misfit
-/// 2e-4 to 2e-3, and the square strains to 13 ρv² over the same turn.)
+/// energy and momentum stays at round-off. (At 6 cells the band covers
+/// over 100 of the 144 points, its rebuilt constraints cannot all be met,
+/// misfit 1.5e-3 to 2.2e-3, and the square strains to 13 ρv² over the
+/// same turn.)
 #[test]
 fn a_square_turning_through_fixed_regions_switches_scheme_at_the_centripetal_stress() {
     use mpmsph::cases::rotation::{Spin, spin_with};
