@@ -8,7 +8,8 @@
 //! - columns (no ghost force): Σₚ Vₚ gₚq = 0 for every interior particle q, the
 //!   discrete divergence theorem, so a uniform stress exerts no force. Near a
 //!   free surface the sum is the boundary term; the target for every column is
-//!   the column sum of pure MPM on the same particles, which is zero inside
+//!   the column sum of pure MPM on the same particles over the free nodes
+//!   (prescribed ones are in no row), which is zero inside
 //!   and balances a surface traction exactly at the surface.
 //!
 //! Pure SPH (corrected gradient) and pure MPM satisfy both away from the band;

@@ -941,8 +941,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                     return sph_target[q];
                 }
                 let mut t = Vector::<D>::zeros();
+                // Over the nodes the coupled grid rows read (free ones): a
+                // prescribed node's boundary term is not in any row, and
+                // asking for it made a fixed-end bar's constraints
+                // inconsistent (misfit 3.4 instead of 1e-14).
                 for (i, w, _) in ws.stencils[q].iter() {
-                    if full_mass[i] > 0.0 {
+                    if full_mass[i] > 0.0 && !bc_node[i] {
                         t += match nodal_velocity {
                             NodalVelocity::MassWeighted => b[i] * (mass[q] * w / full_mass[i]),
                             NodalVelocity::LeastSquares => {

@@ -3,15 +3,11 @@
 //! SPH mode.
 //!
 //! - Energy: leapfrog, 10⁻⁴ c sin(πx). A conservative coupling keeps the
-//!   excursion bounded (the maximum over 3·10⁵ steps within 1 % of the
-//!   maximum over 10⁵: a maximum over a longer window can never be smaller,
-//!   and the paper coupling's grows eightfold from 10⁴ to 10⁵) and O(Δt²)
-//!   (≥ 3.5× smaller at half the Courant number over the same physical
-//!   time). The consistent coupling's band solve cannot meet every
-//!   constraint in this fixed-end bar; with each row's translation
-//!   condition restored exactly its excursion still rises 1.4 % between 10⁴
-//!   and 10⁵ steps and then stops (8.588e-5, 8.592e-5 at 3·10⁵), so the
-//!   window starts at 10⁵.
+//!   excursion bounded (the maximum over 10⁵ steps within 1 % of the maximum
+//!   over 10⁴, and over 3·10⁵ within 1 % of 10⁵: a maximum over a longer
+//!   window can never be smaller, and the paper coupling's grows eightfold
+//!   from 10⁴ to 10⁵) and O(Δt²) (≥ 3.5× smaller at half the Courant number
+//!   over the same physical time).
 //! - Momentum: zero-mean asymmetric velocity, free bar: drift ≤ 1e-10 of Σm|v|.
 
 use mpmsph::adjoint::Hourglass;
@@ -31,6 +27,7 @@ fn conservative_couplings_keep_energy_bounded_and_second_order() {
             exc[2],
             exc[0] / half
         );
+        assert!(exc[1] <= 1.01 * exc[0], "{name}: excursion grew from {:e} to {:e}", exc[0], exc[1]);
         assert!(exc[2] <= 1.01 * exc[1], "{name}: excursion grew from {:e} to {:e}", exc[1], exc[2]);
         assert!(exc[0] / half >= 3.5, "{name}: ratio {:.2}", exc[0] / half);
     }
