@@ -386,7 +386,7 @@ pub fn solve<const D: usize>(
     // motion then strains the body at a rate ~ misfit · |v| / h. So each
     // row's translation condition is restored exactly, by the smallest change
     // of that row (a no-op, to round-off, when the solve converged).
-    for (ri, &p) in rows.iter().enumerate() {
+    for ri in 0..rows.len() {
         let es = row_start[ri]..row_start[ri + 1];
         let (mut sum, mut tt) = (Vector::<D>::zeros(), 0.0);
         for e in es.clone() {
@@ -394,8 +394,8 @@ pub fn solve<const D: usize>(
             tt += coef[e].1 * coef[e].1;
         }
         if tt > 0.0 {
-            let base = ri * per;
-            let target = Vector::<D>::from_fn(|j, _| if inp.exact_rows[p as usize] { rhs[base + j] } else { 0.0 });
+            // The row's translation target (zero for rows that keep their moments).
+            let target = Vector::<D>::from_fn(|j, _| rhs[ri * per + j]);
             let fix = (sum - target) / tt;
             for e in es {
                 u[e] -= fix * coef[e].1;

@@ -78,6 +78,17 @@ pub enum Error {
 }
 
 impl Error {
+    /// The same error, a particle found outside the grid placed at `step`
+    /// (the model finds it without knowing the step it is on).
+    pub fn at_step(self, step: u64) -> Self {
+        match self {
+            Error::ParticleOutsideGrid { particle, position, .. } => {
+                Error::ParticleOutsideGrid { step, particle, position }
+            }
+            e => e,
+        }
+    }
+
     /// Shorthand for [`Error::InvalidParameter`].
     pub fn invalid(path: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::InvalidParameter { path: path.into(), reason: reason.into() }

@@ -1434,12 +1434,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         if let Err(e) = res {
             std::mem::swap(&mut self.state, &mut self.backup);
             self.integrator.invalidate();
-            return Err(match e {
-                Error::ParticleOutsideGrid { particle, position, .. } => {
-                    Error::ParticleOutsideGrid { step: self.step + 1, particle, position }
-                }
-                e => e,
-            });
+            return Err(e.at_step(self.step + 1));
         }
         self.model.project(&mut self.state);
         self.time += self.dt;
@@ -1449,15 +1444,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             // Rates cached by the integrator were for the old schemes.
             self.integrator.invalidate();
             self.retyped += changed as u64;
-            let state = std::mem::take(&mut self.state);
-            let rebuilt = self.model.rebuild_coupling(&state);
-            self.state = state;
-            rebuilt.map_err(|e| match e {
-                Error::ParticleOutsideGrid { particle, position, .. } => {
-                    Error::ParticleOutsideGrid { step: self.step, particle, position }
-                }
-                e => e,
-            })?;
+            self.model.rebuild_coupling(&self.state).map_err(|e| e.at_step(self.step))?;
         }
         Ok(())
     }
