@@ -80,7 +80,7 @@ impl<const D: usize> SphRows<'_, D> {
     #[inline]
     fn pairs(&self, a: usize) -> impl Iterator<Item = (usize, &Vector<D>)> {
         let nl = self.neighbors;
-        nl.of(a).iter().map(|&b| b as usize).zip(&self.grad_w[nl.start[a]..nl.start[a + 1]])
+        nl.of(a).iter().map(|&b| b as usize).zip(&self.grad_w[nl.range(a)])
     }
 }
 

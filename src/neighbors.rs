@@ -16,14 +16,17 @@ use rayon::prelude::*;
 /// Skin of the Verlet candidate lists, as a fraction of the search radius.
 pub const SKIN: f64 = 0.15;
 
-/// Neighbour lists in compressed rows: the neighbours of query `q` are
-/// `index[start[q]..start[q + 1]]`.
+/// Neighbour lists in rows laid out like the Verlet candidate rows: the
+/// neighbours of query `q` are `index[range(q)]`, the first entries of its
+/// candidate row's slot (the rest of the slot is unused). Filtering a
+/// candidate row in place this way costs one distance per candidate, where
+/// packed rows would need a count and a second pass.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
-    /// Row starts, one per query particle plus one.
-    pub start: Vec<usize>,
-    /// Neighbour indices.
-    pub index: Vec<u32>,
+    /// One past the last neighbour of each row.
+    end: Vec<usize>,
+    /// Neighbour indices, in the candidate rows' slots.
+    index: Vec<u32>,
     cell_of: Vec<usize>,
     order: Vec<u32>,
     cell_start: Vec<usize>,
@@ -54,17 +57,30 @@ impl NeighborList {
     /// Neighbours of query `q`.
     #[inline]
     pub fn of(&self, q: usize) -> &[u32] {
-        &self.index[self.start[q]..self.start[q + 1]]
+        &self.index[self.range(q)]
     }
 
-    /// A value for every listed pair, aligned with [`NeighborList::index`]:
-    /// `out[e] = f(a, b)` for entry e, neighbour b of query a (in parallel
-    /// over rows; `zero` fills new entries before they are written). For what several passes over the pairs would otherwise
-    /// compute again, such as kernel gradients.
+    /// Where the neighbours of query `q` are, in [`NeighborList::of`]'s
+    /// storage and in any [`NeighborList::per_pair`] output.
+    #[inline]
+    pub fn range(&self, q: usize) -> std::ops::Range<usize> {
+        self.verlet.start[q]..self.end[q]
+    }
+
+    /// How many pairs are listed (a pair counts once per row that lists it).
+    pub fn pairs(&self) -> usize {
+        self.end.iter().zip(&self.verlet.start).map(|(e, s)| e - s).sum()
+    }
+
+    /// A value for every listed pair, aligned with the lists' storage:
+    /// `out[e] = f(a, b)` for entry e in [`NeighborList::range`]`(a)`,
+    /// neighbour b of query a (in parallel over rows; `zero` fills new
+    /// entries before they are written). For what several passes over the
+    /// pairs would otherwise compute again, such as kernel gradients.
     pub fn per_pair<T: Send + Clone>(&self, out: &mut Vec<T>, zero: T, f: impl Fn(usize, usize) -> T + Sync) {
         out.resize(self.index.len(), zero);
-        let n = self.start.len().saturating_sub(1);
-        fill_range(&self.start, 0, n, out, &|a, row: &mut [T]| {
+        let n = self.end.len();
+        fill_range(&self.verlet.start, 0, n, out, &mut [], &|a, row: &mut [T], _: &mut ()| {
             for (o, &b) in row.iter_mut().zip(self.of(a)) {
                 *o = f(a, b as usize);
             }
@@ -140,21 +156,18 @@ impl NeighborList {
         let v = &self.verlet;
         let n = x.len();
         let r2 = radius * radius;
-        let row = |a: usize| {
-            v.index[v.start[a]..v.start[a + 1]].iter().filter(move |&&b| (x[a] - x[b as usize]).norm_squared() < r2)
-        };
-        fill_rows(
-            &mut self.start,
-            &mut self.index,
-            &mut self.counts,
-            n,
-            |a| row(a).count(),
-            |a, out| {
-                for (o, &b) in out.iter_mut().zip(row(a)) {
-                    *o = b;
+        self.index.resize(v.index.len(), 0);
+        self.end.resize(n, 0);
+        fill_range(&v.start, 0, n, &mut self.index, &mut self.end, &|a, row: &mut [u32], end: &mut usize| {
+            let mut k = 0;
+            for &b in &v.index[v.start[a]..v.start[a + 1]] {
+                if (x[a] - x[b as usize]).norm_squared() < r2 {
+                    row[k] = b;
+                    k += 1;
                 }
-            },
-        );
+            }
+            *end = v.start[a] + k;
+        });
     }
 
     /// The cell search at `radius` into the Verlet rows.
@@ -310,30 +323,36 @@ fn fill_rows(
         start.push(last + c);
     }
     index.resize(start[n], 0);
-    fill_range(start, 0, n, index, &fill);
+    fill_range(start, 0, n, index, &mut [], &|a, row: &mut [u32], _: &mut ()| fill(a, row));
 }
 
-/// Rows `lo..hi`, whose entries are `index` (the slice from `start[lo]`),
-/// split in halves and filled in parallel (no list of row slices to allocate).
-fn fill_range<T: Send>(
+/// Rows `lo..hi`, whose entries are `index` (the slice from `start[lo]`) and
+/// whose per-row values are `per_row` (from row `lo`; empty for none), split
+/// in halves and filled in parallel (no list of row slices to allocate).
+fn fill_range<T: Send, R: Send + Default>(
     start: &[usize],
     lo: usize,
     hi: usize,
     index: &mut [T],
-    fill: &(impl Fn(usize, &mut [T]) + Sync),
+    per_row: &mut [R],
+    fill: &(impl Fn(usize, &mut [T], &mut R) + Sync),
 ) {
     if hi - lo <= crate::PAR_MIN_LEN {
         let mut rest = index;
         for a in lo..hi {
             let (row, tail) = rest.split_at_mut(start[a + 1] - start[a]);
-            fill(a, row);
+            match per_row.get_mut(a - lo) {
+                Some(r) => fill(a, row, r),
+                None => fill(a, row, &mut R::default()),
+            }
             rest = tail;
         }
         return;
     }
     let mid = lo + (hi - lo) / 2;
     let (left, right) = index.split_at_mut(start[mid] - start[lo]);
-    rayon::join(|| fill_range(start, lo, mid, left, fill), || fill_range(start, mid, hi, right, fill));
+    let (pl, pr) = per_row.split_at_mut((mid - lo).min(per_row.len()));
+    rayon::join(|| fill_range(start, lo, mid, left, pl, fill), || fill_range(start, mid, hi, right, pr, fill));
 }
 
 /// Pairing (the tensile instability) as one number: the smallest ratio, over

@@ -144,6 +144,10 @@ struct Workspace<const D: usize> {
     /// no grid rows, nothing scatters and the grid is skipped.
     any_grid_share: bool,
     r_stress: Vec<Matrix<D>>,
+    /// Whether a particle's Rₐ is non-zero.
+    tension: Vec<bool>,
+    /// σ/ρ² of every particle, for the plain SPH force sums.
+    stress_over_rho2: Vec<Matrix<D>>,
     disp: Vec<Vector<D>>,
     disp_grad: Vec<Matrix<D>>,
     disp_minv: Vec<Matrix<D>>,
@@ -307,13 +311,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             self.ensure_w_dp();
             let eigen = self.sym_eigen;
             let ws = &mut self.ws;
-            for p in 0..state.len() {
-                ws.r_stress[p] = if ws.alpha[p] > 0.0 {
-                    a.tensor(&state.stress[p], state.density[p], eigen)
-                } else {
-                    Matrix::zeros()
-                };
-            }
+            let alpha = &ws.alpha;
+            ws.r_stress
+                .par_iter_mut()
+                .zip(ws.tension.par_iter_mut())
+                .enumerate()
+                .with_min_len(crate::PAR_MIN_LEN)
+                .for_each(|(p, (r, tension))| {
+                    *r = if alpha[p] > 0.0 {
+                        a.tensor(&state.stress[p], state.density[p], eigen)
+                    } else {
+                        Matrix::zeros()
+                    };
+                    *tension = r.iter().any(|c| *c != 0.0);
+                });
         }
     }
 
@@ -345,12 +356,25 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             ws.candidate[p] = sees || ws.sph[p];
         }
         ws.neighbors.build(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
-        let inp = SphInput::at(state, &state.v, &self.particles.mass, &ws.wave, &ws.sph, &ws.neighbors, self.grid.dx);
+        sph::stress_over_rho2(&state.stress, &state.density, &mut ws.stress_over_rho2);
+        let inp = SphInput {
+            x: &state.x,
+            v: &state.v,
+            density: &state.density,
+            stress_over_rho2: &ws.stress_over_rho2,
+            mass: &self.particles.mass,
+            volume: &ws.volume,
+            wave_speed: &ws.wave,
+            active: &ws.sph,
+            neighbors: &ws.neighbors,
+            h: self.grid.dx,
+        };
         let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
         // The pair terms a scene names are compiled into the loop; the others are absent.
         let k = self.kernel;
         let term = |a: ArtificialStress| ArtificialStressTerm {
             r: &ws.r_stress,
+            tension: &ws.tension,
             kernel: k,
             w_dp: &ws.w_dp,
             params: a,
@@ -1064,6 +1088,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         ws.alpha.clear();
         ws.band = None;
         ws.r_stress = vec![Matrix::zeros(); n];
+        ws.tension = vec![false; n];
+        ws.stress_over_rho2 = vec![Matrix::zeros(); n];
         ws.disp = vec![Vector::zeros(); n];
         ws.disp_grad = vec![Matrix::zeros(); n];
         ws.disp_minv = vec![Matrix::identity(); n];
@@ -1192,7 +1218,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         for p in 0..state.len() {
             ws.v_kick[p] = state.v[p] + out.v[p] * dt;
         }
-        let inp = SphInput::at(state, &ws.v_kick, &self.particles.mass, &ws.wave, &ws.sph, &ws.neighbors, self.grid.dx);
+        let inp = SphInput {
+            x: &state.x,
+            v: &ws.v_kick,
+            density: &state.density,
+            stress_over_rho2: &[],
+            mass: &self.particles.mass,
+            volume: &ws.volume,
+            wave_speed: &ws.wave,
+            active: &ws.sph,
+            neighbors: &ws.neighbors,
+            h: self.grid.dx,
+        };
         let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
         sph::kinematics(&self.kernel, &inp, o);
         for p in 0..state.len() {

@@ -85,7 +85,7 @@ impl Default for ArtificialViscosity {
 }
 
 impl<const D: usize> PairTerm<D> for ArtificialViscosity {
-    #[inline]
+    #[inline(always)]
     fn accel(&self, p: &Pair<D>) -> Vector<D> {
         let vx = p.v_ab.dot(&p.x_ab);
         if vx >= 0.0 {
@@ -102,7 +102,7 @@ impl<const D: usize> PairTerm<D> for ArtificialViscosity {
 
 /// Two pair terms applied together.
 impl<const D: usize, A: PairTerm<D>, B: PairTerm<D>> PairTerm<D> for (A, B) {
-    #[inline]
+    #[inline(always)]
     fn accel(&self, p: &Pair<D>) -> Vector<D> {
         self.0.accel(p) + self.1.accel(p)
     }
@@ -182,6 +182,9 @@ impl ArtificialStress {
 pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
     /// Rₐ of every particle.
     pub r: &'a [Matrix<D>],
+    /// Whether Rₐ has a non-zero entry (a pair of two particles without one
+    /// skips the kernel value and the factor).
+    pub tension: &'a [bool],
     /// The kernel, for W(r).
     pub kernel: K,
     /// W(Δpₐ, h) of every particle, Δpₐ its initial local spacing; a pair
@@ -194,20 +197,21 @@ pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
 }
 
 impl<const D: usize, K: Kernel<D>> PairTerm<D> for ArtificialStressTerm<'_, D, K> {
-    #[inline]
+    #[inline(always)]
     fn accel(&self, p: &Pair<D>) -> Vector<D> {
-        let ra = &self.r[p.a];
-        let rb = &self.r[p.b];
-        if ra.iter().all(|c| *c == 0.0) && rb.iter().all(|c| *c == 0.0) {
+        if !(self.tension[p.a] || self.tension[p.b]) {
             return Vector::zeros();
         }
         let w0 = || self.kernel.w((self.reference[p.a] - self.reference[p.b]).norm(), p.h);
         let f = self.params.factor(self.kernel.w(p.r, p.h), w0, self.w_dp[p.a].max(self.w_dp[p.b]));
-        (ra + rb) * p.grad_w * (p.m_b * f)
+        (self.r[p.a] + self.r[p.b]) * p.grad_w * (p.m_b * f)
     }
 }
 
 /// Read-only inputs of the SPH pass.
+///
+/// The per-particle quotients (σ/ρ², m/ρ) come in ready-made: a pair loop
+/// would otherwise divide by ρ_b twice per pair, once per listed neighbour.
 pub struct SphInput<'a, const D: usize> {
     /// Positions.
     pub x: &'a [Vector<D>],
@@ -215,10 +219,13 @@ pub struct SphInput<'a, const D: usize> {
     pub v: &'a [Vector<D>],
     /// Densities.
     pub density: &'a [f64],
-    /// Stresses.
-    pub stress: &'a [Matrix<D>],
+    /// σ/ρ² of every particle (read by the force sums only; the velocity
+    /// sums alone may pass an empty slice).
+    pub stress_over_rho2: &'a [Matrix<D>],
     /// Masses.
     pub mass: &'a [f64],
+    /// Volumes m/ρ.
+    pub volume: &'a [f64],
     /// Wave speeds (used by pair terms).
     pub wave_speed: &'a [f64],
     /// Which particles take SPH rates.
@@ -229,20 +236,11 @@ pub struct SphInput<'a, const D: usize> {
     pub h: f64,
 }
 
-impl<'a, const D: usize> SphInput<'a, D> {
-    /// The inputs at `state`, with the velocities `v` (the state's own, or
-    /// kicked ones).
-    pub fn at(
-        state: &'a crate::state::State<D>,
-        v: &'a [Vector<D>],
-        mass: &'a [f64],
-        wave_speed: &'a [f64],
-        active: &'a [bool],
-        neighbors: &'a NeighborList,
-        h: f64,
-    ) -> Self {
-        Self { x: &state.x, v, density: &state.density, stress: &state.stress, mass, wave_speed, active, neighbors, h }
-    }
+/// σ/ρ² of every particle, for [`SphInput::stress_over_rho2`].
+pub fn stress_over_rho2<const D: usize>(stress: &[Matrix<D>], density: &[f64], out: &mut [Matrix<D>]) {
+    out.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, s)| {
+        *s = stress[p] / (density[p] * density[p]);
+    });
 }
 
 /// Outputs of the SPH pass (written only for active particles).
@@ -290,24 +288,24 @@ fn pass<const D: usize, K: Kernel<D>, P: PairTerm<D>, const FORCES: bool>(
                 return;
             }
             let rho_a = inp.density[a];
-            let sa = inp.stress[a] / (rho_a * rho_a);
+            let sa = if FORCES { inp.stress_over_rho2[a] } else { Matrix::zeros() };
+            let (xa, va) = (inp.x[a], inp.v[a]);
             let mut f = Vector::<D>::zeros();
             let mut dr = 0.0;
             let mut grad = Matrix::<D>::zeros();
             for &b in inp.neighbors.of(a) {
                 let b = b as usize;
-                let x_ab = inp.x[a] - inp.x[b];
+                let x_ab = xa - inp.x[b];
                 let r = x_ab.norm();
-                let gw = kernel.grad_w(&x_ab, inp.h);
-                let v_ab = inp.v[a] - inp.v[b];
+                let gw = kernel.grad_w_at(&x_ab, r, inp.h);
+                let v_ab = va - inp.v[b];
                 let m_b = inp.mass[b];
-                let rho_b = inp.density[b];
                 dr += m_b * v_ab.dot(&gw);
-                grad -= (v_ab * gw.transpose()) * (m_b / rho_b);
+                grad -= (v_ab * gw.transpose()) * inp.volume[b];
                 if !FORCES {
                     continue;
                 }
-                f += (sa + inp.stress[b] / (rho_b * rho_b)) * gw * m_b;
+                f += (sa + inp.stress_over_rho2[b]) * gw * m_b;
                 let pair = Pair {
                     x_ab,
                     v_ab,
@@ -315,7 +313,7 @@ fn pass<const D: usize, K: Kernel<D>, P: PairTerm<D>, const FORCES: bool>(
                     grad_w: gw,
                     m_b,
                     rho_a,
-                    rho_b,
+                    rho_b: inp.density[b],
                     c_a: inp.wave_speed[a],
                     c_b: inp.wave_speed[b],
                     h: inp.h,
@@ -349,8 +347,9 @@ mod tests {
             x: &x,
             v: &v,
             density: &[1000.0; 2],
-            stress: &[Matrix::zeros(); 2],
+            stress_over_rho2: &[Matrix::zeros(); 2],
             mass: &[2.5; 2],
+            volume: &[2.5e-3; 2],
             wave_speed: &[100.0; 2],
             active: &[true, true],
             neighbors: &nl,

@@ -31,7 +31,13 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
     /// Gradient ∇ₐW(xₐ − x_b, h) with respect to the first point, given xₐ − x_b.
     #[inline]
     fn grad_w(&self, x_ab: &Vector<D>, h: f64) -> Vector<D> {
-        let r = x_ab.norm();
+        self.grad_w_at(x_ab, x_ab.norm(), h)
+    }
+    /// The same gradient when the pair loop already has r = |xₐ − x_b| (the
+    /// SPH loops call this one, so a kernel with its own gradient overrides
+    /// this method rather than [`Kernel::grad_w`]).
+    #[inline]
+    fn grad_w_at(&self, x_ab: &Vector<D>, r: f64, h: f64) -> Vector<D> {
         if r > 0.0 { x_ab * (self.dw_dr(r, h) / r) } else { Vector::zeros() }
     }
 }
