@@ -159,12 +159,15 @@ impl NeighborList {
         self.index.resize(v.index.len(), 0);
         self.end.resize(n, 0);
         fill_range(&v.start, 0, n, &mut self.index, &mut self.end, &|a, row: &mut [u32], end: &mut usize| {
+            // Branch-free: every candidate is written at the next free place
+            // and kept by advancing it (about a quarter of the candidates
+            // fail, unpredictably).
             let mut k = 0;
-            for &b in &v.index[v.start[a]..v.start[a + 1]] {
-                if (x[a] - x[b as usize]).norm_squared() < r2 {
-                    row[k] = b;
-                    k += 1;
-                }
+            let xa = x[a];
+            for (i, &b) in v.index[v.start[a]..v.start[a + 1]].iter().enumerate() {
+                let slot = k.min(i);
+                row[slot] = b;
+                k += usize::from((xa - x[b as usize]).norm_squared() < r2);
             }
             *end = v.start[a] + k;
         });
