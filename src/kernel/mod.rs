@@ -42,11 +42,15 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync + 'static {
     }
 }
 
-/// Normalisation of a radial function that integrates to `base` over the unit
-/// ball in `D` dimensions (shared by every kernel here).
+/// Normalisation σ_D/h^D of a kernel whose unit-support form has σ = `c`,
+/// from 1/h (shared by every kernel here). The kernels compute 1/h and this
+/// first, so that in a pair loop (one h) they are loop constants and each pair
+/// pays multiplications: a division per pair for q = r/h, one for the
+/// normalisation and one for ∂W/∂r's 1/h were a chain of three divisions, most
+/// of the SPH pair loop's time.
 #[inline]
-pub(crate) fn norm_factor<const D: usize>(c: [f64; 3], h: f64) -> f64 {
-    c[D - 1] / h.powi(D as i32)
+pub(crate) fn norm_factor<const D: usize>(c: [f64; 3], inv_h: f64) -> f64 {
+    c[D - 1] * inv_h.powi(D as i32)
 }
 
 #[cfg(test)]
