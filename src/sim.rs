@@ -204,9 +204,14 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// gives at its position (`None`: schemes stay as built).
     retype: Option<SchemeMap<D>>,
     /// The state an adjoint coupling's shares and band correction were last
-    /// rebuilt from by re-typing (`None`: built from the state of the first
-    /// evaluation, the initial one).
+    /// rebuilt from by re-typing or after a change of coupling (`None`: built
+    /// from the state of the first evaluation, the initial one).
     coupling_reference: Option<State<D>>,
+    /// An evaluation has rebuilt an adjoint coupling's shares from the state
+    /// it was given (the first evaluation, or the first after
+    /// [`Simulation::set_coupling`]); the step that made it records that
+    /// state as the reference.
+    shares_rebuilt: bool,
     ws: Workspace<D>,
 }
 
@@ -336,6 +341,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         if self.ws.alpha.len() == n {
             return;
         }
+        self.shares_rebuilt = form.is_some();
         let width = form.map_or(0.0, |f| f.blend_cells * self.grid.dx);
         self.ws.alpha = adjoint::blend_weights(x, &self.particles.scheme, width, self.spacing);
         for p in 0..n {
@@ -1020,6 +1026,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             self.ws.band = Some(self.band_correction(state, form)?);
         }
         self.coupling_reference = Some(state.clone());
+        self.shares_rebuilt = false;
         Ok(())
     }
 
@@ -1360,7 +1367,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         &mut self.state
     }
     /// Replace the coupling strategy (before or between steps); scratch data that
-    /// depends on it (blend weights, band correction) is rebuilt at the next step.
+    /// depends on it (blend weights, band correction) is rebuilt at the next step,
+    /// from the state at its start, and a later checkpoint carries that state
+    /// so that a run resumed with the new coupling rebuilds the same.
     pub fn set_coupling(&mut self, coupling: Box<dyn Coupling>) {
         self.model.coupling = coupling;
         self.model.ws.alpha.clear();
@@ -1473,6 +1482,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             self.integrator.invalidate();
             return Err(e.at_step(self.step + 1));
         }
+        if std::mem::take(&mut self.model.shares_rebuilt) && self.step > 0 {
+            // The step's first evaluation rebuilt the coupling (after
+            // `set_coupling`) from the state before the step: a checkpoint
+            // must carry it, or a resumed run would rebuild from the initial
+            // state.
+            self.model.coupling_reference = Some(self.backup.clone());
+        }
         self.model.project(&mut self.state);
         self.time += self.dt;
         self.step += 1;
@@ -1563,6 +1579,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             }
             None => {
                 self.rates()?;
+                // Built from the initial state, which is what `None` says.
+                self.model.shares_rebuilt = false;
             }
         }
         for (b, h) in self.model.bodies.iter_mut().zip(&cp.histories) {
@@ -1877,6 +1895,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             nodal_velocity: self.nodal_velocity,
             retype: self.retype,
             coupling_reference: None,
+            shares_rebuilt: false,
             ws: Workspace::default(),
         };
         // Material points must start with their whole support on the grid.

@@ -143,6 +143,34 @@ fn a_retyped_consistent_run_resumes_bit_for_bit_after_a_band_rebuild() {
     assert_eq!(resumed.state(), whole.state(), "the resumed run left the uninterrupted one");
 }
 
+/// A run that changes its coupling between steps (the paper's, then the
+/// consistent one, whose band correction is then built from the moved
+/// block) and is checkpointed after the change resumes bit for bit when the
+/// resumed program builds it with the new coupling.
+#[test]
+fn a_run_resumes_bit_for_bit_after_a_change_of_coupling() {
+    let mut spec = BlockSpec::cells(6);
+    spec.padding = 3.0;
+    let build = || block::free::<2, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
+    let u = Vector::<2>::new(150.0, 40.0);
+    let mut whole = build();
+    whole.set_coupling(Box::new(Paper));
+    for v in whole.state_mut().v.iter_mut() {
+        *v = u;
+    }
+    whole.run(100, |_| {}).unwrap();
+    whole.set_coupling(Box::new(Consistent));
+    whole.run(100, |_| {}).unwrap();
+    let cp = whole.checkpoint();
+    assert!(cp.coupling_reference.is_some(), "the checkpoint does not carry the state the band was built from");
+    whole.run(100, |_| {}).unwrap();
+    let mut resumed = build();
+    resumed.set_coupling(Box::new(Consistent));
+    resumed.restore(&cp).unwrap();
+    resumed.run(100, |_| {}).unwrap();
+    assert_eq!(resumed.state(), whole.state(), "the resumed run left the uninterrupted one");
+}
+
 #[test]
 fn rigid_translation_keeps_zero_stress_1d() {
     translate::<1>();
