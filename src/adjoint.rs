@@ -164,7 +164,7 @@ pub struct ForceInput<'a, const D: usize> {
     pub viscosity: Option<ArtificialViscosity>,
     /// Hourglass control, if on.
     pub hourglass: Option<Hourglass>,
-    /// Artificial stress (tensors Rₐ, W(Δp), parameters, initial positions), if on.
+    /// Artificial stress (tensors Rₐ, 1/W(Δp), parameters, initial positions), if on.
     #[allow(clippy::type_complexity)]
     pub artificial_stress: Option<(&'a [Matrix<D>], &'a [f64], crate::sph::ArtificialStress, &'a [Vector<D>])>,
     /// Displacements u = x − X and their SPH gradients H, for elastic hourglass control.
@@ -208,11 +208,11 @@ pub fn forces<const D: usize, K: Kernel<D>>(
                 };
                 sum += av.accel(&pair) * share;
             }
-            if let Some((rt, w_dp, params, x0)) = f.artificial_stress {
+            if let Some((rt, inv_w_dp, params, x0)) = f.artificial_stress {
                 let rs = rt[a] + rt[b];
                 if rs.iter().any(|c| *c != 0.0) {
                     let w0 = || kernel.w((x0[a] - x0[b]).norm(), rows.h);
-                    let fab = params.factor(kernel.w(r, rows.h), w0, w_dp[a].max(w_dp[b]));
+                    let fab = params.factor(kernel.w(r, rows.h), w0, inv_w_dp[a].min(inv_w_dp[b]));
                     sum += rs * gw * (share * m_b * fab);
                 }
             }

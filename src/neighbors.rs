@@ -67,11 +67,6 @@ impl NeighborList {
         self.verlet.start[q]..self.end[q]
     }
 
-    /// How many pairs are listed (a pair counts once per row that lists it).
-    pub fn pairs(&self) -> usize {
-        self.end.iter().zip(&self.verlet.start).map(|(e, s)| e - s).sum()
-    }
-
     /// A value for every listed pair, aligned with the lists' storage:
     /// `out[e] = f(a, b)` for entry e in [`NeighborList::range`]`(a)`,
     /// neighbour b of query a (in parallel over rows; `zero` fills new
@@ -165,8 +160,8 @@ impl NeighborList {
             let mut k = 0;
             let xa = x[a];
             for (i, &b) in v.index[v.start[a]..v.start[a + 1]].iter().enumerate() {
-                let slot = k.min(i);
-                row[slot] = b;
+                // k ≤ i always; the min tells the compiler the slot is in the row.
+                row[k.min(i)] = b;
                 k += usize::from((xa - x[b as usize]).norm_squared() < r2);
             }
             *end = v.start[a] + k;

@@ -131,8 +131,8 @@ struct Workspace<const D: usize> {
     v_grid: Vec<Vector<D>>,
     /// The velocity each particle moves with (dx/dt).
     w_kin: Vec<Vector<D>>,
-    /// W(Δpₐ, h) of every particle (artificial stress only).
-    w_dp: Vec<f64>,
+    /// 1/W(Δpₐ, h) of every particle (artificial stress only).
+    inv_w_dp: Vec<f64>,
     f_route: Vec<Vector<D>>,
     acc_route: Vec<Vector<D>>,
     node_force: Vec<Vector<D>>,
@@ -287,25 +287,25 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         }
     }
 
-    /// W(Δpₐ, h) of every particle, Δpₐ its initial local spacing (nearest
+    /// 1/W(Δpₐ, h) of every particle, Δpₐ its initial local spacing (nearest
     /// neighbour in the reference configuration, at most the lattice
     /// spacing): the scale of artificial stress. Computed once.
     fn ensure_w_dp(&mut self) {
-        if self.ws.w_dp.len() == self.reference.len() {
+        if self.ws.inv_w_dp.len() == self.reference.len() {
             return;
         }
         let n = self.reference.len();
         let all = vec![true; n];
         let mut nl = NeighborList::default();
         nl.build(&self.reference, &all, &all, self.grid.dx);
-        self.ws.w_dp = (0..n)
+        self.ws.inv_w_dp = (0..n)
             .map(|p| {
                 let d = nl
                     .of(p)
                     .iter()
                     .map(|&b| (self.reference[p] - self.reference[b as usize]).norm())
                     .fold(self.spacing, f64::min);
-                self.kernel.w(d, self.grid.dx)
+                1.0 / self.kernel.w(d, self.grid.dx)
             })
             .collect();
     }
@@ -382,7 +382,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             r: &ws.r_stress,
             tension: &ws.tension,
             kernel: k,
-            w_dp: &ws.w_dp,
+            inv_w_dp: &ws.inv_w_dp,
             params: a,
             reference: &self.reference,
         };
@@ -715,7 +715,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             h: self.grid.dx,
         };
         let fin = ForceInput {
-            artificial_stress: self.artificial_stress.map(|a| (&ws.r_stress[..], &ws.w_dp[..], a, &self.reference[..])),
+            artificial_stress: self
+                .artificial_stress
+                .map(|a| (&ws.r_stress[..], &ws.inv_w_dp[..], a, &self.reference[..])),
             displacement: elastic_hg.then_some((&ws.disp[..], &ws.disp_grad[..])),
             p: &ws.p_stress,
             vel_grad: &ws.vel_grad,

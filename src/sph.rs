@@ -148,11 +148,11 @@ impl Default for ArtificialStress {
 impl ArtificialStress {
     /// The pair factor fⁿ, or fⁿ − f₀ⁿ (see [`ArtificialStress::vanish_at_rest`]),
     /// for W(r), W at the pair's initial distance (called only in that form)
-    /// and the pair's W(Δp).
+    /// and the pair's 1/W(Δp) (a reciprocal, so a pair multiplies).
     #[inline]
-    pub fn factor(&self, w: f64, w_initial: impl FnOnce() -> f64, w_dp: f64) -> f64 {
-        let f = (w / w_dp).powi(self.exponent);
-        if self.vanish_at_rest { f - (w_initial() / w_dp).powi(self.exponent) } else { f }
+    pub fn factor(&self, w: f64, w_initial: impl FnOnce() -> f64, inv_w_dp: f64) -> f64 {
+        let f = (w * inv_w_dp).powi(self.exponent);
+        if self.vanish_at_rest { f - (w_initial() * inv_w_dp).powi(self.exponent) } else { f }
     }
 
     /// Rₐ of one particle, given the symmetric eigen-decomposition.
@@ -187,9 +187,9 @@ pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
     pub tension: &'a [bool],
     /// The kernel, for W(r).
     pub kernel: K,
-    /// W(Δpₐ, h) of every particle, Δpₐ its initial local spacing; a pair
-    /// uses the larger of its two values (the closer initial spacing).
-    pub w_dp: &'a [f64],
+    /// 1/W(Δpₐ, h) of every particle, Δpₐ its initial local spacing; a pair
+    /// uses the smaller of its two values (the closer initial spacing).
+    pub inv_w_dp: &'a [f64],
     /// ε, n and the form of the factor.
     pub params: ArtificialStress,
     /// Initial positions X (read only when the factor vanishes at rest).
@@ -203,7 +203,7 @@ impl<const D: usize, K: Kernel<D>> PairTerm<D> for ArtificialStressTerm<'_, D, K
             return Vector::zeros();
         }
         let w0 = || self.kernel.w((self.reference[p.a] - self.reference[p.b]).norm(), p.h);
-        let f = self.params.factor(self.kernel.w(p.r, p.h), w0, self.w_dp[p.a].max(self.w_dp[p.b]));
+        let f = self.params.factor(self.kernel.w(p.r, p.h), w0, self.inv_w_dp[p.a].min(self.inv_w_dp[p.b]));
         (self.r[p.a] + self.r[p.b]) * p.grad_w * (p.m_b * f)
     }
 }

@@ -140,6 +140,34 @@ impl<const D: usize> State<D> {
 
     /// The first non-finite value, as `(particle, field)`.
     pub fn first_non_finite(&self) -> Option<(usize, &'static str)> {
+        // Every step asks, and almost always the answer is none: a pass with
+        // no branch per value settles that (c·0 is 0 for finite c and NaN
+        // otherwise, so one NaN makes the sum NaN), and only a state that
+        // fails it is searched particle by particle.
+        let zeros = |c: &[f64]| c.iter().fold(0.0, |a, c| a + c * 0.0);
+        let (sum, rho_min) = (0..self.len())
+            .into_par_iter()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .fold(
+                || (0.0, f64::INFINITY),
+                |(sum, rho), p| {
+                    let s = zeros(self.x[p].as_slice())
+                        + zeros(self.v[p].as_slice())
+                        + zeros(self.stress[p].as_slice())
+                        + zeros(self.strain[p].as_slice())
+                        + (self.density[p] + self.work[p]) * 0.0;
+                    (sum + s, rho.min(self.density[p]))
+                },
+            )
+            .reduce(|| (0.0, f64::INFINITY), |a, b| (a.0 + b.0, a.1.min(b.1)));
+        if sum == 0.0 && rho_min > 0.0 {
+            return None;
+        }
+        self.locate_non_finite()
+    }
+
+    /// [`State::first_non_finite`]'s search.
+    fn locate_non_finite(&self) -> Option<(usize, &'static str)> {
         let bad = |p: usize| -> Option<&'static str> {
             if !self.x[p].iter().all(|c| c.is_finite()) {
                 Some("position")
