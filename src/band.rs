@@ -113,9 +113,12 @@ impl<const D: usize> BandCorrection<D> {
             return;
         }
         accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(q, aq)| {
+            let mut f = Vector::<D>::zeros();
             for (p, g) in self.cols.of(q) {
-                *aq -= vs[p] * g / mass[q];
+                f += vs[p] * g;
             }
+            // One division per particle, not one per entry.
+            *aq -= f / mass[q];
         });
     }
 }
