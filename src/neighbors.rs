@@ -109,9 +109,35 @@ impl NeighborList {
         self.all = all;
     }
 
-    /// [`NeighborList::build`] with the pair rule of
-    /// [`NeighborList::build_one_sided`] when `full` is not empty.
-    fn build_rule<const D: usize>(
+    /// The candidate rows of [`NeighborList::build`] alone, without the
+    /// filter by the true radius: row `q` ([`NeighborList::candidates`])
+    /// holds every neighbour closer than `radius` and some farther ones, in
+    /// the order the filtered row would have. For a single pass over the
+    /// pairs that computes the distance anyway (the plain SPH sums): its own
+    /// test `r² < radius²` then keeps exactly the filtered pairs, and the
+    /// filter's pass is saved. The filtered rows ([`NeighborList::of`]) are
+    /// gone until the next `build` (asking for one panics).
+    pub fn build_candidates<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        query: &[bool],
+        candidate: &[bool],
+        radius: f64,
+    ) {
+        self.verlet_rows(x, query, candidate, &[], radius);
+        self.end.clear();
+    }
+
+    /// Candidates of query `q` after [`NeighborList::build_candidates`] (or
+    /// any build): a superset of [`NeighborList::of`]`(q)` in the same order.
+    #[inline]
+    pub fn candidates(&self, q: usize) -> &[u32] {
+        &self.verlet.index[self.verlet.start[q]..self.verlet.start[q + 1]]
+    }
+
+    /// Keep the Verlet candidate rows for `radius`, or search again when a
+    /// particle has moved half the skin or the flags changed.
+    fn verlet_rows<const D: usize>(
         &mut self,
         x: &[Vector<D>],
         query: &[bool],
@@ -148,6 +174,19 @@ impl NeighborList {
             v.radius = radius + skin;
             v.builds += 1;
         }
+    }
+
+    /// [`NeighborList::build`] with the pair rule of
+    /// [`NeighborList::build_one_sided`] when `full` is not empty.
+    fn build_rule<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        query: &[bool],
+        candidate: &[bool],
+        full: &[bool],
+        radius: f64,
+    ) {
+        self.verlet_rows(x, query, candidate, full, radius);
         let v = &self.verlet;
         let n = x.len();
         let r2 = radius * radius;

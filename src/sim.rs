@@ -361,7 +361,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         for p in 0..state.len() {
             ws.candidate[p] = sees || ws.sph[p];
         }
-        ws.neighbors.build(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
+        ws.neighbors.build_candidates(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
         sph::stress_over_rho2(&state.stress, &state.density, &mut ws.stress_over_rho2);
         let inp = SphInput {
             x: &state.x,

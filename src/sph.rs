@@ -230,7 +230,9 @@ pub struct SphInput<'a, const D: usize> {
     pub wave_speed: &'a [f64],
     /// Which particles take SPH rates.
     pub active: &'a [bool],
-    /// Neighbour lists of the active particles.
+    /// Neighbour candidates of the active particles (Verlet rows; the pass
+    /// keeps the pairs closer than `h` itself, see
+    /// [`NeighborList::build_candidates`]).
     pub neighbors: &'a NeighborList,
     /// Support radius.
     pub h: f64,
@@ -293,10 +295,15 @@ fn pass<const D: usize, K: Kernel<D>, P: PairTerm<D>, const FORCES: bool>(
             let mut f = Vector::<D>::zeros();
             let mut dr = 0.0;
             let mut grad = Matrix::<D>::zeros();
-            for &b in inp.neighbors.of(a) {
+            let h2 = inp.h * inp.h;
+            for &b in inp.neighbors.candidates(a) {
                 let b = b as usize;
                 let x_ab = xa - inp.x[b];
-                let r = x_ab.norm();
+                let r2 = x_ab.norm_squared();
+                if r2 >= h2 {
+                    continue;
+                }
+                let r = r2.sqrt();
                 let gw = kernel.grad_w_at(&x_ab, r, inp.h);
                 let v_ab = va - inp.v[b];
                 let m_b = inp.mass[b];
