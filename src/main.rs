@@ -247,7 +247,7 @@ fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunO
         println!("  {stage:<36} {:>8.2} s  {:>5.1} %", t, 100.0 * t / summary.wall_s.max(1e-30));
     }
     let rest = summary.wall_s - summary.stages.iter().map(|s| s.1).sum::<f64>();
-    println!("  {:<36} {:>8.2} s  {:>5.1} %", "integrator and output", rest, 100.0 * rest / summary.wall_s.max(1e-30));
+    println!("  {:<36} {:>8.2} s  {:>5.1} %", "output and set-up", rest, 100.0 * rest / summary.wall_s.max(1e-30));
     print_files(&out, &summary.files);
     Ok(())
 }

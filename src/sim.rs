@@ -72,17 +72,31 @@ impl<const D: usize> Diagnostics<D> {
 pub struct StageClock {
     last: Option<std::time::Instant>,
     totals: Vec<(&'static str, f64)>,
+    /// Inside [`Simulation::advance`]: the time between rate evaluations is
+    /// the integrator's.
+    in_step: bool,
 }
 
 impl StageClock {
     fn start(&mut self) {
         self.last = Some(std::time::Instant::now());
     }
+    /// At the start of a rate evaluation: inside a step the time since the
+    /// last stage was the integrator's (its stage updates, the step-size
+    /// check); outside one it belongs to nobody.
+    fn start_evaluation(&mut self) {
+        if self.in_step {
+            self.lap(INTEGRATOR_STAGE);
+        } else {
+            self.start();
+        }
+    }
     fn lap(&mut self, stage: &'static str) {
         let now = std::time::Instant::now();
         let dt = self.last.map_or(0.0, |l| (now - l).as_secs_f64());
         self.last = Some(now);
-        match self.totals.iter_mut().find(|t| t.0 == stage) {
+        // Stage names are literals: the pointer test settles nearly every lap.
+        match self.totals.iter_mut().find(|t| std::ptr::eq(t.0, stage) || t.0 == stage) {
             Some(t) => t.1 += dt,
             None => self.totals.push((stage, dt)),
         }
@@ -92,6 +106,10 @@ impl StageClock {
         &self.totals
     }
 }
+
+/// The stage of [`StageClock`] that holds the integrator's own work: its
+/// updates of the state, the step-size check and the finiteness check.
+const INTEGRATOR_STAGE: &str = "integrator and checks";
 
 /// The scheme a particle takes at a position: the regions of a scene that
 /// re-types particles as they move (see [`SimulationBuilder::retype`]).
@@ -1132,13 +1150,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// last), and SPH's velocity sums rerun with the kicked velocities.
     fn evaluate(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, kick: Option<f64>) -> Result<(), Error> {
         let n = state.len();
-        self.ws.clock.start();
+        self.ws.clock.start_evaluation();
         self.resize(n);
-        {
-            let mut wave = std::mem::take(&mut self.ws.wave);
-            self.wave_speeds(&state.density, &mut wave);
-            self.ws.wave = wave;
-        }
         let mass = &self.particles.mass;
         self.ws.volume.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, v)| {
             *v = mass[p] / state.density[p];
@@ -1149,11 +1162,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         // band, no SPH rows, nothing to route): the one-way MPM pass is the
         // same sums without the neighbour search and the SPH passes.
         let adjoint = adjoint.filter(|_| self.ws.any_sph_share);
+        let any_sph = self.ws.sph.iter().any(|&s| s);
+        // Only SPH's pair terms read the wave speeds: MPM alone skips them.
+        if adjoint.is_some() || any_sph {
+            let mut wave = std::mem::take(&mut self.ws.wave);
+            self.wave_speeds(&state.density, &mut wave);
+            self.ws.wave = wave;
+        }
         self.ws.clock.lap("wave speeds and volumes");
         if let Some(form) = adjoint {
             self.adjoint_pass(state, t, out, form)?;
         } else {
-            if self.ws.sph.iter().any(|&s| s) {
+            if any_sph {
                 self.sph_pass(state, out);
                 self.ws.clock.lap("SPH");
             }
@@ -1343,7 +1363,8 @@ pub struct Simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// The model.
     pub model: Model<D, K, S>,
     state: State<D>,
-    backup: State<D>,
+    /// The second state buffer: the step writes into it, then the two swap.
+    spare: State<D>,
     integrator: Box<dyn Integrator<D>>,
     /// Simulated time (s).
     pub time: f64,
@@ -1468,28 +1489,41 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// Advance one step. A non-finite field stops the run with the step,
     /// particle and field named; the state is left as it was before the step.
     pub fn advance(&mut self) -> Result<(), Error> {
+        let clock = &mut self.model.ws.clock;
+        clock.in_step = true;
+        clock.start();
+        let res = self.advance_timed();
+        let clock = &mut self.model.ws.clock;
+        clock.lap(INTEGRATOR_STAGE);
+        clock.in_step = false;
+        res
+    }
+
+    /// [`Simulation::advance`], inside the stage clock's step.
+    fn advance_timed(&mut self) -> Result<(), Error> {
         self.follow_stability_limit()?;
-        // Kept to restore on failure; a copy into a buffer that lives with the
-        // simulation, so no step allocates for it.
-        self.backup.clone_from(&self.state);
-        let res = self.integrator.step(&mut self.model, &mut self.state, self.time, self.dt);
-        let res = res.and_then(|_| match self.state.first_non_finite() {
+        // The step writes into the second buffer and the state before it
+        // stays where it is, to fall back on if the step fails; the buffers
+        // are swapped once it succeeded (no copy of the state per step).
+        let (old, new) = (&self.state, &mut self.spare);
+        let res = self.integrator.step_into(&mut self.model, old, new, self.time, self.dt);
+        let res = res.and_then(|_| match new.first_non_finite() {
             Some((particle, field)) => {
                 Err(Error::NonFinite { step: self.step + 1, time: self.time + self.dt, particle, field })
             }
             None => Ok(()),
         });
         if let Err(e) = res {
-            std::mem::swap(&mut self.state, &mut self.backup);
             self.integrator.invalidate();
             return Err(e.at_step(self.step + 1));
         }
+        std::mem::swap(&mut self.state, &mut self.spare);
         if std::mem::take(&mut self.model.shares_rebuilt) && self.step > 0 {
             // The step's first evaluation rebuilt the coupling (after
             // `set_coupling`) from the state before the step: a checkpoint
             // must carry it, or a resumed run would rebuild from the initial
             // state.
-            self.model.coupling_reference = Some(self.backup.clone());
+            self.model.coupling_reference = Some(self.spare.clone());
         }
         self.model.project(&mut self.state);
         self.time += self.dt;
@@ -1916,7 +1950,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         let mut sim = Simulation {
             model,
             state,
-            backup: State::default(),
+            spare: State::default(),
             integrator: integrator.build(),
             time: 0.0,
             step: 0,

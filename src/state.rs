@@ -97,11 +97,26 @@ impl<const D: usize> State<D> {
     /// `self = base + a·r` for every field except the velocity (the drift of a
     /// kick–drift–kick step).
     pub fn set_drift(&mut self, base: &State<D>, a: f64, r: &Rates<D>) {
+        self.fit(base.len());
         lincomb(&mut self.x, &base.x, a, &r.x);
         lincomb(&mut self.density, &base.density, a, &r.density);
         lincomb(&mut self.stress, &base.stress, a, &r.stress);
         lincomb(&mut self.strain, &base.strain, a, &r.strain);
         lincomb(&mut self.work, &base.work, a, &r.work);
+    }
+
+    /// Give every field `n` entries (kept if it has them already), so that
+    /// the element-wise writes reach every particle.
+    fn fit(&mut self, n: usize) {
+        if self.len() == n && self.v.len() == n && self.density.len() == n && self.work.len() == n {
+            return;
+        }
+        self.x.resize(n, Vector::zeros());
+        self.v.resize(n, Vector::zeros());
+        self.density.resize(n, 0.0);
+        self.stress.resize(n, Matrix::zeros());
+        self.strain.resize(n, Matrix::zeros());
+        self.work.resize(n, 0.0);
     }
 
     /// `v += a·r.v`, in place (a kick).

@@ -37,6 +37,23 @@ pub trait Integrator<const D: usize>: Send {
     fn name(&self) -> &'static str;
     /// Advance `state` from `t` to `t + dt`.
     fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error>;
+    /// Advance `old` from `t` to `t + dt` into `new`, leaving `old` as it
+    /// was (what [`crate::sim::Simulation`] calls: `old` is then the state
+    /// to fall back on if the step fails, with no copy made for it). `new`
+    /// is scratch of any content. The default copies `old` into `new` and
+    /// calls [`Integrator::step`]; a scheme that writes every field from
+    /// `old` and its rates (yⁿ⁺¹ = yⁿ + Δt F) can skip that copy.
+    fn step_into(
+        &mut self,
+        sys: &mut dyn System<D>,
+        old: &State<D>,
+        new: &mut State<D>,
+        t: f64,
+        dt: f64,
+    ) -> Result<(), Error> {
+        new.clone_from(old);
+        self.step(sys, new, t, dt)
+    }
     /// Forget anything cached from earlier steps (call after editing the state by hand).
     fn invalidate(&mut self) {}
     /// Rate evaluations used by the last step.
@@ -84,6 +101,62 @@ impl IntegratorKind {
             IntegratorKind::Leapfrog => Box::new(Leapfrog::default()),
             IntegratorKind::PredictorCorrector => Box::new(PredictorCorrector::default()),
             IntegratorKind::SymplecticEuler => Box::new(SymplecticEuler::default()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Matrix, Vector};
+
+    /// Oscillators x'' = −x with a stress that follows the strain rate, and
+    /// a prescribed velocity on particle 0: every field has a rate.
+    struct Springs;
+
+    impl System<2> for Springs {
+        fn rates(&mut self, s: &State<2>, _t: f64, out: &mut Rates<2>) -> Result<(), Error> {
+            for p in 0..s.len() {
+                out.x[p] = s.v[p];
+                out.v[p] = -s.x[p];
+                out.density[p] = -s.density[p] * s.v[p][0];
+                out.strain[p] = Matrix::from_diagonal(&s.v[p]);
+                out.stress[p] = out.strain[p] * 3.0;
+                out.work[p] = s.stress[p].dot(&out.strain[p]);
+            }
+            Ok(())
+        }
+        fn constrain(&self, s: &mut State<2>, t: f64) {
+            s.v[0] = Vector::<2>::from([t, 0.0]);
+        }
+    }
+
+    /// `step_into` leaves the old state untouched and writes exactly what
+    /// `step` writes in place, for each shipped integrator and into a spare
+    /// buffer of any content (empty, or another state).
+    #[test]
+    fn step_into_matches_step_and_keeps_the_old_state() {
+        let mut old = State::<2>::zeros(5);
+        for p in 0..5 {
+            old.x[p] = Vector::<2>::from([1.0 + p as f64, -0.5 * p as f64]);
+            old.v[p] = Vector::<2>::from([0.3, 0.1 * p as f64]);
+            old.density[p] = 1000.0 + p as f64;
+            old.stress[p] = Matrix::identity() * p as f64;
+        }
+        for kind in [IntegratorKind::Leapfrog, IntegratorKind::PredictorCorrector, IntegratorKind::SymplecticEuler] {
+            let (mut a, mut b) = (kind.build::<2>(), kind.build::<2>());
+            let mut in_place = old.clone();
+            let mut from = old.clone();
+            let mut spare = State::default();
+            for k in 0..3 {
+                let t = 0.01 * k as f64;
+                a.step(&mut Springs, &mut in_place, t, 0.01).unwrap();
+                let before = from.clone();
+                b.step_into(&mut Springs, &from, &mut spare, t, 0.01).unwrap();
+                assert_eq!(from, before, "{}: the old state changed", kind.name());
+                std::mem::swap(&mut from, &mut spare);
+                assert_eq!(from, in_place, "{}: step {k} differs", kind.name());
+            }
         }
     }
 }

@@ -29,6 +29,26 @@ impl<const D: usize> Integrator<D> for PredictorCorrector<D> {
         sys.constrain(state, t + dt);
         Ok(())
     }
+    fn step_into(
+        &mut self,
+        sys: &mut dyn System<D>,
+        old: &State<D>,
+        new: &mut State<D>,
+        t: f64,
+        dt: f64,
+    ) -> Result<(), Error> {
+        // `old` is yⁿ itself: no copy of it is needed.
+        if self.r.x.len() != old.len() {
+            self.r = Rates::zeros(old.len());
+        }
+        sys.rates(old, t, &mut self.r)?;
+        new.set_axpy(old, 0.5 * dt, &self.r);
+        sys.constrain(new, t + 0.5 * dt);
+        sys.rates(new, t + 0.5 * dt, &mut self.r)?;
+        new.set_axpy(old, dt, &self.r);
+        sys.constrain(new, t + dt);
+        Ok(())
+    }
     fn last_evaluations(&self) -> usize {
         2
     }

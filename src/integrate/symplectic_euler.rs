@@ -30,6 +30,37 @@ impl<const D: usize> Integrator<D> for SymplecticEuler<D> {
     }
 
     fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error> {
+        self.rates(sys, state, t, dt)?;
+        state.add_kick(dt, &self.r);
+        state.add_drift(dt, &self.r);
+        sys.constrain(state, t + dt);
+        Ok(())
+    }
+
+    fn step_into(
+        &mut self,
+        sys: &mut dyn System<D>,
+        old: &State<D>,
+        new: &mut State<D>,
+        t: f64,
+        dt: f64,
+    ) -> Result<(), Error> {
+        self.rates(sys, old, t, dt)?;
+        // The same sums as the in-place step (yⁿ + Δt·F), written once.
+        new.set_axpy(old, dt, &self.r);
+        sys.constrain(new, t + dt);
+        Ok(())
+    }
+
+    fn last_evaluations(&self) -> usize {
+        self.evaluations
+    }
+}
+
+impl<const D: usize> SymplecticEuler<D> {
+    /// The step's rates at `state` into `self.r`: accelerations at yⁿ, every
+    /// other field with the kicked velocities.
+    fn rates(&mut self, sys: &mut dyn System<D>, state: &State<D>, t: f64, dt: f64) -> Result<(), Error> {
         if self.r.x.len() != state.len() {
             self.r = Rates::zeros(state.len());
         }
@@ -50,13 +81,6 @@ impl<const D: usize> Integrator<D> for SymplecticEuler<D> {
                 self.evaluations = 2;
             }
         }
-        state.add_kick(dt, &self.r);
-        state.add_drift(dt, &self.r);
-        sys.constrain(state, t + dt);
         Ok(())
-    }
-
-    fn last_evaluations(&self) -> usize {
-        self.evaluations
     }
 }

@@ -42,8 +42,9 @@ pub struct RunSummary {
     pub wall_s: f64,
     /// Particle steps per second.
     pub particle_steps_per_s: f64,
-    /// Wall time of each stage of the rate evaluations (s), in the order
-    /// they run; the rest of the wall time is the integrator and output.
+    /// Wall time of each stage of the steps (s), in the order they first
+    /// ran: the rate evaluations' stages and the integrator's own work; the
+    /// rest of the wall time is output.
     pub stages: Vec<(String, f64)>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
