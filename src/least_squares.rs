@@ -86,9 +86,9 @@ impl NodalVelocity {
     ) {
         match self {
             NodalVelocity::MassWeighted => {
-                crate::mpm::solve(state, inp.mass_cutoff, inp.bcs);
-                if let Some(dt) = kick {
-                    crate::mpm::kick(state, dt);
+                match kick {
+                    Some(dt) => crate::mpm::solve_and_kick(state, inp.mass_cutoff, inp.bcs, dt),
+                    None => crate::mpm::solve(state, inp.mass_cutoff, inp.bcs),
                 }
                 crate::mpm::g2p(state, inp.stencils, receive, out);
             }

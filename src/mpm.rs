@@ -53,7 +53,6 @@ pub struct GridState<const D: usize> {
     pub active: Vec<bool>,
     /// The particles binned for the parallel sums (see [`crate::scatter`]).
     bins: Bins<D>,
-    sums: Vec<NodeSums<D>>,
     sum_patches: Vec<Vec<NodeSums<D>>>,
     weight_patches: Vec<Vec<f64>>,
     weights: Vec<f64>,
@@ -84,7 +83,9 @@ impl<const D: usize> std::ops::AddAssign for NodeSums<D> {
 }
 
 impl<const D: usize> GridState<D> {
-    /// Zero every field for `n` nodes.
+    /// Zero the sums (mass, momentum, force) and the active marks for `n`
+    /// nodes. The velocities and accelerations are only sized: the nodal
+    /// solve ([`solve`] or the least-squares fit) writes every node's.
     pub fn reset(&mut self, n: usize) {
         self.mass.clear();
         self.mass.resize(n, 0.0);
@@ -92,9 +93,7 @@ impl<const D: usize> GridState<D> {
         self.momentum.resize(n, Vector::zeros());
         self.force.clear();
         self.force.resize(n, Vector::zeros());
-        self.velocity.clear();
         self.velocity.resize(n, Vector::zeros());
-        self.accel.clear();
         self.accel.resize(n, Vector::zeros());
         self.active.clear();
         self.active.resize(n, false);
@@ -241,14 +240,11 @@ pub struct P2gInput<'a, const D: usize> {
 /// Particle-to-grid (eqs 3.2–3.5, internal and body forces), added to the
 /// nodal sums (in parallel, in an order independent of threads).
 pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
-    let GridState { bins, sums, sum_patches, mass, momentum, force, .. } = grid;
-    sums.clear();
-    sums.resize(mass.len(), NodeSums::default());
-    bins.scatter(
+    let GridState { bins, sum_patches, mass, momentum, force, .. } = grid;
+    bins.scatter_with(
         NodeSums::default(),
         inp.stencils,
         sum_patches,
-        sums,
         |p| {
             if !inp.scatter[p] {
                 return None;
@@ -258,17 +254,18 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
             let body = inp.body_accel.map_or(Vector::zeros(), |b| b * (m * share));
             Some((m, inp.v[p] * m, inp.stress[p] * (inp.volume[p] * share), body))
         },
-        |&(m, mv, vs, body), w, g| NodeSums { mass: m * w, momentum: mv * w, force: body * w - vs * g },
+        |&(m, mv, vs, body), w, g, _| NodeSums { mass: m * w, momentum: mv * w, force: body * w - vs * g },
+        // Straight into the nodal arrays: no array of sums in between.
+        |g, row| {
+            let n = row.len();
+            let (m, p, f) = (&mut mass[g..g + n], &mut momentum[g..g + n], &mut force[g..g + n]);
+            for (k, s) in row.iter().enumerate() {
+                m[k] += s.mass;
+                p[k] += s.momentum;
+                f[k] += s.force;
+            }
+        },
     );
-    mass.par_iter_mut()
-        .zip(momentum.par_iter_mut().zip(force.par_iter_mut()))
-        .zip(&*sums)
-        .with_min_len(crate::PAR_MIN_LEN)
-        .for_each(|((m, (p, f)), s)| {
-            *m += s.mass;
-            *p += s.momentum;
-            *f += s.force;
-        });
 }
 
 /// Nodal velocities and accelerations (eqs 3.6–3.7), then velocity boundary
@@ -281,25 +278,44 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
 /// cut-off is zero and no nodal force, hence no momentum, is ever dropped; a
 /// positive cut-off drops the force of lighter nodes.
 pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
+    nodal_solve(grid, mass_cutoff, bcs, None);
+}
+
+/// [`solve`], then vᵢ += Δt aᵢ on every node (the grid kick of an
+/// update-stress-last step, so that [`g2p`] moves points and measures
+/// strain rates with the kicked velocities; prescribed components keep their
+/// value, their aᵢ being zero), in one pass over the nodes.
+pub fn solve_and_kick<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity], dt: f64) {
+    nodal_solve(grid, mass_cutoff, bcs, Some(dt));
+}
+
+fn nodal_solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity], kick: Option<f64>) {
     let GridState { mass, momentum, force, velocity, accel, active, .. } = grid;
-    velocity.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, v)| {
-        let m = mass[n];
-        *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
-    });
+    velocity.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+        |(n, (v, a))| {
+            let m = mass[n];
+            *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
+            *a = if keeps_force(active[n], m, mass_cutoff) { force[n] / m } else { Vector::zeros() };
+            if let Some(dt) = kick {
+                *v += *a * dt;
+            }
+        },
+    );
+    // A prescribed component keeps its value, kicked or not: its aᵢ is zero.
     for bc in bcs {
         for &n in &bc.nodes {
             velocity[n][bc.axis] = bc.value;
+            accel[n][bc.axis] = 0.0;
         }
     }
-    accelerations(mass, active, force, mass_cutoff, bcs, true, accel);
 }
 
-/// vᵢ += Δt aᵢ on every node: the grid kick of an update-stress-last step, so
-/// that [`g2p`] then moves points and measures strain rates with the kicked
-/// velocities (prescribed components keep their value: their aᵢ is zero).
-pub fn kick<const D: usize>(grid: &mut GridState<D>, dt: f64) {
-    let GridState { velocity, accel, .. } = grid;
-    velocity.par_iter_mut().zip(&*accel).with_min_len(crate::PAR_MIN_LEN).for_each(|(v, a)| *v += a * dt);
+/// Whether a node keeps its force (touched, heavier than the cut-off): one
+/// rule for the internal force and for forces routed through the grid, so
+/// that the two stay each other's adjoint.
+#[inline]
+fn keeps_force(active: bool, m: f64, mass_cutoff: f64) -> bool {
+    active && m > mass_cutoff && m > 0.0
 }
 
 /// aᵢ = fᵢ/Mᵢ on active nodes above the cut-off, zero elsewhere and in every
@@ -316,8 +332,7 @@ fn accelerations<const D: usize>(
 ) {
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, a)| {
         let m = mass[n];
-        let keep = active[n] && m > mass_cutoff && m > 0.0;
-        *a = if !keep {
+        *a = if !keeps_force(active[n], m, mass_cutoff) {
             Vector::zeros()
         } else if per_mass {
             force[n] / m

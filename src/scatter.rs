@@ -160,6 +160,31 @@ impl<const D: usize> Bins<D> {
     ) where
         T: Copy + AddAssign + Send + Sync,
     {
+        debug_assert_eq!(self.grid_dims.iter().product::<usize>(), out.len());
+        self.scatter_with(zero, stencils, patches, particle, node, |g, src| {
+            for (o, v) in out[g..g + src.len()].iter_mut().zip(src) {
+                *o += *v;
+            }
+        });
+    }
+
+    /// The scatter of [`Bins::scatter_at`] with the merge left to the
+    /// caller: `merge(g, row)` is called for each row of each block's patch,
+    /// in block order, with `row[k]` the sum of that block's particles at
+    /// grid node `g + k` (nodes along the first axis). A caller that keeps
+    /// its sums in several arrays adds into them there, with no array of
+    /// `T` in between.
+    pub fn scatter_with<T, Q>(
+        &self,
+        zero: T,
+        stencils: &[Stencil<D>],
+        patches: &mut Vec<Vec<T>>,
+        particle: impl Fn(usize) -> Option<Q> + Sync,
+        node: impl Fn(&Q, f64, &Vector<D>, [usize; D]) -> T + Sync,
+        mut merge: impl FnMut(usize, &[T]),
+    ) where
+        T: Copy + AddAssign + Send + Sync,
+    {
         // Grown, never shrunk: a patch keeps its capacity for the next evaluation.
         if patches.len() < self.blocks.len() {
             patches.resize_with(self.blocks.len(), Vec::new);
@@ -178,7 +203,6 @@ impl<const D: usize> Bins<D> {
         // Merge in block order: the order that makes the sums thread-independent.
         let mut gstride = [1; D];
         let dims = self.grid_dims;
-        debug_assert_eq!(dims.iter().product::<usize>(), out.len());
         for d in 1..D {
             gstride[d] = gstride[d - 1] * dims[d - 1];
         }
@@ -192,10 +216,7 @@ impl<const D: usize> Bins<D> {
                     g += (blk.lo[d] + rem % blk.dims[d]) * gstride[d];
                     rem /= blk.dims[d];
                 }
-                let src = &patch[r * blk.dims[0]..(r + 1) * blk.dims[0]];
-                for (o, v) in out[g..g + blk.dims[0]].iter_mut().zip(src) {
-                    *o += *v;
-                }
+                merge(g, &patch[r * blk.dims[0]..(r + 1) * blk.dims[0]]);
             }
         }
     }
