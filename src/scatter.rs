@@ -25,10 +25,17 @@ use std::ops::{AddAssign, Range};
 /// (the block plus the one-node ring and one more node a stencil reaches) fits
 /// in the L1/L2 cache and costs little to merge (3-D merges 2.6 nodes per cell).
 const fn block_cells(d: usize) -> usize {
+    1 << block_shift(d)
+}
+
+/// log₂ of [`block_cells`]: a particle's block along an axis is its cell
+/// shifted right, not divided (an integer division in the binning's
+/// innermost loop cost three quarters of its time).
+const fn block_shift(d: usize) -> u32 {
     match d {
-        1 => 256,
-        2 => 16,
-        _ => 8,
+        1 => 8,
+        2 => 4,
+        _ => 3,
     }
 }
 
@@ -74,7 +81,7 @@ impl<const D: usize> Bins<D> {
     /// Bin the particles at `x` (every one of them; a particle off the grid
     /// goes to the nearest block and its stencil holds only nodes inside).
     pub fn build(&mut self, grid: &Grid<D>, x: &[Vector<D>]) {
-        let b = block_cells(D);
+        let (b, shift) = (block_cells(D), block_shift(D));
         let cells: [usize; D] = std::array::from_fn(|d| grid.dims[d].saturating_sub(1).max(1));
         let bdims: [usize; D] = std::array::from_fn(|d| cells[d].div_ceil(b));
         let nblocks: usize = bdims.iter().product();
@@ -87,14 +94,16 @@ impl<const D: usize> Bins<D> {
                 let s = crate::shape::floor_i64((x[p][d] - grid.origin[d]) * inv_dx);
                 // `as` saturates (NaN → 0), so a wild position still gets a block.
                 let c = (s.max(0) as usize).min(cells[d] - 1);
-                id = id * bdims[d] + c / b;
+                id = id * bdims[d] + (c >> shift);
             }
             *k = id as u32;
         });
         self.count.clear();
         self.count.resize(nblocks + 1, 0);
-        for &k in &self.key {
-            self.count[k as usize + 1] += 1;
+        // Particles stored in lattice order share their block in runs: one
+        // add per run, not a chain of increments of one counter.
+        for (k, run) in runs(&self.key) {
+            self.count[k as usize + 1] += run.len();
         }
         for i in 0..nblocks {
             self.count[i + 1] += self.count[i];
@@ -120,9 +129,12 @@ impl<const D: usize> Bins<D> {
         }
         self.order.resize(x.len(), 0);
         let next = &mut self.count;
-        for (p, &k) in self.key.iter().enumerate() {
-            self.order[next[k as usize]] = p as u32;
-            next[k as usize] += 1;
+        for (k, run) in runs(&self.key) {
+            let at = next[k as usize];
+            next[k as usize] += run.len();
+            for (o, p) in self.order[at..at + run.len()].iter_mut().zip(run) {
+                *o = p as u32;
+            }
         }
     }
 
@@ -222,6 +234,20 @@ impl<const D: usize> Bins<D> {
     }
 }
 
+/// The runs of equal keys, in order: (key, the indices of the run).
+fn runs(key: &[u32]) -> impl Iterator<Item = (u32, Range<usize>)> + '_ {
+    let mut p = 0;
+    std::iter::from_fn(move || {
+        let &k = key.get(p)?;
+        let start = p;
+        p += 1;
+        while key.get(p) == Some(&k) {
+            p += 1;
+        }
+        Some((k, start..p))
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -279,6 +305,29 @@ mod tests {
         for (a, b) in one.iter().zip(&serial) {
             assert!((a - b).amax() <= 1e-13 * scale, "{D}-D: block sum {a} against serial {b}");
         }
+    }
+
+    /// The binning is a stable sort by block: particles in lattice order
+    /// (long runs of one block) and scattered ones (runs of one) alike.
+    #[test]
+    fn binning_is_a_stable_sort_by_block() {
+        let grid = Grid::<2>::covering(Vector::repeat(0.0), Vector::repeat(6.0), 0.1).unwrap();
+        let mut x: Vec<Vector<2>> = (0..3600)
+            .map(|i| Vector::<2>::from([0.05 + 0.1 * (i % 60) as f64, 0.05 + 0.1 * (i / 60) as f64]))
+            .collect();
+        let mut seed = 7u64;
+        for _ in 0..500 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            x.push(Vector::<2>::from([6.0 * u, 6.0 * (1.0 - u * u)]));
+        }
+        let mut bins = Bins::default();
+        bins.build(&grid, &x);
+        let mut expected: Vec<u32> = (0..x.len() as u32).collect();
+        expected.sort_by_key(|&p| bins.key[p as usize]);
+        assert_eq!(bins.order, expected);
+        let in_blocks: usize = bins.blocks.iter().map(|b| b.range.len()).sum();
+        assert_eq!(in_blocks, x.len());
     }
 
     #[test]
