@@ -107,6 +107,16 @@ impl StageClock {
     }
 }
 
+/// dx/dt = v for the particles flagged in `who` (SPH particles move with
+/// their own velocity), the others left as they are.
+fn moves_with<const D: usize>(dx: &mut [Vector<D>], v: &[Vector<D>], who: &[bool]) {
+    dx.par_iter_mut().zip(v.par_iter().zip(who)).with_min_len(crate::PAR_MIN_LEN).for_each(|(x, (v, &w))| {
+        if w {
+            *x = *v;
+        }
+    });
+}
+
 /// The stage of [`StageClock`] that holds the integrator's own work: its
 /// updates of the state, the step-size check and the finiteness check.
 const INTEGRATOR_STAGE: &str = "integrator and checks";
@@ -376,9 +386,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.artificial_stress_tensors(state);
         let ws = &mut self.ws;
         let sees = self.coupling.sph_sees_points();
-        for p in 0..state.len() {
-            ws.candidate[p] = sees || ws.sph[p];
-        }
+        ws.candidate.par_iter_mut().zip(&ws.sph).with_min_len(crate::PAR_MIN_LEN).for_each(|(c, &s)| *c = sees || s);
         ws.neighbors.build_candidates(&state.x, &ws.sph, &ws.candidate, self.grid.dx);
         sph::stress_over_rho2(&state.stress, &state.density, &mut ws.stress_over_rho2);
         let inp = SphInput {
@@ -410,11 +418,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             (None, Some(a)) => sph::rates(&k, &term(a), &inp, o),
             (Some(av), Some(a)) => sph::rates(&k, &(*av, term(a)), &inp, o),
         }
-        for p in 0..state.len() {
-            if ws.sph[p] {
-                out.x[p] = state.v[p];
-            }
-        }
+        moves_with(&mut out.x, &state.v, &ws.sph);
     }
 
     fn mpm_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, kick: Option<f64>) -> Result<(), Error> {
@@ -510,12 +514,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
 
     /// Gravity and tractions acting directly on particles, on each particle's
     /// SPH share α (1 for SPH and 0 for MPM particles in a one-way coupling).
-    fn sph_external(&self, t: f64, state: &State<D>, out: &mut Rates<D>) {
+    fn sph_external(&self, t: f64, out: &mut Rates<D>) {
         let share = |p: usize| self.ws.alpha[p];
-        if let Some(g) = self.gravity {
-            for p in 0..state.len() {
-                out.v[p] += g * share(p);
-            }
+        // With no SPH share anywhere every term would be g·0.
+        if let Some(g) = self.gravity
+            && self.ws.any_sph_share
+        {
+            out.v.par_iter_mut().zip(&self.ws.alpha).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &s)| *a += g * s);
         }
         for tr in &self.bcs.tractions {
             let axis = tr.axis();
@@ -797,7 +802,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
             *d = -state.density[p] * vel_grad[p].trace();
         });
-        self.sph_external(t, state, out);
+        self.sph_external(t, out);
         Ok(())
     }
 
@@ -1180,13 +1185,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             if self.ws.mpm.iter().any(|&s| s) {
                 self.mpm_pass(state, t, out, kick)?;
             }
-            self.sph_external(t, state, out);
+            self.sph_external(t, out);
         }
         self.ws.clock.lap("external forces");
         if let Some(c) = self.damping {
-            for p in 0..n {
-                out.v[p] -= state.v[p] * c;
-            }
+            out.v.par_iter_mut().zip(&state.v).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, v)| *a -= v * c);
         }
         for e in &self.effects {
             e.accelerate(t, state, &self.particles, &mut out.v);
@@ -1244,9 +1247,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         if !ws.sph.iter().any(|&s| s) {
             return;
         }
-        for p in 0..state.len() {
-            ws.v_kick[p] = state.v[p] + out.v[p] * dt;
-        }
+        ws.v_kick
+            .par_iter_mut()
+            .zip(state.v.par_iter().zip(&out.v))
+            .with_min_len(crate::PAR_MIN_LEN)
+            .for_each(|(k, (v, a))| *k = v + a * dt);
         let inp = SphInput {
             x: &state.x,
             v: &ws.v_kick,
@@ -1261,11 +1266,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         };
         let o = SphOutput { accel: &mut out.v, drho: &mut out.density, vel_grad: &mut ws.vel_grad };
         sph::kinematics(&self.kernel, &inp, o);
-        for p in 0..state.len() {
-            if ws.sph[p] {
-                out.x[p] = ws.v_kick[p];
-            }
-        }
+        moves_with(&mut out.x, &ws.v_kick, &ws.sph);
         ws.clock.lap("SPH kinematics");
     }
 }
