@@ -17,17 +17,13 @@ impl<const D: usize> Integrator<D> for PredictorCorrector<D> {
         "predictor-corrector"
     }
     fn step(&mut self, sys: &mut dyn System<D>, state: &mut State<D>, t: f64, dt: f64) -> Result<(), Error> {
-        self.y0.clone_from(state);
-        if self.r.x.len() != state.len() {
-            self.r = Rates::zeros(state.len());
-        }
-        sys.rates(state, t, &mut self.r)?;
-        state.set_axpy(&self.y0, 0.5 * dt, &self.r);
-        sys.constrain(state, t + 0.5 * dt);
-        sys.rates(state, t + 0.5 * dt, &mut self.r)?;
-        state.set_axpy(&self.y0, dt, &self.r);
-        sys.constrain(state, t + dt);
-        Ok(())
+        // In place, yⁿ must be kept aside: a copy, then the same step as
+        // `step_into` (the buffer is taken out of `self` for the call).
+        let mut y0 = std::mem::take(&mut self.y0);
+        y0.clone_from(state);
+        let result = self.step_into(sys, &y0, state, t, dt);
+        self.y0 = y0;
+        result
     }
     fn step_into(
         &mut self,
