@@ -33,10 +33,48 @@ pub trait Dim<const D: usize>: sealed::Sealed {
     fn det(m: &Matrix<D>) -> f64;
     /// Eigen-decomposition `m = Q diag(λ) Qᵀ` of a symmetric tensor; returns `(λ, Q)`.
     fn sym_eigen(m: &Matrix<D>) -> (Vector<D>, Matrix<D>);
+    /// The positive part `Q diag(max(λ, 0)) Qᵀ` of a symmetric tensor (its
+    /// tensions alone): in closed form in 1-D and 2-D, from the
+    /// eigen-decomposition in 3-D.
+    fn positive_part(m: &Matrix<D>) -> Matrix<D>;
+}
+
+/// The positive part by eigen-decomposition (any dimension nalgebra can decompose).
+fn positive_part_by_eigen<const D: usize>(l: Vector<D>, q: Matrix<D>) -> Matrix<D> {
+    q * Matrix::from_diagonal(&l.map(|x| x.max(0.0))) * q.transpose()
+}
+
+/// max(σ, 0).
+fn positive_part_1(m: &Matrix<1>) -> Matrix<1> {
+    m.map(|x| x.max(0.0))
+}
+
+/// The 2-D positive part without eigenvectors: with λ₁,₂ = m̄ ± ρ
+/// (m̄ the mean of the diagonal, ρ the radius of Mohr's circle), it is m
+/// itself when λ₂ ≥ 0, zero when λ₁ ≤ 0, and otherwise λ₁ n₁n₁ᵀ with the
+/// projector n₁n₁ᵀ = (m − λ₂I)/(λ₁ − λ₂). Here λ₁ > 0 > λ₂ gives ρ > |m̄|,
+/// so the division is by the larger of the two and well conditioned.
+fn positive_part_2(m: &Matrix<2>) -> Matrix<2> {
+    let mean = 0.5 * (m[(0, 0)] + m[(1, 1)]);
+    let rho = (0.5 * (m[(0, 0)] - m[(1, 1)])).hypot(m[(0, 1)]);
+    let (l1, l2) = (mean + rho, mean - rho);
+    if l2 >= 0.0 {
+        *m
+    } else if l1 <= 0.0 {
+        Matrix::zeros()
+    } else {
+        (m - Matrix::identity() * l2) * (l1 / (2.0 * rho))
+    }
+}
+
+/// 3-D: from the eigen-decomposition.
+fn positive_part_3(m: &Matrix<3>) -> Matrix<3> {
+    let e = m.symmetric_eigen();
+    positive_part_by_eigen(e.eigenvalues, e.eigenvectors)
 }
 
 macro_rules! impl_dim {
-    ($($d:literal => $stencil:ty, $sym:ty);*) => {$(
+    ($($d:literal => $stencil:ty, $sym:ty, $positive:ident);*) => {$(
         impl sealed::Sealed for Const<$d> {}
         impl Dim<$d> for Const<$d> {
             type Stencil = $stencil;
@@ -49,10 +87,18 @@ macro_rules! impl_dim {
                 let e = m.symmetric_eigen();
                 (e.eigenvalues, e.eigenvectors)
             }
+            #[inline]
+            fn positive_part(m: &Matrix<$d>) -> Matrix<$d> {
+                $positive(m)
+            }
         }
     )*};
 }
-impl_dim!(1 => typenum::U3, typenum::U1; 2 => typenum::U9, typenum::U3; 3 => typenum::U27, typenum::U6);
+impl_dim!(
+    1 => typenum::U3, typenum::U1, positive_part_1;
+    2 => typenum::U9, typenum::U3, positive_part_2;
+    3 => typenum::U27, typenum::U6, positive_part_3
+);
 
 /// 3^D: the largest number of nodes a shape function with support below 1.5 cells may touch.
 pub fn stencil_len<const D: usize>() -> usize
@@ -149,6 +195,37 @@ mod tests {
         let back = q * Matrix::<3>::from_diagonal(&l) * q.transpose();
         assert_relative_eq!(back, m, epsilon = 1e-13);
         assert_relative_eq!(<Const<3> as Dim<3>>::det(&m), m.determinant(), epsilon = 1e-14);
+    }
+
+    /// The closed forms against the eigen-decomposition, over tensors with
+    /// two, one and no tensions, and a nearly isotropic one.
+    #[test]
+    fn positive_part_matches_the_eigen_decomposition() {
+        fn check<const D: usize>(m: Matrix<D>)
+        where
+            Const<D>: Dim<D>,
+        {
+            let (l, q) = <Const<D> as Dim<D>>::sym_eigen(&m);
+            let scale = m.norm().max(1e-300);
+            assert_relative_eq!(
+                <Const<D> as Dim<D>>::positive_part(&m),
+                positive_part_by_eigen(l, q),
+                epsilon = 1e-14 * scale
+            );
+        }
+        for (a, b, c) in [
+            (2.0, 1.0, 0.5),
+            (2.0, -1.0, 0.5),
+            (-2.0, -1.0, 0.3),
+            (0.3, -0.1, 1.0),
+            (1.0, 1.0 + 1e-12, 1e-13),
+            (0.0, 0.0, 0.0),
+        ] {
+            check(Matrix::<2>::new(a, c, c, b));
+            check(Matrix::<1>::new(a));
+            check(Matrix::<1>::new(b));
+            check(Matrix::<3>::new(a, c, 0.1, c, b, -0.2, 0.1, -0.2, a - b));
+        }
     }
 
     #[test]

@@ -207,8 +207,8 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub hourglass: Option<Hourglass>,
     /// Artificial stress against the SPH tensile instability; `None` for none.
     pub artificial_stress: Option<ArtificialStress>,
-    /// Symmetric eigen-decomposition for this dimension (from [`Dim`]).
-    sym_eigen: fn(&Matrix<D>) -> (Vector<D>, Matrix<D>),
+    /// Positive part of a symmetric tensor for this dimension (from [`Dim`]).
+    positive_part: fn(&Matrix<D>) -> Matrix<D>,
     /// Initial positions X, the reference of displacement-based terms.
     pub reference: Vec<Vector<D>>,
     /// Uniform body acceleration (m/s²).
@@ -342,7 +342,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     fn artificial_stress_tensors(&mut self, state: &State<D>) {
         if let Some(a) = self.artificial_stress {
             self.ensure_w_dp();
-            let eigen = self.sym_eigen;
+            let positive_part = self.positive_part;
             let ws = &mut self.ws;
             let alpha = &ws.alpha;
             ws.r_stress
@@ -352,7 +352,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
                 .with_min_len(crate::PAR_MIN_LEN)
                 .for_each(|(p, (r, tension))| {
                     *r = if alpha[p] > 0.0 {
-                        a.tensor(&state.stress[p], state.density[p], eigen)
+                        a.tensor(&state.stress[p], state.density[p], positive_part)
                     } else {
                         Matrix::zeros()
                     };
@@ -1921,7 +1921,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             damping: self.damping,
             hourglass: self.hourglass,
             artificial_stress: self.artificial_stress,
-            sym_eigen: <Const<D> as Dim<D>>::sym_eigen,
+            positive_part: <Const<D> as Dim<D>>::positive_part,
             reference: state.x.clone(),
             gravity: self.gravity,
             effects: self.effects,

@@ -155,26 +155,15 @@ impl ArtificialStress {
         if self.vanish_at_rest { f - (w_initial() * inv_w_dp).powi(self.exponent) } else { f }
     }
 
-    /// Rₐ of one particle, given the symmetric eigen-decomposition.
+    /// Rₐ = −ε σ₊/ρ² of one particle, given the positive part σ₊ of a
+    /// symmetric tensor (its principal tensions, [`crate::math::Dim::positive_part`]).
     pub fn tensor<const D: usize>(
         &self,
         stress: &Matrix<D>,
         density: f64,
-        eigen: fn(&Matrix<D>) -> (Vector<D>, Matrix<D>),
+        positive_part: fn(&Matrix<D>) -> Matrix<D>,
     ) -> Matrix<D> {
-        let (l, q) = eigen(stress);
-        let mut rbar = Vector::<D>::zeros();
-        let mut any = false;
-        for i in 0..D {
-            if l[i] > 0.0 {
-                rbar[i] = -self.epsilon * l[i] / (density * density);
-                any = true;
-            }
-        }
-        if !any {
-            return Matrix::zeros();
-        }
-        q * Matrix::from_diagonal(&rbar) * q.transpose()
+        positive_part(stress) * (-self.epsilon / (density * density))
     }
 }
 
