@@ -2,9 +2,11 @@
 //!
 //! A shape function is given by its 1-D profile; the D-dimensional weight is the
 //! tensor product S_ip = Πd S(x_p,d − x_i,d), with gradient component d equal to
-//! S′(·)_d Π_{e≠d} S(·)_e. Nodes are chosen by distance (every node with
+//! S′(·)_d Π_{e≠d} S(·)_e. By default nodes are chosen by distance (every node with
 //! |x_p − x_i| < support on each axis), never by "parent cell plus a ring", so the
-//! stencil is right in the first and last cell of the grid.
+//! stencil is right in the first and last cell of the grid. GIMP fills its
+//! stencil in closed form from the point's place in its cell instead, and
+//! falls back to the search where its support nears the edge of the grid.
 
 mod gimp;
 mod linear;
@@ -36,38 +38,52 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     /// gradients. Returns `false` if part of the support falls outside the grid
     /// (the nodes inside are still listed).
     fn stencil(&self, grid: &Grid<D>, xp: &Vector<D>, lp: &Vector<D>, out: &mut Stencil<D>) -> bool {
-        let mut complete = true;
-        let mut stride = 1;
-        for d in 0..D {
-            let r = self.radius(grid.dx, lp[d]);
-            let (lo, hi) = node_range(grid, d, xp[d], r);
-            let inside = |i: i64| (xp[d] - (grid.origin[d] + i as f64 * grid.dx)).abs() < r;
-            let (first, end) = (lo.max(0), hi.min(grid.dims[d] as i64));
-            if (lo..first).chain(end..hi).any(inside) {
-                complete = false;
-            }
-            let mut len = 0;
-            for i in first..end {
-                let xi = xp[d] - (grid.origin[d] + i as f64 * grid.dx);
-                if xi.abs() >= r {
-                    continue;
-                }
-                let (w, dw) = self.weight_1d(xi, grid.dx, lp[d]);
-                debug_assert!(len < MAX_PER_AXIS, "shape function support exceeds 1.5 cells");
-                // Nodes inside the support are consecutive, so the first one fixes the rest.
-                if len == 0 {
-                    out.start[d] = i as u32;
-                }
-                out.w[d][len] = w;
-                out.dw[d][len] = dw;
-                len += 1;
-            }
-            out.len[d] = len as u8;
-            out.stride[d] = stride as u32;
-            stride *= grid.dims[d];
-        }
-        complete
+        stencil_by_candidates(self, grid, xp, lp, out)
     }
+}
+
+/// [`ShapeFn::stencil`] from the 1-D profile: every node within
+/// [`ShapeFn::radius`] of the particle, with [`ShapeFn::weight_1d`]. The
+/// default of the trait, for a shape function that overrides `stencil` but
+/// still needs it (say, near the edge of the grid).
+pub fn stencil_by_candidates<const D: usize, S: ShapeFn<D>>(
+    shape: &S,
+    grid: &Grid<D>,
+    xp: &Vector<D>,
+    lp: &Vector<D>,
+    out: &mut Stencil<D>,
+) -> bool {
+    let mut complete = true;
+    let mut stride = 1;
+    for d in 0..D {
+        let r = shape.radius(grid.dx, lp[d]);
+        let (lo, hi) = node_range(grid, d, xp[d], r);
+        let inside = |i: i64| (xp[d] - (grid.origin[d] + i as f64 * grid.dx)).abs() < r;
+        let (first, end) = (lo.max(0), hi.min(grid.dims[d] as i64));
+        if (lo..first).chain(end..hi).any(inside) {
+            complete = false;
+        }
+        let mut len = 0;
+        for i in first..end {
+            let xi = xp[d] - (grid.origin[d] + i as f64 * grid.dx);
+            if xi.abs() >= r {
+                continue;
+            }
+            let (w, dw) = shape.weight_1d(xi, grid.dx, lp[d]);
+            debug_assert!(len < MAX_PER_AXIS, "shape function support exceeds 1.5 cells");
+            // Nodes inside the support are consecutive, so the first one fixes the rest.
+            if len == 0 {
+                out.start[d] = i as u32;
+            }
+            out.w[d][len] = w;
+            out.dw[d][len] = dw;
+            len += 1;
+        }
+        out.len[d] = len as u8;
+        out.stride[d] = stride as u32;
+        stride *= grid.dims[d];
+    }
+    complete
 }
 
 /// The nodes one particle touches, with weights and weight gradients, kept as
@@ -310,6 +326,38 @@ mod tests {
         invariants::<1, _>(Gimp);
         invariants::<2, _>(Gimp);
         invariants::<3, _>(Gimp);
+    }
+
+    /// GIMP's closed-form stencil against the search over candidates, on a
+    /// grid whose cell is not a power of two (so the two round differently):
+    /// the same nodes and weights to round-off, and the search near the edge.
+    #[test]
+    fn gimp_cases_match_the_search_over_candidates() {
+        fn check<const D: usize>() {
+            let g = Grid::<D>::covering(Vector::repeat(0.0), Vector::repeat(1.0), 0.07).unwrap();
+            let (mut a, mut b) = (Stencil::<D>::default(), Stencil::<D>::default());
+            let mut seed = 777u64;
+            for k in 0..2000 {
+                let mut xp = Vector::<D>::zeros();
+                for d in 0..D {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    xp[d] = 0.02 + 0.96 * ((seed >> 11) as f64 / (1u64 << 53) as f64);
+                }
+                // Half-sizes from a point per cell to four per axis.
+                let lp = Vector::<D>::repeat(0.07 * [0.5, 0.25, 0.125, 0.3][k % 4] * 0.999);
+                assert_eq!(Gimp.stencil(&g, &xp, &lp, &mut a), stencil_by_candidates(&Gimp, &g, &xp, &lp, &mut b));
+                let (ia, ib): (Vec<_>, Vec<_>) = (a.iter().collect(), b.iter().collect());
+                assert_eq!(ia.len(), ib.len(), "at {xp:?}");
+                for ((na, wa, ga), (nb, wb, gb)) in ia.into_iter().zip(ib) {
+                    assert_eq!(na, nb);
+                    assert_relative_eq!(wa, wb, epsilon = 1e-13);
+                    assert_relative_eq!(ga, gb, epsilon = 1e-11 / 0.07);
+                }
+            }
+        }
+        check::<1>();
+        check::<2>();
+        check::<3>();
     }
 
     #[test]
