@@ -210,6 +210,8 @@ pub fn mark_active<const D: usize>(grid: &mut GridState<D>, stencils: &[Stencil<
 }
 
 /// True if a stencil touches an active node with non-zero weight.
+/// (A particle that marked the active nodes itself touches one iff
+/// [`Stencil::has_weight`], which reads no node.)
 pub fn touches_active<const D: usize>(grid: &GridState<D>, st: &Stencil<D>) -> bool {
     let mut touches = false;
     st.for_each(|n, w, _| touches |= w > 0.0 && grid.active[n]);

@@ -449,8 +449,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         } else {
             mpm::mark_active(&mut ws.grid, &ws.stencils, &ws.mpm);
             let (grid, stencils, scheme, coupling) = (&ws.grid, &ws.stencils, &self.particles.scheme, &self.coupling);
+            let marked = &ws.mpm;
             ws.scatter.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, sc)| {
-                *sc = coupling.scatters(scheme[p], mpm::touches_active(grid, &stencils[p]));
+                let st = &stencils[p];
+                let touches = if marked[p] { st.has_weight() } else { mpm::touches_active(grid, st) };
+                *sc = coupling.scatters(scheme[p], touches);
             });
         }
         ws.clock.lap("MPM stencils and active nodes");
@@ -568,14 +571,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             &ws.sph_only,
             &mut ws.stencils,
         );
-        let (grid, stencils, alpha) = (&ws.grid, &ws.stencils, &ws.alpha);
+        let (grid, stencils, alpha, marked) = (&ws.grid, &ws.stencils, &ws.alpha, &ws.grid_row);
         ws.scatter
             .par_iter_mut()
             .zip(ws.grid_share.par_iter_mut())
             .enumerate()
             .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(p, (sc, share))| {
-                *sc = mpm::touches_active(grid, &stencils[p]);
+                let st = &stencils[p];
+                *sc = if marked[p] { st.has_weight() } else { mpm::touches_active(grid, st) };
                 *share = if *sc { 1.0 - alpha[p] } else { 0.0 };
             });
         Ok(())

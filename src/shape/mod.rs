@@ -145,6 +145,13 @@ impl<const D: usize> Stencil<D> {
         self.len.contains(&0)
     }
 
+    /// True if some node has a positive weight: every axis has a positive
+    /// factor (weights are products of the factors, which are never
+    /// negative and too large to underflow).
+    pub fn has_weight(&self) -> bool {
+        (0..D).all(|d| self.w[d][..self.len[d] as usize].iter().any(|&w| w > 0.0))
+    }
+
     /// Call `f(node, weight, gradient)` for every node, the first axis
     /// fastest, with node indices in the box of nodes whose lowest corner is
     /// the multi-index `lo` and whose strides are `stride` (a patch of the
