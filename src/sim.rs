@@ -693,7 +693,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// Rates for an adjoint coupling: one strain-rate operator for every
     /// particle and forces that are its exact adjoint.
     fn adjoint_pass(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, form: AdjointForm) -> Result<(), Error> {
-        let n = state.len();
         if form.band_correction && self.ws.band.is_none() {
             self.ws.clock.lap("wave speeds and volumes");
             self.ws.band = Some(self.band_correction(state, form)?);
@@ -715,9 +714,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let elastic_hg = self.hourglass.is_some_and(|h| h.stiffness > 0.0);
         if elastic_hg {
             let ws = &mut self.ws;
-            for p in 0..n {
-                ws.disp[p] = state.x[p] - self.reference[p];
-            }
+            let reference = &self.reference;
+            ws.disp.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
+                *d = state.x[p] - reference[p];
+            });
             let rows = SphRows {
                 x: &state.x,
                 v: &ws.disp,
@@ -766,16 +766,19 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         if form.grid_kinematics && ws.any_grid_share {
             // The SPH rows read (1 − α) of a particle's velocity from the grid,
             // so (1 − α) of the force they exert on it goes back through the grid.
-            for p in 0..n {
-                let a = ws.alpha[p];
-                ws.f_route[p] = if ws.scatter[p] && a < 1.0 {
-                    let f = out.v[p] * ((1.0 - a) * self.particles.mass[p]);
-                    out.v[p] *= a;
-                    f
-                } else {
-                    Vector::zeros()
-                };
-            }
+            let (alpha, scatter, mass) = (&ws.alpha, &ws.scatter, &self.particles.mass);
+            ws.f_route.par_iter_mut().zip(out.v.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+                |(p, (f, acc))| {
+                    let a = alpha[p];
+                    *f = if scatter[p] && a < 1.0 {
+                        let routed = *acc * ((1.0 - a) * mass[p]);
+                        *acc *= a;
+                        routed
+                    } else {
+                        Vector::zeros()
+                    };
+                },
+            );
             // The adjoint of the nodal rule the grid velocity was read with.
             let rule = mpm::AdjointWeights::of(self.nodal_velocity, &ws.least_squares, &self.grid, &state.x);
             mpm::route_weighted(
