@@ -69,8 +69,8 @@ fn positive_part_2(m: &Matrix<2>) -> Matrix<2> {
 
 /// 3-D: from the eigen-decomposition.
 fn positive_part_3(m: &Matrix<3>) -> Matrix<3> {
-    let e = m.symmetric_eigen();
-    positive_part_by_eigen(e.eigenvalues, e.eigenvectors)
+    let (l, q) = <Const<3> as Dim<3>>::sym_eigen(m);
+    positive_part_by_eigen(l, q)
 }
 
 macro_rules! impl_dim {

@@ -210,12 +210,17 @@ pub fn mark_active<const D: usize>(grid: &mut GridState<D>, stencils: &[Stencil<
 }
 
 /// True if a stencil touches an active node with non-zero weight.
-/// (A particle that marked the active nodes itself touches one iff
-/// [`Stencil::has_weight`], which reads no node.)
 pub fn touches_active<const D: usize>(grid: &GridState<D>, st: &Stencil<D>) -> bool {
     let mut touches = false;
     st.for_each(|n, w, _| touches |= w > 0.0 && grid.active[n]);
     touches
+}
+
+/// [`touches_active`] for a particle that did (`marked`) or did not take
+/// part in [`mark_active`]: one that did touches an active node iff its
+/// stencil has a positive weight ([`Stencil::has_weight`], no node read).
+pub fn touches_active_as<const D: usize>(grid: &GridState<D>, st: &Stencil<D>, marked: bool) -> bool {
+    if marked { st.has_weight() } else { touches_active(grid, st) }
 }
 
 /// Inputs of particle-to-grid.

@@ -451,9 +451,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             let (grid, stencils, scheme, coupling) = (&ws.grid, &ws.stencils, &self.particles.scheme, &self.coupling);
             let marked = &ws.mpm;
             ws.scatter.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, sc)| {
-                let st = &stencils[p];
-                let touches = if marked[p] { st.has_weight() } else { mpm::touches_active(grid, st) };
-                *sc = coupling.scatters(scheme[p], touches);
+                *sc = coupling.scatters(scheme[p], mpm::touches_active_as(grid, &stencils[p], marked[p]));
             });
         }
         ws.clock.lap("MPM stencils and active nodes");
@@ -578,8 +576,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             .enumerate()
             .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(p, (sc, share))| {
-                let st = &stencils[p];
-                *sc = if marked[p] { st.has_weight() } else { mpm::touches_active(grid, st) };
+                *sc = mpm::touches_active_as(grid, &stencils[p], marked[p]);
                 *share = if *sc { 1.0 - alpha[p] } else { 0.0 };
             });
         Ok(())
