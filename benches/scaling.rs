@@ -72,7 +72,7 @@ where
     let spec = BlockSpec::cells(cells);
     let mut sim = block::free::<D, S>(&spec, method, shape, integrator()).unwrap();
     if method == Method::Coupled && D == 3 {
-        sim.set_coupling(mpmsph::coupling::by_name("paper").unwrap());
+        sim.set_coupling_pass(mpmsph::coupling::by_name("paper").unwrap());
     }
     let st = sim.state_mut();
     for (v, x) in st.v.iter_mut().zip(&st.x) {

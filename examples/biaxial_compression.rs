@@ -40,7 +40,7 @@ where
     Const<D>: Dim<D>,
 {
     let spec = BiaxialSpec::paper(c.cell);
-    let coupling = mpmsph::coupling::by_name(c.coupling).expect("known coupling");
+    let coupling = mpmsph::coupling::by_name::<D, _, _>(c.coupling).expect("known coupling");
     let t0 = Instant::now();
     // ANCHOR: run
     let mut sim = biaxial::build::<D, _>(

@@ -37,8 +37,6 @@
 /// more than the work (and small cases then run on one thread).
 pub const PAR_MIN_LEN: usize = 256;
 
-pub mod adjoint;
-pub mod band;
 pub mod bc;
 pub mod cases;
 pub mod checkpoint;
@@ -65,7 +63,7 @@ pub mod state;
 /// The names most programs need.
 pub mod prelude {
     pub use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
-    pub use crate::coupling::{Blended, Consistent, Coupling, Paper, Uncoupled};
+    pub use crate::coupling::{Blended, Consistent, Coupling, Paper, ScatterRule, Uncoupled};
     pub use crate::effect::Effect;
     pub use crate::error::Error;
     pub use crate::grid::Grid;

@@ -167,6 +167,40 @@ impl ArtificialStress {
     }
 }
 
+/// Rₐ of every particle with an SPH share, kept by the coupling that runs
+/// the SPH sums.
+#[derive(Default)]
+pub struct TensionTensors<const D: usize> {
+    /// Rₐ (zero for a particle without an SPH share).
+    pub r: Vec<Matrix<D>>,
+    /// Whether Rₐ is non-zero.
+    pub tension: Vec<bool>,
+}
+
+impl<const D: usize> TensionTensors<D> {
+    /// Rₐ of the particles with an SPH share (`alpha[p] > 0`) at `stress`
+    /// and `density`.
+    pub fn compute(
+        &mut self,
+        params: ArtificialStress,
+        alpha: &[f64],
+        stress: &[Matrix<D>],
+        density: &[f64],
+        positive_part: fn(&Matrix<D>) -> Matrix<D>,
+    ) {
+        let n = alpha.len();
+        self.r.resize(n, Matrix::zeros());
+        self.tension.resize(n, false);
+        self.r.par_iter_mut().zip(self.tension.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+            |(p, (r, tension))| {
+                *r =
+                    if alpha[p] > 0.0 { params.tensor(&stress[p], density[p], positive_part) } else { Matrix::zeros() };
+                *tension = r.iter().any(|c| *c != 0.0);
+            },
+        );
+    }
+}
+
 /// The artificial-stress pair term with its per-particle tensors.
 pub struct ArtificialStressTerm<'a, const D: usize, K: Kernel<D>> {
     /// Rₐ of every particle.

@@ -45,7 +45,7 @@ where
 {
     let spec = BlockSpec::cells(6);
     let mut sim = block::free::<D, _>(&spec, method, Gimp, integrator).unwrap();
-    sim.set_coupling(mpmsph::coupling::by_name(coupling).unwrap());
+    sim.set_coupling_pass(mpmsph::coupling::by_name(coupling).unwrap());
     let st = sim.state_mut();
     for (v, x) in st.v.iter_mut().zip(&st.x) {
         for d in 0..D {

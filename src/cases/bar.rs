@@ -4,10 +4,10 @@
 //! 0.1 m (= SPH support radius h), particle spacing 0.05 m. Methods: pure SPH,
 //! pure MPM, and coupled (MPM on [0, 0.3] and [0.7, 1], SPH between).
 
-use crate::coupling::{Consistent, Coupling, Paper};
+use crate::coupling::{self, Consistent, CouplingPass, Paper};
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
-use crate::kernel::CubicSpline;
+use crate::kernel::{CubicSpline, Kernel};
 use crate::particles::Scheme;
 use crate::scene::{
     LayerStressSpec, LayersSpec, ParticleVelocitySpec, RampSpec, Scene, SchemeName, SelectSpec, ShapeSpec, Side,
@@ -95,10 +95,12 @@ impl Loading {
 /// path, which is plain Gray–Monaghan SPH or plain MPM when only one scheme is
 /// present; for the coupled bar the library default (`consistent`).
 /// [`Simulation::set_coupling`] switches it before the first step.
-pub fn standard_coupling(method: Method) -> Box<dyn Coupling> {
+pub fn standard_coupling<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    method: Method,
+) -> Box<dyn CouplingPass<D, K, S>> {
     match method {
-        Method::Sph | Method::Mpm => Box::new(Paper),
-        Method::Coupled => Box::new(Consistent),
+        Method::Sph | Method::Mpm => coupling::boxed(Paper),
+        Method::Coupled => coupling::boxed(Consistent),
     }
 }
 
@@ -123,7 +125,7 @@ pub fn apply_variant<S: ShapeFn<1>>(
     if let Some(name) = coupling {
         let c = crate::coupling::by_name(name)
             .ok_or_else(|| Error::invalid("coupling", format!("unknown coupling `{name}`")))?;
-        sim.set_coupling(c);
+        sim.set_coupling_pass(c);
     }
     Ok(())
 }

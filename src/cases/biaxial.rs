@@ -8,7 +8,7 @@
 
 use crate::cases::bar::{DENSITY, Loading, YOUNG, add_layer_stress, embedded};
 use crate::cases::block::{POISSON, copper};
-use crate::coupling::Coupling;
+use crate::coupling::CouplingPass;
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
 use crate::kernel::CubicSpline;
@@ -109,7 +109,7 @@ pub fn build<const D: usize, S: ShapeFn<D>>(
     shape: S,
     integrator: IntegratorKind,
     loading: Loading,
-    coupling: Box<dyn Coupling>,
+    coupling: Box<dyn CouplingPass<D, CubicSpline, S>>,
     ramp_transits: f64,
     courant: f64,
 ) -> Result<Simulation<D, CubicSpline, S>, Error>
@@ -117,7 +117,7 @@ where
     Const<D>: Dim<D>,
 {
     let mut sim = simulation(&scene(D, spec, integrator, loading, ramp_transits, courant)?, CubicSpline, shape)?;
-    sim.set_coupling(coupling);
+    sim.set_coupling_pass(coupling);
     Ok(sim)
 }
 

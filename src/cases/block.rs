@@ -65,7 +65,7 @@ pub fn builder<const D: usize, S: ShapeFn<D>>(
         Method::Coupled if x[0] < interface => Scheme::Sph,
         Method::Coupled => Scheme::Mpm,
     })?;
-    Ok(b.coupling_boxed(crate::cases::bar::standard_coupling(method)))
+    Ok(b.coupling_pass(crate::cases::bar::standard_coupling(method)))
 }
 
 /// A builder holding the block with schemes assigned by `scheme_at`.

@@ -3,7 +3,7 @@
 //! the tests.
 
 use crate::cases::bar::{self, Loading, Method};
-use crate::coupling::{self, Coupling};
+use crate::coupling;
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
 use crate::kernel::CubicSpline;
@@ -18,9 +18,8 @@ pub const COUPLINGS: [&str; 3] = ["paper", "blended", "consistent"];
 pub const DEFAULT: &str = "consistent";
 
 fn with(mut sim: Simulation<1, CubicSpline, Gimp>, name: &str) -> Result<Simulation<1, CubicSpline, Gimp>, Error> {
-    let c: Box<dyn Coupling> =
-        coupling::by_name(name).ok_or_else(|| Error::invalid("coupling", format!("unknown coupling `{name}`")))?;
-    sim.set_coupling(c);
+    let c = coupling::by_name(name).ok_or_else(|| Error::invalid("coupling", format!("unknown coupling `{name}`")))?;
+    sim.set_coupling_pass(c);
     Ok(sim)
 }
 

@@ -140,7 +140,7 @@ fn scene(case: &str, c: &Config) -> Result<Scene, Error> {
     s.numerics.shape_function = c.shape;
     s.numerics.kernel = c.kernel;
     if c.hourglass {
-        s.effects.hourglass = Some(crate::adjoint::Hourglass { coefficient: 0.1, stiffness: 0.0 });
+        s.effects.hourglass = Some(crate::coupling::adjoint::Hourglass { coefficient: 0.1, stiffness: 0.0 });
     }
     Ok(s)
 }

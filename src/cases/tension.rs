@@ -4,7 +4,7 @@
 //! and the stress at rest. One generic run for every dimension.
 
 use super::bar::embedded;
-use crate::adjoint::Hourglass;
+use crate::coupling::adjoint::Hourglass;
 use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::Dim;

@@ -219,7 +219,7 @@ fn biaxial_2d() -> Result<Vec<Measure>, Error> {
             Gimp,
             IntegratorKind::PredictorCorrector,
             loading,
-            Box::new(Consistent),
+            crate::coupling::boxed(Consistent),
             5.0,
             0.1,
         )?;
@@ -255,7 +255,7 @@ fn biaxial_3d() -> Result<Vec<Measure>, Error> {
         Gimp,
         IntegratorKind::PredictorCorrector,
         Loading::Traction,
-        Box::new(Consistent),
+        crate::coupling::boxed(Consistent),
         5.0,
         0.1,
     )?;

@@ -118,8 +118,10 @@ pub fn write_grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     for d in 0..D.min(3) {
         dims[d] = g.dims[d] as u32;
     }
-    let mass = sim.model.grid_state().mass.clone();
-    let mass = if mass.len() == g.num_nodes() { mass } else { vec![0.0; g.num_nodes()] };
+    let mass = match sim.model.grid_state() {
+        Some(gs) if gs.mass.len() == g.num_nodes() => gs.mass.clone(),
+        _ => vec![0.0; g.num_nodes()],
+    };
     let o = pad3(&g.origin);
     let piece = ImageDataPiece {
         extent: Extent::Dims(dims),

@@ -475,7 +475,7 @@ pub struct EffectsSpec {
     pub damping: Option<f64>,
     /// Hourglass control of SPH pairs (adjoint couplings only).
     #[serde(default)]
-    pub hourglass: Option<crate::adjoint::Hourglass>,
+    pub hourglass: Option<crate::coupling::adjoint::Hourglass>,
 }
 
 /// SPH kernels by name.
@@ -810,7 +810,7 @@ impl Scene {
                 ));
             }
         }
-        if crate::coupling::by_name(&self.numerics.coupling).is_none() {
+        if !crate::coupling::NAMES.contains(&self.numerics.coupling.as_str()) {
             return Err(Error::invalid(
                 "numerics.coupling",
                 format!(

@@ -354,7 +354,7 @@ where
     }
     let grid = crate::grid::Grid::covering(lo, hi, scene.grid.cell)?;
     let coupling = crate::coupling::by_name(&scene.numerics.coupling).expect("validated coupling name");
-    let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_boxed(coupling);
+    let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_pass(coupling);
     let regions: Vec<(Scheme, geometry::Solid<D>)> = scene
         .regions
         .iter()
@@ -566,11 +566,11 @@ where
         if sph > 0 {
             v.push(format!("sph ({} kernel)", m.kernel.name()));
         }
-        if mpm > 0 || m.coupling.adjoint().is_some() && sph > 0 {
+        if mpm > 0 || m.coupling_reads_grid() && sph > 0 {
             v.push(format!("mpm ({} shape)", m.shape.name()));
         }
         if sph > 0 && mpm > 0 {
-            v.push(format!("coupling `{}`", m.coupling.name()));
+            v.push(format!("coupling `{}`", m.coupling_name()));
         }
         if m.viscosity.is_some() {
             v.push("artificial viscosity".into());

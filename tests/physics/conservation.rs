@@ -10,9 +10,9 @@
 //!   over the same physical time).
 //! - Momentum: zero-mean asymmetric velocity, free bar: drift ≤ 1e-10 of Σm|v|.
 
-use mpmsph::adjoint::Hourglass;
 use mpmsph::cases::bar::{self, Method};
 use mpmsph::cases::coupling as cc;
+use mpmsph::coupling::adjoint::Hourglass;
 use mpmsph::prelude::*;
 
 #[test]
@@ -69,7 +69,7 @@ fn hourglass_control_removes_the_odd_even_mode_and_keeps_the_patch_test() {
     let mut energies = Vec::new();
     for hg in [None, Some(Hourglass { coefficient: 0.1, stiffness: 0.0 })] {
         let mut sim = bar::reversibility(Method::Sph, Gimp, IntegratorKind::Leapfrog, 1, 0.0, 0.1).unwrap();
-        sim.set_coupling(Box::new(Consistent));
+        sim.set_coupling(Consistent);
         sim.model.hourglass = hg;
         let n = sim.state().len();
         for (p, v) in sim.state_mut().v.iter_mut().enumerate() {

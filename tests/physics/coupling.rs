@@ -49,20 +49,20 @@ fn consistency<const D: usize>(sim: &mut Simulation<D, CubicSpline, Gimp>, size:
     (patch, ghost)
 }
 
-fn bar_1d(coupling: Box<dyn Coupling>) -> (f64, f64) {
+fn bar_1d(coupling: impl Coupling<1>) -> (f64, f64) {
     let mut sim = bar::free_vibration(Method::Coupled, Gimp, IntegratorKind::Leapfrog, 0.1, |_| 0.0).unwrap();
     sim.set_coupling(coupling);
     consistency(&mut sim, bar::LENGTH)
 }
 
-fn straight_2d(coupling: Box<dyn Coupling>) -> (f64, f64) {
+fn straight_2d(coupling: impl Coupling<2>) -> (f64, f64) {
     let spec = BlockSpec::cells(10);
     let mut sim = block::free::<2, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
     sim.set_coupling(coupling);
     consistency(&mut sim, spec.size)
 }
 
-fn circular_2d(coupling: Box<dyn Coupling>) -> (f64, f64) {
+fn circular_2d(coupling: impl Coupling<2>) -> (f64, f64) {
     let spec = BlockSpec::cells(12);
     let c = Vector::<2>::repeat(0.5 * spec.size);
     let b = block::builder_with(&spec, Gimp, |x| if (x - c).norm() < 0.3 { Scheme::Sph } else { Scheme::Mpm }).unwrap();
@@ -73,7 +73,7 @@ fn circular_2d(coupling: Box<dyn Coupling>) -> (f64, f64) {
 
 #[test]
 fn consistent_coupling_passes_the_patch_test_1d() {
-    let (patch, ghost) = bar_1d(Box::new(Consistent));
+    let (patch, ghost) = bar_1d(Consistent);
     eprintln!("1-D consistent: patch {patch:.2e}, ghost {ghost:.2e}");
     assert!(patch < 1e-12, "strain-rate error {patch:e}");
     assert!(ghost < 1e-10, "ghost force {ghost:e} σ₀A");
@@ -81,7 +81,7 @@ fn consistent_coupling_passes_the_patch_test_1d() {
 
 #[test]
 fn consistent_coupling_passes_the_patch_test_2d_straight_band() {
-    let (patch, ghost) = straight_2d(Box::new(Consistent));
+    let (patch, ghost) = straight_2d(Consistent);
     eprintln!("2-D straight consistent: patch {patch:.2e}, ghost {ghost:.2e}");
     assert!(patch < 1e-12, "strain-rate error {patch:e}");
     assert!(ghost < 1e-10, "ghost force {ghost:e} σ₀A");
@@ -89,7 +89,7 @@ fn consistent_coupling_passes_the_patch_test_2d_straight_band() {
 
 #[test]
 fn consistent_coupling_passes_the_patch_test_2d_circular_band() {
-    let (patch, ghost) = circular_2d(Box::new(Consistent));
+    let (patch, ghost) = circular_2d(Consistent);
     eprintln!("2-D circular consistent: patch {patch:.2e}, ghost {ghost:.2e}");
     assert!(patch < 1e-12, "strain-rate error {patch:e}");
     assert!(ghost < 1e-10, "ghost force {ghost:e} σ₀A");
@@ -100,10 +100,10 @@ fn consistent_coupling_passes_the_patch_test_2d_circular_band() {
 /// not a tolerance.
 #[test]
 fn blended_coupling_has_ghost_forces_paper_coupling_has_none() {
-    let (_, ghost) = bar_1d(Box::new(Blended));
+    let (_, ghost) = bar_1d(Blended);
     eprintln!("1-D blended ghost {ghost:.3e}");
     assert!((ghost - 0.078125).abs() < 1e-6, "blended ghost force {ghost}");
-    let (patch, ghost) = bar_1d(Box::new(Paper));
+    let (patch, ghost) = bar_1d(Paper);
     assert!(patch < 1e-12 && ghost < 1e-10, "paper: patch {patch:e}, ghost {ghost:e}");
 }
 
@@ -112,7 +112,7 @@ fn consistent_compression_is_exact_at_every_interior_particle() {
     let mut sim =
         bar::compression(Method::Coupled, Gimp, IntegratorKind::PredictorCorrector, Loading::Traction, 5.0, 0.1)
             .unwrap();
-    sim.set_coupling(Box::new(Consistent));
+    sim.set_coupling(Consistent);
     let r = bar::run_compression(&mut sim, 40.0).unwrap();
     eprintln!("consistent compression: worst {:.3e}", r.rel_error_worst);
     assert!(r.rel_error_worst < 1e-3, "worst interior particle {:.3e}", r.rel_error_worst);
@@ -122,7 +122,7 @@ fn consistent_compression_is_exact_at_every_interior_particle() {
 fn consistent_coupling_passes_the_patch_test_3d_straight_band() {
     let spec = BlockSpec::cells(8);
     let mut sim = block::free::<3, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
-    sim.set_coupling(Box::new(Consistent));
+    sim.set_coupling(Consistent);
     let (patch, ghost) = consistency(&mut sim, spec.size);
     eprintln!("3-D straight consistent: patch {patch:.2e}, ghost {ghost:.2e}");
     assert!(patch < 1e-12, "strain-rate error {patch:e}");

@@ -11,7 +11,7 @@ fn run(threads: usize, coupling: &'static str, integrator: IntegratorKind) -> St
     pool.install(|| {
         let spec = BlockSpec::cells(20);
         let mut sim = block::free::<2, _>(&spec, Method::Coupled, Gimp, integrator).unwrap();
-        sim.set_coupling(mpmsph::coupling::by_name(coupling).unwrap());
+        sim.set_coupling_pass(mpmsph::coupling::by_name(coupling).unwrap());
         let st = sim.state_mut();
         for (v, x) in st.v.iter_mut().zip(&st.x) {
             *v = Vector::<2>::new((5.0 * x[1]).sin(), (3.0 * x[0]).cos());

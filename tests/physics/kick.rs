@@ -23,7 +23,7 @@ fn sheared_sph_block() -> Simulation<2, CubicSpline, Gimp> {
     let spec = BlockSpec::cells(12);
     let mut sim = block::free::<2, _>(&spec, Method::Sph, Gimp, IntegratorKind::SymplecticEuler).unwrap();
     // A one-way coupling: the adjoint ones do not fuse the kick.
-    sim.set_coupling(Box::new(Paper));
+    sim.set_coupling(Paper);
     sim.model.viscosity = Some(ArtificialViscosity::default());
     let st = sim.state_mut();
     for (v, x) in st.v.iter_mut().zip(&st.x) {

@@ -37,7 +37,7 @@ where
     let spec = BlockSpec::cells(cells);
     let mut sim = block::free::<D, S>(&spec, Method::Coupled, shape, IntegratorKind::Leapfrog).unwrap();
     // The paper's coupling: the core test; `consistent` has its own (tests/physics/coupling.rs).
-    sim.set_coupling(Box::new(Paper));
+    sim.set_coupling(Paper);
     let g = velocity_gradient::<D>();
     let st = sim.state_mut();
     for p in 0..st.len() {

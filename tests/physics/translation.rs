@@ -48,7 +48,7 @@ where
     spec.padding = 3.0;
     let mut sim = block::free::<D, _>(&spec, Method::Coupled, Gimp, IntegratorKind::PredictorCorrector).unwrap();
     // The paper's coupling: the core test; `consistent` has its own (tests/physics/coupling.rs).
-    sim.set_coupling(Box::new(Paper));
+    sim.set_coupling(Paper);
     let mut u = Vector::<D>::zeros();
     for d in 0..D {
         u[d] = 150.0 * (1.0 - 0.3 * d as f64);
@@ -62,7 +62,7 @@ where
 /// they were.
 /// The 6-cell block, SPH for x below its middle, re-typed by that plane.
 fn retyped_block<const D: usize>(
-    coupling: impl Coupling + 'static,
+    coupling: impl Coupling<D>,
     integrator: IntegratorKind,
 ) -> (Simulation<D, CubicSpline, Gimp>, BlockSpec)
 where
@@ -81,7 +81,7 @@ where
     (sim, spec)
 }
 
-fn translate_retyped<const D: usize>(coupling: impl Coupling + 'static)
+fn translate_retyped<const D: usize>(coupling: impl Coupling<D>)
 where
     Const<D>: Dim<D>,
 {
@@ -154,18 +154,18 @@ fn a_run_resumes_bit_for_bit_after_a_change_of_coupling() {
     let build = || block::free::<2, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
     let u = Vector::<2>::new(150.0, 40.0);
     let mut whole = build();
-    whole.set_coupling(Box::new(Paper));
+    whole.set_coupling(Paper);
     for v in whole.state_mut().v.iter_mut() {
         *v = u;
     }
     whole.run(100, |_| {}).unwrap();
-    whole.set_coupling(Box::new(Consistent));
+    whole.set_coupling(Consistent);
     whole.run(100, |_| {}).unwrap();
     let cp = whole.checkpoint();
     assert!(cp.coupling_reference.is_some(), "the checkpoint does not carry the state the band was built from");
     whole.run(100, |_| {}).unwrap();
     let mut resumed = build();
-    resumed.set_coupling(Box::new(Consistent));
+    resumed.set_coupling(Consistent);
     resumed.restore(&cp).unwrap();
     resumed.run(100, |_| {}).unwrap();
     assert_eq!(resumed.state(), whole.state(), "the resumed run left the uninterrupted one");

@@ -1,0 +1,274 @@
+//! Setting up the band correction: the explicit entries of the nominal
+//! coupled operator and the column sums it must reach, handed to
+//! [`super::band::solve`].
+
+use super::band::{self, BandCorrection, BandInput};
+use super::{AdjointForm, AdjointWorkspace, Fields, core};
+use crate::coupling::{Context, GridPass, Shares};
+use crate::error::Error;
+use crate::kernel::Kernel;
+use crate::least_squares::NodalVelocity;
+use crate::math::{Matrix, Vector};
+use crate::mpm;
+use crate::neighbors::NeighborList;
+use crate::shape::{ShapeFn, Stencil};
+use crate::sim::StageClock;
+use crate::state::State;
+use std::collections::BTreeMap;
+
+/// Solve for the band correction in the configuration of `state`, from
+/// the explicit entries of the nominal operator: SPH rows
+/// gₚq = α Mₚ⁻ᵀ ∇ₚWₚq m_q/ρₚ (and −Σ on the diagonal) applied to the
+/// velocity each neighbour is read at (with grid kinematics, a material
+/// point's grid velocity, itself a nodal average of particle velocities),
+/// grid rows gₚq = (1 − α) Σᵢ ∇Sᵢₚ m_q Sᵢq / Mᵢ over free nodes.
+pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    form: AdjointForm,
+    clock: &mut StageClock,
+) -> Result<BandCorrection<D>, Error> {
+    let n = state.len();
+    let zeros_v = vec![Vector::<D>::zeros(); n];
+    let zeros_s = vec![Matrix::<D>::zeros(); n];
+    let mut vel_grad = vec![Matrix::<D>::zeros(); n];
+    let f = Fields { x: &state.x, v: &zeros_v, rho: &state.density, stress: &zeros_s, t: 0.0 };
+    core(ws, cx, &f, form, &mut vel_grad, clock)?;
+    let ws = &*ws;
+    let (gp, sh) = (&ws.base.grid, &ws.base.shares);
+    let nn = cx.grid.num_nodes();
+    let mut bc_node = vec![false; nn];
+    for bc in cx.node_bcs {
+        for &i in &bc.nodes {
+            bc_node[i] = true;
+        }
+    }
+    let (start, list) = node_lists(gp, n, nn);
+    let h = cx.h();
+    let mass = &cx.particles.mass;
+    // A free node's velocity as weights on particle velocities,
+    // vᵢ = Σ_r Kᵢr v_r: the particles (r, Sᵢr) of a node whose velocity is
+    // not prescribed or zero (as in mpm::solve), and `pre` Kᵢr, with
+    // Kᵢr = m_r Sᵢr / Mᵢ for the mean, m_r Sᵢr (αᵢ + βᵢ·(x_r − xᵢ)) for the
+    // least-squares fit.
+    let node_list = |i: usize| -> Option<&[(u32, f64)]> {
+        let mi = gp.grid.mass[i];
+        (!bc_node[i] && mi > 0.0 && gp.grid.active[i]).then(|| &list[start[i]..start[i + 1]])
+    };
+    let grid = cx.grid;
+    // Kᵢr is m_r times the rule's adjoint weight (the same weights the
+    // routing uses), over Mᵢ for the mean.
+    let rule = mpm::AdjointWeights::of(cx.nodal_velocity, &gp.least_squares, grid, &state.x);
+    let node_weight = |i: usize, r: u32, s: f64, pre: f64| -> f64 {
+        let r = r as usize;
+        let per_mass = if rule.per_mass() { 1.0 / gp.grid.mass[i] } else { 1.0 };
+        pre * mass[r] * rule.weight(r, i, s, grid.multi(i)) * per_mass
+    };
+    // The velocity SPH rows (and the correction) read for particle q, as
+    // weights on the particle velocities: its own, or with grid kinematics
+    // α_q of it and (1 − α_q) of its grid velocity Σᵢ Sᵢq Σ_r m_r Sᵢr v_r / Mᵢ.
+    let kin_row = |q: usize| -> Vec<(u32, f64)> {
+        let aq = sh.alpha[q];
+        if !(form.grid_kinematics && gp.scatter[q] && aq < 1.0) {
+            return vec![(q as u32, 1.0)];
+        }
+        let mut k: BTreeMap<u32, f64> = BTreeMap::new();
+        if aq > 0.0 {
+            k.insert(q as u32, aq);
+        }
+        for (i, wq, _) in gp.stencils[q].iter() {
+            if let Some(avg) = node_list(i) {
+                for &(r, sr) in avg {
+                    *k.entry(r).or_insert(0.0) += node_weight(i, r, sr, (1.0 - aq) * wq);
+                }
+            }
+        }
+        k.into_iter().collect()
+    };
+    let rows = |p: usize| -> Vec<(u32, Vector<D>)> {
+        let mut row: BTreeMap<u32, Vector<D>> = BTreeMap::new();
+        let a = sh.alpha[p];
+        let seen = |q: usize, g: Vector<D>, row: &mut BTreeMap<u32, Vector<D>>| {
+            for (r, k) in kin_row(q) {
+                *row.entry(r).or_insert_with(Vector::zeros) += g * k;
+            }
+        };
+        if a > 0.0 {
+            let mt = ws.m_inv[p].transpose();
+            let mut diagonal = Vector::<D>::zeros();
+            for &b in ws.neighbors.of(p) {
+                let bu = b as usize;
+                let g = mt * cx.kernel.grad_w(&(state.x[p] - state.x[bu]), h) * (a * mass[bu] / state.density[p]);
+                seen(bu, g, &mut row);
+                diagonal -= g;
+            }
+            seen(p, diagonal, &mut row);
+        }
+        if a < 1.0 {
+            for (i, _, gip) in gp.stencils[p].iter() {
+                if let Some(avg) = node_list(i) {
+                    for &(q, s) in avg {
+                        *row.entry(q).or_insert_with(Vector::zeros) += gip * node_weight(i, q, s, 1.0 - a);
+                    }
+                }
+            }
+        }
+        row.into_iter().collect()
+    };
+    let lp = cx.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
+    let volume: Vec<f64> = (0..n).map(|p| mass[p] / state.density[p]).collect();
+    let column_target = column_targets(cx, gp, sh, state, form, &bc_node, &volume);
+    let exact_rows: Vec<bool> = sh.alpha.iter().map(|&a| a > 0.0).collect();
+    let inp = BandInput {
+        column_target: &column_target,
+        exact_rows: &exact_rows,
+        x: &state.x,
+        volume: &volume,
+        scheme: &cx.particles.scheme,
+        reach: 2.0 * (h + lp),
+        spacing: cx.spacing,
+        kinematics: if form.grid_kinematics { Some(&kin_row) } else { None },
+    };
+    Ok(band::solve(&inp, rows))
+}
+
+/// Node → (particle, weight) lists of the scattering particles, compressed:
+/// node i's are `list[start[i]..start[i + 1]]`.
+fn node_lists<const D: usize>(gp: &GridPass<D>, n: usize, nn: usize) -> (Vec<usize>, Vec<(u32, f64)>) {
+    let mut start = vec![0usize; nn + 1];
+    for q in 0..n {
+        if gp.scatter[q] {
+            for (i, _, _) in gp.stencils[q].iter() {
+                start[i + 1] += 1;
+            }
+        }
+    }
+    for i in 0..nn {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut list = vec![(0u32, 0.0f64); start[nn]];
+    for q in 0..n {
+        if gp.scatter[q] {
+            for (i, w, _) in gp.stencils[q].iter() {
+                list[fill[i]] = (q as u32, w);
+                fill[i] += 1;
+            }
+        }
+    }
+    (start, list)
+}
+
+/// The column sums Σₚ Vₚ gₚq the corrected operator must reach: SPH columns
+/// those of pure SPH on all particles (rows with the same gradient
+/// correction), MPM columns those of pure MPM: zero inside either, each
+/// scheme's own boundary term at a surface.
+fn column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    cx: &Context<'_, D, K, S>,
+    gp: &GridPass<D>,
+    sh: &Shares,
+    state: &State<D>,
+    form: AdjointForm,
+    bc_node: &[bool],
+    volume: &[f64],
+) -> Vec<Vector<D>> {
+    let sph_target = sph_column_targets(cx, gp, state, form, volume);
+    let (grid, mass, nodal_velocity) = (cx.grid, &cx.particles.mass, cx.nodal_velocity);
+    let n = state.len();
+    let nn = grid.num_nodes();
+    // Pure MPM on all particles: Σᵢ bᵢ m_q Sᵢq / Mᵢ with bᵢ = Σₚ Vₚ ∇Sᵢₚ
+    // (zero at interior nodes, the boundary term outside). The evaluations
+    // skip the stencils that add nothing to the coupled sums; pure MPM on
+    // all particles needs them all.
+    let mut full_stencils = vec![Stencil::default(); n];
+    mpm::stencils(cx.shape, grid, &state.x, &cx.particles.half_size, &gp.all, &sh.grid_row, &mut full_stencils);
+    let mut full_mass = vec![0.0; nn];
+    let mut b = vec![Vector::<D>::zeros(); nn];
+    // First and second moments about the node, for the least-squares rule.
+    let mut first = vec![Vector::<D>::zeros(); nn];
+    let mut second = vec![Matrix::<D>::zeros(); nn];
+    for p in 0..n {
+        for (i, w, g) in full_stencils[p].iter() {
+            full_mass[i] += mass[p] * w;
+            b[i] += g * volume[p];
+            if nodal_velocity == NodalVelocity::LeastSquares {
+                let wdx = (state.x[p] - grid.node_position(i)) * (mass[p] * w);
+                first[i] += wdx;
+                second[i] += wdx * (state.x[p] - grid.node_position(i)).transpose();
+            }
+        }
+    }
+    // Kᵢq / m_q of pure MPM on all particles under the scene's rule.
+    let penalty = crate::least_squares::slope_penalty(grid);
+    let full_coef: Vec<(f64, Vector<D>)> = (0..nn)
+        .map(|i| match nodal_velocity {
+            NodalVelocity::LeastSquares if full_mass[i] > 0.0 => {
+                crate::least_squares::coefficients(full_mass[i], &first[i], &second[i], penalty)
+            }
+            _ => (0.0, Vector::zeros()),
+        })
+        .collect();
+    (0..n)
+        .map(|q| {
+            if sh.alpha[q] > 0.0 {
+                return sph_target[q];
+            }
+            let mut t = Vector::<D>::zeros();
+            // Over the nodes the coupled grid rows read (free ones): a
+            // prescribed node's boundary term is not in any row, and asking
+            // for it makes a fixed-end bar's constraints inconsistent.
+            for (i, w, _) in gp.stencils[q].iter() {
+                if full_mass[i] > 0.0 && !bc_node[i] {
+                    t += match nodal_velocity {
+                        NodalVelocity::MassWeighted => b[i] * (mass[q] * w / full_mass[i]),
+                        NodalVelocity::LeastSquares => {
+                            let (alpha, beta) = full_coef[i];
+                            b[i] * (mass[q] * w * (alpha + beta.dot(&(state.x[q] - grid.node_position(i)))))
+                        }
+                    };
+                }
+            }
+            t
+        })
+        .collect()
+}
+
+/// The column sums of pure SPH on all particles (every pair listed).
+fn sph_column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    cx: &Context<'_, D, K, S>,
+    gp: &GridPass<D>,
+    state: &State<D>,
+    form: AdjointForm,
+    volume: &[f64],
+) -> Vec<Vector<D>> {
+    let (n, h, mass) = (state.len(), cx.h(), &cx.particles.mass);
+    let mut all_pairs = NeighborList::default();
+    all_pairs.build(&state.x, &gp.all, &gp.all, h);
+    let mut sph_target = vec![Vector::<D>::zeros(); n];
+    for p in 0..n {
+        let mut moment = Matrix::<D>::zeros();
+        let grads: Vec<(usize, Vector<D>)> = all_pairs
+            .of(p)
+            .iter()
+            .map(|&q| {
+                let q = q as usize;
+                (q, cx.kernel.grad_w(&(state.x[p] - state.x[q]), h) * (mass[q] / state.density[p]))
+            })
+            .collect();
+        for (q, g) in &grads {
+            moment += (state.x[*q] - state.x[p]) * g.transpose();
+        }
+        let mt = if form.corrected_gradient {
+            moment.try_inverse().map(|m| m.transpose()).unwrap_or_else(Matrix::identity)
+        } else {
+            Matrix::identity()
+        };
+        for (q, g) in &grads {
+            let g = mt * g * volume[p];
+            sph_target[*q] += g;
+            sph_target[p] -= g;
+        }
+    }
+    sph_target
+}

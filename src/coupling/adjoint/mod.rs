@@ -1,0 +1,534 @@
+//! Adjoint couplings: one strain-rate operator for every particle and forces
+//! that are its exact adjoint, so energy and momentum are conserved.
+//!
+//! Each particle's row of the operator is a blend α·(SPH row) + (1 − α)·(grid
+//! row): the grid rows come from P2G, the nodal rule and G2P of the particles
+//! with a grid share ([`GridPass`]), the SPH rows from [`operator`]. The
+//! consistent coupling adds the band correction ([`band`], set up by
+//! [`band_setup`]), a fixed sparse operator that restores the patch test.
+
+pub mod band;
+mod band_setup;
+pub mod operator;
+
+pub use band::{BandCorrection, CorrectionReport};
+pub use operator::Hourglass;
+
+use super::one_way::{self, OneWayWorkspace, Paper};
+use super::{Context, Coupling, GridPass, Output, Shares, loads};
+use crate::error::Error;
+use crate::kernel::Kernel;
+use crate::least_squares::{FitInput, NodalVelocity};
+use crate::math::{Matrix, Vector};
+use crate::mpm::{self, G2pOutput, GridState, P2gInput};
+use crate::neighbors::NeighborList;
+use crate::shape::ShapeFn;
+use crate::sim::StageClock;
+use crate::sph::TensionTensors;
+use crate::state::State;
+use operator::{ForceInput, SphRows};
+use rayon::prelude::*;
+
+/// How an adjoint coupling builds its strain-rate operator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdjointForm {
+    /// Width of the linear SPH→MPM blend of α, in cells, centred on the
+    /// interface; 0 for a sharp switch.
+    pub blend_cells: f64,
+    /// Use the kernel-gradient-corrected SPH gradient (Randles–Libersky):
+    /// Lₐ = [Σ V (v_b − vₐ) ⊗ ∇W] Mₐ⁻¹ with Mₐ = Σ V (x_b − xₐ) ⊗ ∇W, exact for
+    /// linear fields in every dimension and at free surfaces.
+    pub corrected_gradient: bool,
+    /// Add the band correction: a fixed sparse operator δB, computed from the
+    /// initial configuration, that makes the coupled operator reproduce linear
+    /// fields and obey the discrete divergence theorem Σₚ Vₚ Bₚq = 0 at every
+    /// interior particle of the band.
+    pub band_correction: bool,
+    /// SPH rows see every neighbour at the velocity it moves with, dx/dt =
+    /// α v + (1 − α) v̂ with v̂ = Σᵢ Sᵢ vᵢ the grid velocity at the point, instead
+    /// of its own velocity. A material point's own velocity carries components
+    /// the grid cannot see (MPM's null space: they strain nothing and move
+    /// nothing); read by SPH rows they give those components a stiffness only
+    /// the band has, a soft mode that lets the band drift under a stress
+    /// gradient. Seen through the grid, the null space stays null; the forces,
+    /// the adjoint, reach material points through the grid.
+    pub grid_kinematics: bool,
+}
+
+/// The one-cell linear blend (physics reference §5.1): α = 1 in SPH, 0 in MPM,
+/// linear across one cell centred on the interface; SPH rows use the adjoint
+/// weights m_b/ρₐ; forces are the exact adjoint. Conserves energy and momentum,
+/// but leaves ghost forces in the band (a uniform stress is not in equilibrium
+/// there).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Blended;
+
+/// Conservative and consistent: the sharp adjoint coupling (each particle's
+/// row from its own scheme, forces the exact adjoint) with corrected SPH
+/// gradients, grid kinematics and the band correction, so that it conserves
+/// energy and momentum *and* passes the patch test (linear velocity → uniform strain rate, uniform
+/// stress → no force on any interior particle).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Consistent;
+
+impl Blended {
+    /// The operator's form.
+    pub const FORM: AdjointForm =
+        AdjointForm { blend_cells: 1.0, corrected_gradient: false, band_correction: false, grid_kinematics: false };
+}
+
+impl Consistent {
+    /// The operator's form.
+    pub const FORM: AdjointForm =
+        AdjointForm { blend_cells: 0.0, corrected_gradient: true, band_correction: true, grid_kinematics: true };
+}
+
+/// The buffers of an adjoint coupling, each sized at its first evaluation.
+#[derive(Default)]
+pub struct AdjointWorkspace<const D: usize> {
+    /// Shares and grid pass; with no SPH share the one-way pass runs on them.
+    base: OneWayWorkspace<D>,
+    neighbors: NeighborList,
+    /// ∇ₐWₐb of every listed pair.
+    pair_grad: Vec<Vector<D>>,
+    l_sph: Vec<Matrix<D>>,
+    l_grid: Vec<Matrix<D>>,
+    m_inv: Vec<Matrix<D>>,
+    p_stress: Vec<Matrix<D>>,
+    vs: Vec<Matrix<D>>,
+    acc_grid: Vec<Vector<D>>,
+    v_grid: Vec<Vector<D>>,
+    /// The velocity each particle moves with (dx/dt).
+    w_kin: Vec<Vector<D>>,
+    f_route: Vec<Vector<D>>,
+    acc_route: Vec<Vector<D>>,
+    node_force: Vec<Vector<D>>,
+    node_accel: Vec<Vector<D>>,
+    band: Option<BandCorrection<D>>,
+    tension: TensionTensors<D>,
+    disp: Vec<Vector<D>>,
+    disp_grad: Vec<Matrix<D>>,
+    disp_minv: Vec<Matrix<D>>,
+    /// The shares were rebuilt from the state of the last evaluation.
+    rebuilt: bool,
+}
+
+impl<const D: usize> AdjointWorkspace<D> {
+    fn resize(&mut self, n: usize) {
+        self.base.grid.resize(n);
+        if self.l_sph.len() == n {
+            return;
+        }
+        for m in [&mut self.l_sph, &mut self.l_grid, &mut self.p_stress, &mut self.vs, &mut self.disp_grad] {
+            *m = vec![Matrix::zeros(); n];
+        }
+        self.m_inv = vec![Matrix::identity(); n];
+        self.disp_minv = vec![Matrix::identity(); n];
+        for v in [&mut self.acc_grid, &mut self.v_grid, &mut self.w_kin, &mut self.f_route, &mut self.acc_route] {
+            *v = vec![Vector::zeros(); n];
+        }
+        self.disp = vec![Vector::zeros(); n];
+    }
+
+    fn shares(&self) -> &Shares {
+        &self.base.shares
+    }
+}
+
+/// An adjoint coupling is a [`Coupling`] through its [`AdjointForm`].
+macro_rules! adjoint_coupling {
+    ($ty:ty, $name:literal) => {
+        impl<const D: usize> Coupling<D> for $ty {
+            type Workspace = AdjointWorkspace<D>;
+            fn name(&self) -> &'static str {
+                $name
+            }
+            fn prepare<K: Kernel<D>, S: ShapeFn<D>>(
+                &self,
+                ws: &mut Self::Workspace,
+                cx: &Context<'_, D, K, S>,
+                x: &[Vector<D>],
+            ) -> bool {
+                prepare(ws, cx, x, Self::FORM)
+            }
+            fn rates<K: Kernel<D>, S: ShapeFn<D>>(
+                &self,
+                ws: &mut Self::Workspace,
+                cx: &Context<'_, D, K, S>,
+                state: &State<D>,
+                t: f64,
+                out: Output<'_, D>,
+                kick: Option<f64>,
+            ) -> Result<(), Error> {
+                rates(ws, cx, state, t, out, kick, Self::FORM)
+            }
+            fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
+                // The pass couples every velocity to every other through the
+                // band: only the plain MPM pass (no SPH share) fuses a kick.
+                !ws.shares().any_sph_share && cx.nodal_velocity == NodalVelocity::MassWeighted
+            }
+            fn schemes_changed(&self, ws: &mut Self::Workspace) {
+                ws.base.shares.clear();
+            }
+            fn rebuild<K: Kernel<D>, S: ShapeFn<D>>(
+                &self,
+                ws: &mut Self::Workspace,
+                cx: &Context<'_, D, K, S>,
+                state: &State<D>,
+            ) -> Result<bool, Error> {
+                rebuild(ws, cx, state, Self::FORM)
+            }
+            fn take_rebuilt(&self, ws: &mut Self::Workspace) -> bool {
+                std::mem::take(&mut ws.rebuilt)
+            }
+            fn sph_reads_grid(&self) -> bool {
+                true
+            }
+            fn supports_hourglass(&self) -> bool {
+                true
+            }
+            fn band_report(&self, ws: &Self::Workspace) -> Option<CorrectionReport> {
+                ws.band.as_ref().map(|b| b.report)
+            }
+            fn grid_state<'w>(&self, ws: &'w Self::Workspace) -> Option<&'w GridState<D>> {
+                Some(&ws.base.grid.grid)
+            }
+            fn neighbour_searches(&self, ws: &Self::Workspace) -> u64 {
+                ws.neighbors.searches()
+            }
+        }
+    };
+}
+
+adjoint_coupling!(Blended, "blended");
+adjoint_coupling!(Consistent, "consistent");
+
+/// Shares from the blend of `form` if they are stale; whether SPH sums run.
+fn prepare<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    x: &[Vector<D>],
+    form: AdjointForm,
+) -> bool {
+    if ws.base.shares.stale(x.len()) {
+        ws.rebuilt = true;
+        ws.base.shares.compute(x, &cx.particles.scheme, form.blend_cells * cx.h(), cx.spacing);
+    }
+    ws.shares().any_sph_share || cx.any_sph()
+}
+
+/// Rebuild the shares and the band correction from `state` (re-typing).
+///
+/// Energy stays balanced across a rebuild: the forces of every evaluation
+/// are the exact adjoint of that evaluation's operator, so the power of
+/// the forces is minus the stress power whatever operator it is.
+fn rebuild<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    form: AdjointForm,
+) -> Result<bool, Error> {
+    ws.base.shares.clear();
+    ws.band = None;
+    prepare(ws, cx, &state.x, form);
+    if form.band_correction && ws.shares().any_sph_share {
+        let mut clock = StageClock::default();
+        ws.band = Some(band_setup::solve(ws, cx, state, form, &mut clock)?);
+    }
+    ws.rebuilt = false;
+    Ok(true)
+}
+
+/// Stencils, active nodes and scatter flags: nodes touched by a particle
+/// with α < 1 are active, and every particle touching an active node
+/// scatters (so nodal velocities are complete and grid shares sum to one).
+fn stencils<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    gp: &mut GridPass<D>,
+    shares: &mut Shares,
+    cx: &Context<'_, D, K, S>,
+    x: &[Vector<D>],
+) -> Result<(), Error> {
+    let half_size = &cx.particles.half_size;
+    gp.grid.reset(cx.grid.num_nodes());
+    let outside = mpm::stencils(cx.shape, cx.grid, x, half_size, &shares.grid_row, &shares.grid_row, &mut gp.stencils);
+    if let Some(p) = outside {
+        return Err(Error::ParticleOutsideGrid { step: 0, particle: p, position: x[p].iter().copied().collect() });
+    }
+    gp.grid.bin(cx.grid, x);
+    mpm::mark_active(&mut gp.grid, &gp.stencils, &shares.grid_row);
+    // Pure SPH particles (α = 1) need a stencil only if they reach an
+    // active node: most of an SPH region never computes its weights.
+    mpm::stencils_near_active(cx.shape, cx.grid, &gp.grid, x, half_size, &shares.sph_only, &mut gp.stencils);
+    let (grid, stencils, alpha, marked) = (&gp.grid, &gp.stencils, &shares.alpha, &shares.grid_row);
+    gp.scatter
+        .par_iter_mut()
+        .zip(shares.grid_share.par_iter_mut())
+        .enumerate()
+        .with_min_len(crate::PAR_MIN_LEN)
+        .for_each(|(p, (sc, share))| {
+            *sc = mpm::touches_active_as(grid, &stencils[p], marked[p]);
+            *share = if *sc { 1.0 - alpha[p] } else { 0.0 };
+        });
+    Ok(())
+}
+
+/// The fields the nominal operator is evaluated at.
+struct Fields<'a, const D: usize> {
+    x: &'a [Vector<D>],
+    v: &'a [Vector<D>],
+    rho: &'a [f64],
+    /// Pushed to the grid (zero when only L is wanted).
+    stress: &'a [Matrix<D>],
+    t: f64,
+}
+
+/// The nominal (uncorrected) coupled velocity gradient of every particle
+/// into `vel_grad`, with the stress of `f` also pushed to the grid.
+fn core<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    f: &Fields<'_, D>,
+    form: AdjointForm,
+    vel_grad: &mut [Matrix<D>],
+    clock: &mut StageClock,
+) -> Result<(), Error> {
+    ws.resize(f.x.len());
+    if ws.shares().any_grid_share {
+        stencils(&mut ws.base.grid, &mut ws.base.shares, cx, f.x)?;
+    }
+    clock.lap("stencils");
+    // Two material points (α = 0) add nothing to any SPH sum, so their
+    // pairs are not listed.
+    ws.neighbors.build_one_sided(f.x, &ws.base.shares.sph_row, cx.h());
+    operator::pair_gradients(cx.kernel, f.x, &ws.neighbors, cx.h(), &mut ws.pair_grad);
+    clock.lap("neighbour search and kernel gradients");
+    if ws.shares().any_grid_share {
+        grid(ws, cx, f);
+        clock.lap("grid transfer (P2G, nodes, G2P)");
+    }
+    rows(ws, cx, f, form, vel_grad);
+    clock.lap("SPH velocity gradients");
+    Ok(())
+}
+
+/// The grid's part of the nominal coupled operator: P2G of the particles
+/// that scatter, the nodal solve and G2P.
+fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    f: &Fields<'_, D>,
+) {
+    let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
+    let inp = P2gInput {
+        v: f.v,
+        volume: cx.volume,
+        stress: f.stress,
+        mass: &cx.particles.mass,
+        scatter: &gp.scatter,
+        stencils: &gp.stencils,
+        body_accel: cx.gravity,
+        grid_share: Some(&shares.grid_share),
+    };
+    mpm::p2g(&mut gp.grid, &inp);
+    loads::through_grid(cx, f.x, f.t, &shares.grid_share, &mut gp.grid.force);
+    let fit = FitInput {
+        x: f.x,
+        v: f.v,
+        mass: &cx.particles.mass,
+        scatter: &gp.scatter,
+        stencils: &gp.stencils,
+        mass_cutoff: cx.mass_cutoff,
+        bcs: cx.node_bcs,
+    };
+    let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
+    cx.nodal_velocity.update_nodes_and_g2p(&mut gp.least_squares, &mut gp.grid, cx.grid, &fit, None, &gp.scatter, out);
+}
+
+/// The SPH rows' inputs, reading velocities `v`.
+/// A macro, so that the borrows of the workspace's fields stay apart.
+macro_rules! sph_rows {
+    ($ws:expr, $cx:expr, $x:expr, $v:expr, $rho:expr) => {
+        SphRows {
+            x: $x,
+            v: $v,
+            density: $rho,
+            mass: &$cx.particles.mass,
+            alpha: &$ws.base.shares.alpha,
+            neighbors: &$ws.neighbors,
+            grad_w: &$ws.pair_grad,
+            h: $cx.h(),
+        }
+    };
+}
+
+/// The velocity each particle moves with, and the SPH rows of the nominal
+/// operator blended with the grid rows into `vel_grad`.
+fn rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    f: &Fields<'_, D>,
+    form: AdjointForm,
+    vel_grad: &mut [Matrix<D>],
+) {
+    // SPH rows read it when the form asks for grid kinematics (see
+    // AdjointForm::grid_kinematics).
+    let (alpha, scatter, v_grid, v) = (&ws.base.shares.alpha, &ws.base.grid.scatter, &ws.v_grid, f.v);
+    ws.w_kin.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, w)| {
+        let a = alpha[p];
+        *w = if scatter[p] && a < 1.0 { v[p] * a + v_grid[p] * (1.0 - a) } else { v[p] };
+    });
+    let rows = sph_rows!(ws, cx, f.x, if form.grid_kinematics { &ws.w_kin } else { f.v }, f.rho);
+    operator::gradients(&rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
+    let (alpha, l_sph, l_grid) = (&ws.base.shares.alpha, &ws.l_sph, &ws.l_grid);
+    vel_grad.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, l)| {
+        let a = alpha[p];
+        *l = l_sph[p] * a + if a < 1.0 { l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
+    });
+}
+
+/// Rates for an adjoint coupling: one strain-rate operator for every
+/// particle and forces that are its exact adjoint.
+fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    t: f64,
+    out: Output<'_, D>,
+    kick: Option<f64>,
+    form: AdjointForm,
+) -> Result<(), Error> {
+    // With no SPH share anywhere the coupling is plain MPM (no band, no SPH
+    // rows, nothing to route): the one-way MPM pass is the same sums without
+    // the neighbour search and the SPH passes.
+    if !ws.shares().any_sph_share {
+        return one_way::rates(Paper, &mut ws.base, cx, state, t, out, kick);
+    }
+    let Output { rates: out, vel_grad, clock } = out;
+    if form.band_correction && ws.band.is_none() {
+        clock.lap("wave speeds and volumes");
+        ws.band = Some(band_setup::solve(ws, cx, state, form, clock)?);
+        clock.lap("band correction solve (once)");
+    }
+    let f = Fields { x: &state.x, v: &state.v, rho: &state.density, stress: &state.stress, t };
+    core(ws, cx, &f, form, vel_grad, clock)?;
+    let kin = if form.grid_kinematics { &ws.w_kin } else { &state.v };
+    if let Some(band) = &ws.band {
+        band.add_velocity_gradient(kin, vel_grad);
+    }
+    let (alpha, m_inv) = (&ws.base.shares.alpha, &ws.m_inv);
+    ws.p_stress.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, ps)| {
+        let a = alpha[p];
+        let rho = state.density[p];
+        *ps = if a > 0.0 { state.stress[p] * m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
+    });
+    clock.lap("band correction");
+    forces(ws, cx, state, form, vel_grad, &mut out.v, clock);
+    route_and_gather(ws, cx, state, form, &mut out.v, clock);
+    out.x.copy_from_slice(&ws.w_kin);
+    let vel_grad = &*vel_grad;
+    out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
+        *d = -state.density[p] * vel_grad[p].trace();
+    });
+    loads::on_particles(cx, &ws.base.shares.alpha, ws.shares().any_sph_share, t, out);
+    Ok(())
+}
+
+/// The SPH forces, the adjoint of the SPH rows (with the pair terms), and
+/// the band correction's forces.
+fn forces<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    form: AdjointForm,
+    vel_grad: &[Matrix<D>],
+    accel: &mut [Vector<D>],
+    clock: &mut StageClock,
+) {
+    if let Some(a) = cx.artificial_stress {
+        ws.tension.compute(a, &ws.base.shares.alpha, &state.stress, &state.density, cx.positive_part);
+    }
+    let elastic_hg = cx.hourglass.is_some_and(|h| h.stiffness > 0.0);
+    if elastic_hg {
+        let reference = cx.reference;
+        ws.disp.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
+            *d = state.x[p] - reference[p];
+        });
+        let rows = sph_rows!(ws, cx, &state.x, &ws.disp, &state.density);
+        operator::gradients(&rows, form.corrected_gradient, &mut ws.disp_grad, &mut ws.disp_minv);
+    }
+    let rows = sph_rows!(ws, cx, &state.x, if form.grid_kinematics { &ws.w_kin } else { &state.v }, &state.density);
+    let fin = ForceInput {
+        artificial_stress: cx.artificial_stress.map(|a| (&ws.tension.r[..], cx.inv_w_dp, a, cx.reference)),
+        displacement: elastic_hg.then_some((&ws.disp[..], &ws.disp_grad[..])),
+        p: &ws.p_stress,
+        vel_grad,
+        wave_speed: cx.wave,
+        viscosity: cx.viscosity,
+        hourglass: cx.hourglass,
+    };
+    clock.lap("SPH stress tensors");
+    operator::forces(cx.kernel, &rows, &fin, accel);
+    clock.lap("SPH forces");
+    if let Some(band) = &ws.band {
+        let volume = cx.volume;
+        ws.vs.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, vs)| {
+            *vs = state.stress[p] * volume[p];
+        });
+        band.add_forces(&ws.vs, &cx.particles.mass, accel);
+        clock.lap("band correction");
+    }
+}
+
+/// With grid kinematics, the (1 − α) share of the SPH forces goes back
+/// through the grid; then every scattering particle adds its grid forces.
+fn route_and_gather<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    form: AdjointForm,
+    accel: &mut [Vector<D>],
+    clock: &mut StageClock,
+) {
+    let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
+    if form.grid_kinematics && shares.any_grid_share {
+        // The SPH rows read (1 − α) of a particle's velocity from the grid,
+        // so (1 − α) of the force they exert on it goes back through the grid.
+        let (alpha, scatter, mass) = (&shares.alpha, &gp.scatter, &cx.particles.mass);
+        ws.f_route.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+            |(p, (f, acc))| {
+                let a = alpha[p];
+                *f = if scatter[p] && a < 1.0 {
+                    let routed = *acc * ((1.0 - a) * mass[p]);
+                    *acc *= a;
+                    routed
+                } else {
+                    Vector::zeros()
+                };
+            },
+        );
+        // The adjoint of the nodal rule the grid velocity was read with.
+        let rule = mpm::AdjointWeights::of(cx.nodal_velocity, &gp.least_squares, cx.grid, &state.x);
+        mpm::route_weighted(
+            &mut gp.grid,
+            &gp.stencils,
+            &gp.scatter,
+            &ws.f_route,
+            cx.mass_cutoff,
+            cx.node_bcs,
+            &mut ws.node_force,
+            &mut ws.node_accel,
+            &mut ws.acc_route,
+            rule,
+        );
+        clock.lap("forces routed through the grid");
+    }
+    let (scatter, acc_grid, acc_route) = (&gp.scatter, &ws.acc_grid, &ws.acc_route);
+    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, a)| {
+        if scatter[p] {
+            *a += acc_grid[p];
+            if form.grid_kinematics {
+                *a += acc_route[p];
+            }
+        }
+    });
+}

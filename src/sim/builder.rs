@@ -1,0 +1,347 @@
+//! Assembling a simulation: bodies, boundary conditions, effects, coupling
+//! and integrator.
+
+use super::{BodySlot, Model, SchemeMap, Simulation};
+use crate::bc::ParticleBcs;
+use crate::coupling::adjoint::Hourglass;
+use crate::coupling::{self, Consistent, Coupling, CouplingPass};
+use crate::effect::Effect;
+use crate::error::Error;
+use crate::grid::Grid;
+use crate::integrate::IntegratorKind;
+use crate::kernel::Kernel;
+use crate::least_squares::NodalVelocity;
+use crate::material::{Body, Constitutive};
+use crate::math::{Dim, Vector};
+use crate::mpm::NodeVelocity;
+use crate::particles::{Particles, Scheme};
+use crate::shape::{ShapeFn, Stencil};
+use crate::sph::{ArtificialStress, ArtificialViscosity};
+use crate::state::State;
+use nalgebra::Const;
+use std::ops::Range;
+
+/// Assembles a [`Simulation`]: bodies of particles, boundary conditions,
+/// effects, coupling and integrator.
+pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    particles: Particles<D>,
+    x: Vec<Vector<D>>,
+    bodies: Vec<BodySlot<D>>,
+    grid: Grid<D>,
+    kernel: K,
+    shape: S,
+    coupling: Box<dyn CouplingPass<D, K, S>>,
+    viscosity: Option<ArtificialViscosity>,
+    damping: Option<f64>,
+    hourglass: Option<Hourglass>,
+    artificial_stress: Option<ArtificialStress>,
+    gravity: Option<Vector<D>>,
+    effects: Vec<Box<dyn Effect<D>>>,
+    node_bcs: Vec<NodeVelocity>,
+    bcs: ParticleBcs<D>,
+    spacing: f64,
+    nodal_velocity: NodalVelocity,
+    retype: Option<SchemeMap<D>>,
+}
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
+    /// Start from a grid (its cell width is also the SPH support radius), a
+    /// kernel and a shape function. The coupling defaults to [`Consistent`],
+    /// the one that conserves energy and momentum and passes the patch test.
+    pub fn new(grid: Grid<D>, kernel: K, shape: S) -> Self {
+        Self {
+            particles: Particles::default(),
+            x: Vec::new(),
+            bodies: Vec::new(),
+            grid,
+            kernel,
+            shape,
+            coupling: coupling::boxed(Consistent),
+            viscosity: None,
+            damping: None,
+            hourglass: None,
+            artificial_stress: None,
+            gravity: None,
+            effects: Vec::new(),
+            node_bcs: Vec::new(),
+            bcs: ParticleBcs::default(),
+            spacing: f64::INFINITY,
+            nodal_velocity: NodalVelocity::MassWeighted,
+            retype: None,
+        }
+    }
+
+    /// Add a body: particles at `positions` on a lattice of spacing `spacing`
+    /// (volume spacing^D each, GIMP half-size spacing/2), of one material and
+    /// density, each advanced by the scheme `scheme_at` returns for its position.
+    /// Returns the body's particle range.
+    pub fn body<M: Constitutive<D>>(
+        &mut self,
+        positions: &[Vector<D>],
+        spacing: f64,
+        density: f64,
+        material: M,
+        scheme_at: impl Fn(&Vector<D>) -> Scheme,
+    ) -> Result<Range<usize>, Error> {
+        let full = vec![1.0; positions.len()];
+        self.body_with_fractions(positions, &full, spacing, density, material, scheme_at)
+    }
+
+    /// Like [`Self::body`], with particle p carrying the fraction `fraction[p]`
+    /// of a full lattice cell's volume (and mass): a cell cut by a curved
+    /// surface keeps only its material part, so the body's volume is that of
+    /// the shape rather than of a staircase. GIMP half-sizes stay spacing/2.
+    pub fn body_with_fractions<M: Constitutive<D>>(
+        &mut self,
+        positions: &[Vector<D>],
+        fraction: &[f64],
+        spacing: f64,
+        density: f64,
+        material: M,
+        scheme_at: impl Fn(&Vector<D>) -> Scheme,
+    ) -> Result<Range<usize>, Error> {
+        if fraction.len() != positions.len() {
+            return Err(Error::invalid(
+                "body.fraction",
+                format!("{} fractions for {} particles", fraction.len(), positions.len()),
+            ));
+        }
+        if let Some(p) = fraction.iter().position(|f| !(*f > 0.0 && *f <= 1.0)) {
+            return Err(Error::invalid(
+                "body.fraction",
+                format!("particle {p}: must be in (0, 1], got {}", fraction[p]),
+            ));
+        }
+        if positions.is_empty() {
+            return Err(Error::invalid("body.positions", "a body needs at least one particle"));
+        }
+        if !(spacing > 0.0 && spacing.is_finite()) {
+            return Err(Error::invalid("body.spacing", format!("must be positive, got {spacing}")));
+        }
+        if !(density > 0.0 && density.is_finite()) {
+            return Err(Error::invalid("body.density", format!("must be positive, got {density}")));
+        }
+        let start = self.x.len();
+        let vol = spacing.powi(D as i32);
+        for (x, f) in positions.iter().zip(fraction) {
+            self.x.push(*x);
+            self.particles.mass.push(density * vol * f);
+            self.particles.rest_density.push(density);
+            self.particles.half_size.push(Vector::repeat(0.5 * spacing));
+            self.particles.scheme.push(scheme_at(x));
+            self.particles.body.push(self.bodies.len());
+        }
+        let range = start..self.x.len();
+        self.bodies.push(BodySlot { range: range.clone(), material: Box::new(Body::new(material, positions.len())) });
+        self.spacing = self.spacing.min(spacing);
+        Ok(range)
+    }
+
+    /// Particles added so far.
+    pub fn particle_count(&self) -> usize {
+        self.x.len()
+    }
+    /// Indices of the particles added so far that satisfy a predicate on position.
+    pub fn particles_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
+        (0..self.x.len()).filter(|&p| pred(&self.x[p])).collect()
+    }
+
+    /// Indices of the particles in the `count` outermost lattice layers along
+    /// `axis`, on the high side if `high`: within (count − ½) of its own
+    /// spacing of the extreme coordinate, so a layer is a row of the lattice.
+    pub fn outer_layers(&self, axis: usize, high: bool, count: usize) -> Vec<usize> {
+        let c = |p: usize| if high { self.x[p][axis] } else { -self.x[p][axis] };
+        let extreme = (0..self.x.len()).map(c).fold(f64::NEG_INFINITY, f64::max);
+        (0..self.x.len())
+            .filter(|&p| extreme - c(p) < (2.0 * count as f64 - 1.0) * self.particles.half_size[p][axis])
+            .collect()
+    }
+
+    /// Indices of the grid nodes that satisfy a predicate on position.
+    pub fn nodes_where(&self, pred: impl Fn(&Vector<D>) -> bool) -> Vec<usize> {
+        (0..self.grid.num_nodes()).filter(|&n| pred(&self.grid.node_position(n))).collect()
+    }
+
+    /// Use another coupling strategy.
+    pub fn coupling(mut self, c: impl Coupling<D>) -> Self {
+        self.coupling = coupling::boxed(c);
+        self
+    }
+    /// Use another coupling strategy, already made a pass (from
+    /// [`coupling::by_name`], say).
+    pub fn coupling_pass(mut self, c: Box<dyn CouplingPass<D, K, S>>) -> Self {
+        self.coupling = c;
+        self
+    }
+    /// Turn artificial viscosity on (it is off unless asked for).
+    pub fn viscosity(mut self, av: ArtificialViscosity) -> Self {
+        self.viscosity = Some(av);
+        self
+    }
+    /// Mass-proportional damping dv/dt −= c v (off unless asked for).
+    pub fn damping(mut self, c: f64) -> Self {
+        self.damping = Some(c);
+        self
+    }
+    /// Monaghan–Gray artificial stress against the tensile instability (off unless asked for).
+    pub fn artificial_stress(mut self, a: ArtificialStress) -> Self {
+        self.artificial_stress = Some(a);
+        self
+    }
+    /// Hourglass control of SPH pairs (needs an adjoint coupling).
+    pub fn hourglass(mut self, hg: Hourglass) -> Self {
+        self.hourglass = Some(hg);
+        self
+    }
+    /// Re-type particles as they move: after every step each particle takes
+    /// the scheme `map` gives at its position, keeping its whole state (so
+    /// velocity and stress are continuous by construction). With an adjoint
+    /// coupling a step that changes a scheme also rebuilds the shares and
+    /// the band correction from the new configuration (one band solve).
+    pub fn retype(mut self, map: SchemeMap<D>) -> Self {
+        self.retype = Some(map);
+        self
+    }
+    /// How nodal velocities are formed (see [`crate::least_squares`]); the
+    /// least-squares fit needs linear hats.
+    pub fn nodal_velocity(mut self, nv: NodalVelocity) -> Self {
+        self.nodal_velocity = nv;
+        self
+    }
+    /// Add an effect of the program's own (see [`crate::effect`]).
+    pub fn effect(mut self, effect: impl Effect<D> + 'static) -> Self {
+        self.effects.push(Box::new(effect));
+        self
+    }
+
+    /// A uniform body acceleration (m/s²).
+    pub fn gravity(mut self, g: Vector<D>) -> Self {
+        self.gravity = Some(g);
+        self
+    }
+    /// Prescribe a nodal velocity component.
+    pub fn node_velocity(mut self, bc: NodeVelocity) -> Self {
+        self.node_bcs.push(bc);
+        self
+    }
+    /// Particle boundary conditions.
+    pub fn bcs(&mut self) -> &mut ParticleBcs<D> {
+        &mut self.bcs
+    }
+
+    /// Finish with an integrator and a Courant number.
+    pub fn build(self, integrator: IntegratorKind, courant: f64) -> Result<Simulation<D, K, S>, Error>
+    where
+        Const<D>: Dim<D>,
+    {
+        if self.x.is_empty() {
+            return Err(Error::invalid("bodies", "the simulation has no particles"));
+        }
+        let n = self.x.len();
+        let check = |list: &[usize], what: &str| -> Result<(), Error> {
+            match list.iter().find(|&&p| p >= n) {
+                Some(p) => Err(Error::invalid(what, format!("particle index {p} out of range (n = {n})"))),
+                None => Ok(()),
+            }
+        };
+        for t in &self.bcs.tractions {
+            check(&t.particles, "traction.particles")?;
+            let nonzero = t.normal.iter().filter(|c| **c != 0.0).count();
+            if nonzero != 1 || (t.normal.norm() - 1.0).abs() > 1e-12 {
+                return Err(Error::invalid("traction.normal", "must be a unit vector along a coordinate axis"));
+            }
+        }
+        for l in &self.bcs.layer_stress {
+            check(&l.particles, "layer_stress.particles")?;
+        }
+        for v in &self.bcs.velocity {
+            check(&v.particles, "particle_velocity.particles")?;
+        }
+        let nn = self.grid.num_nodes();
+        for b in &self.node_bcs {
+            if b.axis >= D || b.nodes.iter().any(|&i| i >= nn) {
+                return Err(Error::invalid("node_velocity", "axis or node index out of range"));
+            }
+        }
+        if let Some(c) = self.damping
+            && !(c >= 0.0 && c.is_finite())
+        {
+            return Err(Error::invalid("damping", format!("must be non-negative, got {c}")));
+        }
+        if self.hourglass.is_some() && !self.coupling.supports_hourglass() {
+            return Err(Error::invalid(
+                "hourglass",
+                format!(
+                    "hourglass control needs an adjoint coupling (blended or consistent), not `{}`",
+                    self.coupling.name()
+                ),
+            ));
+        }
+        if self.nodal_velocity == NodalVelocity::LeastSquares {
+            let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
+            if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {
+                return Err(Error::invalid(
+                    "nodal_velocity",
+                    format!(
+                        "least-squares nodal velocities need a shape function whose support is the cell (linear hats), not `{}`: a free surface's points sit on the edge of the next nodes' support, whose fits then cannot see the slope (see mpmsph::least_squares)",
+                        self.shape.name()
+                    ),
+                ));
+            }
+        }
+        let mut state = State::zeros(n);
+        state.x = self.x;
+        state.density = self.particles.rest_density.clone();
+        let model = Model {
+            particles: self.particles,
+            bodies: self.bodies,
+            grid: self.grid,
+            kernel: self.kernel,
+            shape: self.shape,
+            coupling: self.coupling,
+            viscosity: self.viscosity,
+            damping: self.damping,
+            hourglass: self.hourglass,
+            artificial_stress: self.artificial_stress,
+            positive_part: <Const<D> as Dim<D>>::positive_part,
+            reference: state.x.clone(),
+            gravity: self.gravity,
+            effects: self.effects,
+            node_bcs: self.node_bcs,
+            bcs: self.bcs,
+            spacing: self.spacing,
+            mass_cutoff: 0.0,
+            nodal_velocity: self.nodal_velocity,
+            retype: self.retype,
+            coupling_reference: None,
+            ws: Default::default(),
+        };
+        // Material points must start with their whole support on the grid.
+        for p in 0..n {
+            if model.particles.scheme[p] == Scheme::Mpm {
+                let mut st = Stencil::default();
+                if !model.shape.stencil(&model.grid, &state.x[p], &model.particles.half_size[p], &mut st) {
+                    return Err(Error::ParticleOutsideGrid {
+                        step: 0,
+                        particle: p,
+                        position: state.x[p].iter().copied().collect(),
+                    });
+                }
+            }
+        }
+        let mut sim = Simulation {
+            model,
+            state,
+            spare: State::default(),
+            integrator: integrator.build(),
+            time: 0.0,
+            step: 0,
+            dt: 0.0,
+            courant: None,
+            speeds: Vec::new(),
+            retyped: 0,
+        };
+        sim.set_courant(courant)?;
+        Ok(sim)
+    }
+}
