@@ -30,7 +30,7 @@ use crate::state::State;
 pub const SCF_HOWLAND: f64 = 3.14;
 
 /// The plate's scene at 20 particles per radius.
-pub const SCENE: &str = include_str!("../../scenes/plate_hole.toml");
+pub const SCENE: &str = crate::scene::PLATE_HOLE;
 
 /// Kirsch's σyy/S on the midline at distance r from the centre.
 pub fn kirsch(a: f64, r: f64) -> f64 {

@@ -40,8 +40,19 @@ use std::collections::BTreeMap;
 /// hole (`scenes/plate_hole.toml`) at 5 particles per hole radius, which
 /// takes seconds.
 pub fn default_scene() -> Scene {
-    crate::cases::plate_hole::scene(crate::cases::plate_hole::Resolution::Demo)
+    let base = Scene::from_toml(PLATE_HOLE, "scenes/plate_hole.toml").expect("the embedded plate scene is valid");
+    // The file has 20 particles per hole radius.
+    let mut s = base.refined(DEFAULT_PER_RADIUS / 20.0);
+    s.name = format!("{}-demo", s.name);
+    s
 }
+
+/// The plate-with-hole scene file (`scenes/plate_hole.toml`, 20 particles
+/// per hole radius), embedded: the default scene is this file refined.
+pub const PLATE_HOLE: &str = include_str!("../../scenes/plate_hole.toml");
+
+/// Particles per hole radius of the default scene.
+pub const DEFAULT_PER_RADIUS: f64 = 5.0;
 
 /// Most particle spacings a grid cell may span: the cell is the SPH support
 /// radius, so the neighbours of a particle grow as this ratio to the power D.

@@ -180,3 +180,9 @@ fn a_scene_that_retypes_switches_the_particles_that_cross_into_another_region() 
     let e = err(&no_regions);
     assert!(e.contains("retype") && e.contains("region"), "{e}");
 }
+
+#[test]
+fn the_default_scene_is_the_plate_file_at_the_demo_resolution() {
+    use crate::cases::plate_hole::{Resolution, scene};
+    assert_eq!(super::default_scene(), scene(Resolution::Demo));
+}
