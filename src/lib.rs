@@ -38,6 +38,7 @@
 pub const PAR_MIN_LEN: usize = 256;
 
 pub mod bc;
+#[cfg(feature = "cli")]
 pub mod cases;
 pub mod checkpoint;
 pub mod coupling;

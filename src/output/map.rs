@@ -2,7 +2,7 @@
 //! scalar (von Mises stress, say), SPH particles as discs and material points
 //! as squares so the split between the schemes is visible.
 
-use super::register_font;
+use super::plot::register_font;
 use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::particles::Scheme;

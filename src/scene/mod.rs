@@ -1096,4 +1096,5 @@ fn locate(text: &str, path: &str) -> (usize, usize) {
 }
 
 #[cfg(test)]
+#[cfg(feature = "cli")]
 mod tests;

@@ -673,8 +673,13 @@ where
     fn stage_times(&self) -> Vec<(String, f64)> {
         self.sim.model.stage_times().totals().iter().map(|(n, t)| (n.to_string(), *t)).collect()
     }
+    #[cfg(feature = "cli")]
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error> {
         crate::output::map::draw_von_mises(path, &self.scene.name, &self.sim)
+    }
+    #[cfg(not(feature = "cli"))]
+    fn draw_von_mises(&self, _path: &Path) -> Result<bool, Error> {
+        Ok(false)
     }
 }
 
