@@ -515,3 +515,101 @@ pub(crate) fn route_weighted<const D: usize>(
         }
     });
 }
+
+#[cfg(test)]
+mod tests {
+    //! The transfers on their own: P2G conserves mass and momentum and its
+    //! internal forces sum to zero, and P2G and G2P are each other's adjoint,
+    //! so the stress power −Σₚ Vₚ σₚ : Lₚ equals the work of the nodal forces.
+
+    use super::*;
+    use crate::shape::{Gimp, Linear};
+
+    /// A reproducible value in [−1, 1) from an index and a salt.
+    fn noise(i: usize, salt: usize) -> f64 {
+        let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (salt as u64).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z ^= z >> 31;
+        z = z.wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 29;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    fn check<const D: usize, S: ShapeFn<D>>(shape: S) {
+        let dx = 0.1;
+        let grid = Grid::<D>::covering(Vector::repeat(0.0), Vector::repeat(1.0), dx).unwrap();
+        // A jittered lattice of spacing dx/2 well inside the grid.
+        let per_axis = 8usize;
+        let n = per_axis.pow(D as u32);
+        let x: Vec<Vector<D>> = (0..n)
+            .map(|p| {
+                let mut k = p;
+                Vector::from_fn(|d, _| {
+                    let i = k % per_axis;
+                    k /= per_axis;
+                    0.3 + (i as f64 + 0.5 + 0.3 * noise(p, d)) * 0.05
+                })
+            })
+            .collect();
+        let half = vec![Vector::<D>::repeat(0.025); n];
+        let all = vec![true; n];
+        let mut st = vec![Stencil::default(); n];
+        assert_eq!(stencils(&shape, &grid, &x, &half, &all, &all, &mut st), None, "support inside the grid");
+        let mass: Vec<f64> = (0..n).map(|p| 1.0 + 0.5 * noise(p, 7)).collect();
+        let volume: Vec<f64> = (0..n).map(|p| 1e-3 * (1.0 + 0.2 * noise(p, 8))).collect();
+        let v: Vec<Vector<D>> = (0..n).map(|p| Vector::from_fn(|d, _| noise(p, 10 + d))).collect();
+        let stress: Vec<Matrix<D>> = (0..n)
+            .map(|p| {
+                let a = Matrix::<D>::from_fn(|r, c| noise(p, 20 + r * D + c));
+                (a + a.transpose()) * 1e6
+            })
+            .collect();
+        let mut gs = GridState::<D>::default();
+        gs.reset(grid.num_nodes());
+        gs.bin(&grid, &x);
+        let inp = P2gInput {
+            v: &v,
+            volume: &volume,
+            stress: &stress,
+            mass: &mass,
+            scatter: &all,
+            stencils: &st,
+            body_accel: None,
+            grid_share: None,
+        };
+        p2g(&mut gs, &inp);
+        let total_mass: f64 = mass.iter().sum();
+        let grid_mass: f64 = gs.mass.iter().sum();
+        assert!((grid_mass / total_mass - 1.0).abs() < 1e-13, "{}: mass {grid_mass} vs {total_mass}", shape.name());
+        let p_particles: Vector<D> = v.iter().zip(&mass).map(|(v, m)| v * *m).sum();
+        let p_grid: Vector<D> = gs.momentum.iter().sum();
+        assert!((p_grid - p_particles).norm() < 1e-12 * total_mass, "{}: momentum", shape.name());
+        let f_scale: f64 = stress.iter().zip(&volume).map(|(s, v)| s.norm() * v / dx).sum();
+        let f_grid: Vector<D> = gs.force.iter().sum();
+        assert!(f_grid.norm() < 1e-13 * f_scale, "{}: internal forces sum to {}", shape.name(), f_grid.norm());
+        // Any nodal velocity field: the work of the nodal forces is the
+        // stress power of the gradients G2P reads from it, and the nodal
+        // momentum's pairing with it is the particles' with G2P's velocities.
+        for (i, u) in gs.velocity.iter_mut().enumerate() {
+            *u = Vector::from_fn(|d, _| noise(i, 40 + d));
+        }
+        let (mut acc, mut vel, mut l) = (vec![Vector::zeros(); n], vec![Vector::zeros(); n], vec![Matrix::zeros(); n]);
+        g2p(&gs, &st, &all, G2pOutput { accel: &mut acc, dx: &mut vel, vel_grad: &mut l });
+        let work: f64 = gs.force.iter().zip(&gs.velocity).map(|(f, u)| f.dot(u)).sum();
+        let power: f64 = -(0..n).map(|p| volume[p] * stress[p].dot(&l[p])).sum::<f64>();
+        let scale: f64 = (0..n).map(|p| volume[p] * stress[p].norm() * l[p].norm()).sum();
+        assert!((work - power).abs() < 1e-12 * scale, "{}: work {work} vs stress power {power}", shape.name());
+        let pair_grid: f64 = gs.momentum.iter().zip(&gs.velocity).map(|(m, u)| m.dot(u)).sum();
+        let pair_particles: f64 = (0..n).map(|p| mass[p] * v[p].dot(&vel[p])).sum();
+        assert!((pair_grid - pair_particles).abs() < 1e-12 * total_mass, "{}: transfer adjoint", shape.name());
+    }
+
+    #[test]
+    fn p2g_conserves_and_is_the_adjoint_of_g2p_in_every_dimension() {
+        check::<1, _>(Gimp);
+        check::<2, _>(Gimp);
+        check::<3, _>(Gimp);
+        check::<1, _>(Linear);
+        check::<2, _>(Linear);
+        check::<3, _>(Linear);
+    }
+}

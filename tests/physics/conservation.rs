@@ -98,3 +98,36 @@ fn hourglass_control_removes_the_odd_even_mode_and_keeps_the_patch_test() {
     let (patch, ghost) = cc::statics("consistent").unwrap();
     assert!(patch < 1e-12 && ghost < 1e-10);
 }
+
+/// The one-way pass of a free body of one scheme (pure SPH or pure MPM) is
+/// a sum of equal and opposite pair or node forces, so its total force is
+/// zero for any velocities and stresses: Σ m a = 0 to round-off, in D = 2, 3.
+fn one_way_total_force<const D: usize>(method: Method) -> f64
+where
+    Const<D>: Dim<D>,
+{
+    let spec = mpmsph::cases::block::BlockSpec::cells(6);
+    let mut sim = mpmsph::cases::block::free::<D, _>(&spec, method, Gimp, IntegratorKind::PredictorCorrector).unwrap();
+    sim.set_coupling(Paper);
+    let st = sim.state_mut();
+    for (p, (v, s)) in st.v.iter_mut().zip(st.stress.iter_mut()).enumerate() {
+        let f = |k: usize| ((p * 7 + k * 13) as f64 * 0.37).sin();
+        *v = Vector::from_fn(|d, _| f(d));
+        let a = Matrix::<D>::from_fn(|r, c| f(10 + r * D + c));
+        *s = (a + a.transpose()) * 1e6;
+    }
+    let r = sim.rates().unwrap();
+    let mass = &sim.model.particles.mass;
+    let total: Vector<D> = r.v.iter().zip(mass).map(|(a, m)| a * *m).sum();
+    let scale: f64 = r.v.iter().zip(mass).map(|(a, m)| a.norm() * m).sum();
+    total.norm() / scale
+}
+
+#[test]
+fn the_one_way_pass_of_a_free_body_exerts_no_net_force() {
+    for method in [Method::Sph, Method::Mpm] {
+        let (r2, r3) = (one_way_total_force::<2>(method), one_way_total_force::<3>(method));
+        eprintln!("{}: |Σ m a| / Σ m |a| = {r2:.2e} (2-D), {r3:.2e} (3-D)", method.name());
+        assert!(r2 < 1e-13 && r3 < 1e-13, "{}: {r2:e} (2-D), {r3:e} (3-D)", method.name());
+    }
+}

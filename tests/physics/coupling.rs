@@ -128,3 +128,29 @@ fn consistent_coupling_passes_the_patch_test_3d_straight_band() {
     assert!(patch < 1e-12, "strain-rate error {patch:e}");
     assert!(ghost < 1e-10, "ghost force {ghost:e} σ₀A");
 }
+
+/// The band correction's rows (linear exactness) and columns (the discrete
+/// divergence theorem against each scheme's own boundary term) are met to
+/// round-off after the solve, where the nominal operator misses them, in
+/// D = 1, 2, 3.
+fn band_residuals<const D: usize>() -> (f64, f64)
+where
+    Const<D>: Dim<D>,
+{
+    let spec = BlockSpec::cells(6);
+    let mut sim = block::free::<D, _>(&spec, Method::Coupled, Gimp, IntegratorKind::Leapfrog).unwrap();
+    sim.set_coupling(Consistent);
+    sim.rates().unwrap();
+    let r = sim.model.band_report().expect("a consistent coupled block has a band");
+    assert!(r.band > 0 && r.constraints > 0, "{r:?}");
+    (r.residual_before, r.residual_after)
+}
+
+#[test]
+fn the_band_correction_meets_its_row_and_column_conditions() {
+    for (d, (before, after)) in [(1, band_residuals::<1>()), (2, band_residuals::<2>()), (3, band_residuals::<3>())] {
+        eprintln!("D = {d}: scaled constraint violation {before:.2e} before, {after:.2e} after");
+        assert!(before > 1e-6, "D = {d}: the nominal operator already met the conditions ({before:e})");
+        assert!(after < 1e-10, "D = {d}: {after:e} after the solve");
+    }
+}
