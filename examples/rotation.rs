@@ -12,7 +12,7 @@ use mpmsph::cases::bar::Method;
 use mpmsph::cases::rotation::{Spin, SpinResult, centripetal_ratio, spin, spin_with};
 use mpmsph::error::Error;
 use mpmsph::integrate::IntegratorKind;
-use mpmsph::least_squares::NodalVelocity;
+use mpmsph::least_squares::NodalRule;
 use mpmsph::shape::{Gimp, Linear};
 
 fn row(label: String, r: Result<SpinResult, Error>) {
@@ -35,10 +35,10 @@ fn main() {
     println!("|---|---|---|---|");
     let steps = [2500, 5000, 10000];
     for integrator in [IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler, IntegratorKind::PredictorCorrector] {
-        for nv in [NodalVelocity::MassWeighted, NodalVelocity::LeastSquares] {
+        for nv in [NodalRule::MassWeighted, NodalRule::LeastSquares] {
             let name = |shape: &str| format!("2, {shape}, {nv:?}, {}", integrator.name());
             row(name("linear"), spin::<2, _>(Linear, 6, Method::Mpm, nv, integrator, &steps));
-            if nv == NodalVelocity::MassWeighted {
+            if nv == NodalRule::MassWeighted {
                 // Least squares refuses GIMP (see mpmsph::least_squares).
                 row(name("GIMP"), spin::<2, _>(Gimp, 6, Method::Mpm, nv, integrator, &steps));
             }
@@ -48,7 +48,7 @@ fn main() {
     // The coupled square turning through regions fixed in space, re-typed:
     // the plane 0.012 m right of the centre, so points cross it early.
     for cells in [6, 12] {
-        let mut s = Spin::new(cells, Method::Coupled, NodalVelocity::LeastSquares, IntegratorKind::Leapfrog);
+        let mut s = Spin::new(cells, Method::Coupled, NodalRule::LeastSquares, IntegratorKind::Leapfrog);
         s.retype = true;
         s.interface = 0.52;
         let r = spin_with::<2, _>(Linear, &s, &steps);
@@ -57,7 +57,7 @@ fn main() {
         }
         row(format!("2, linear, LeastSquares, leapfrog, coupled, re-typed, {cells} cells"), r);
     }
-    for nv in [NodalVelocity::MassWeighted, NodalVelocity::LeastSquares] {
+    for nv in [NodalRule::MassWeighted, NodalRule::LeastSquares] {
         for method in [Method::Mpm, Method::Coupled] {
             let label = format!("3, linear, {nv:?}, leapfrog, {}", method.name());
             row(label, spin::<3, _>(Linear, 6, method, nv, IntegratorKind::Leapfrog, &steps));

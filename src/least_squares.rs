@@ -57,7 +57,7 @@ use serde::{Deserialize, Serialize};
 /// How the grid forms nodal velocities from the particles' velocities.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum NodalVelocity {
+pub enum NodalRule {
     /// vᵢ = Σ m S v / Σ m S, MPM's usual rule.
     #[default]
     MassWeighted,
@@ -66,7 +66,7 @@ pub enum NodalVelocity {
     LeastSquares,
 }
 
-impl NodalVelocity {
+impl NodalRule {
     /// After P2G, the grid update and G2P under this rule: nodal velocities
     /// and accelerations (the mean's [`crate::mpm::solve`], or the fit), an
     /// optional explicit kick of the nodal velocities by `kick` × the
@@ -85,14 +85,14 @@ impl NodalVelocity {
         out: G2pOutput<'_, D>,
     ) {
         match self {
-            NodalVelocity::MassWeighted => {
+            NodalRule::MassWeighted => {
                 match kick {
                     Some(dt) => crate::mpm::solve_and_kick(state, inp.mass_cutoff, inp.bcs, dt),
                     None => crate::mpm::solve(state, inp.mass_cutoff, inp.bcs),
                 }
                 crate::mpm::g2p(state, inp.stencils, receive, out);
             }
-            NodalVelocity::LeastSquares => {
+            NodalRule::LeastSquares => {
                 debug_assert!(kick.is_none(), "a kick is never fused with the least-squares fit");
                 fit.fit(state, grid, inp);
                 fit.g2p(state, grid, inp.stencils, receive, inp.x, out);

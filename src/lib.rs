@@ -73,7 +73,7 @@ pub mod prelude {
     pub use crate::material::{Constitutive, LinearElastic};
     pub use crate::math::{Dim, Matrix, Vector};
     pub use crate::mpm::NodeVelocity;
-    pub use crate::particles::{Aabb, Ball, Scheme, Shape, lattice};
+    pub use crate::particles::{Aabb, Ball, Region, Scheme, lattice};
     pub use crate::shape::{Gimp, Linear, ShapeFn};
     pub use crate::sim::{Simulation, SimulationBuilder};
     pub use crate::sph::{ArtificialStress, ArtificialViscosity};

@@ -19,7 +19,7 @@
 //! do not depend on threads.
 
 use crate::grid::Grid;
-use crate::least_squares::{LeastSquares, NodalVelocity};
+use crate::least_squares::{LeastSquares, NodalRule};
 use crate::math::{Matrix, Vector};
 use crate::scatter::Bins;
 use crate::shape::{ShapeFn, Stencil, node_range};
@@ -457,10 +457,10 @@ pub(crate) enum AdjointWeights<'a, const D: usize> {
 impl<'a, const D: usize> AdjointWeights<'a, D> {
     /// The adjoint weights of the nodal rule `rule` (the fit's read `ls`,
     /// valid after [`LeastSquares::fit`], with particle positions `x`).
-    pub(crate) fn of(rule: NodalVelocity, ls: &'a LeastSquares<D>, grid: &'a Grid<D>, x: &'a [Vector<D>]) -> Self {
+    pub(crate) fn of(rule: NodalRule, ls: &'a LeastSquares<D>, grid: &'a Grid<D>, x: &'a [Vector<D>]) -> Self {
         match rule {
-            NodalVelocity::MassWeighted => Self::Mean,
-            NodalVelocity::LeastSquares => Self::Fit { ls, grid, x },
+            NodalRule::MassWeighted => Self::Mean,
+            NodalRule::LeastSquares => Self::Fit { ls, grid, x },
         }
     }
 

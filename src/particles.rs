@@ -61,7 +61,7 @@ impl<const D: usize> Particles<D> {
 }
 
 /// A region of space: something that says whether it contains a point.
-pub trait Shape<const D: usize>: Send + Sync {
+pub trait Region<const D: usize>: Send + Sync {
     /// True if `x` is inside.
     fn contains(&self, x: &Vector<D>) -> bool;
 }
@@ -75,7 +75,7 @@ pub struct Aabb<const D: usize> {
     pub hi: Vector<D>,
 }
 
-impl<const D: usize> Shape<D> for Aabb<D> {
+impl<const D: usize> Region<D> for Aabb<D> {
     fn contains(&self, x: &Vector<D>) -> bool {
         (0..D).all(|d| x[d] >= self.lo[d] && x[d] < self.hi[d])
     }
@@ -90,7 +90,7 @@ pub struct Ball<const D: usize> {
     pub radius: f64,
 }
 
-impl<const D: usize> Shape<D> for Ball<D> {
+impl<const D: usize> Region<D> for Ball<D> {
     fn contains(&self, x: &Vector<D>) -> bool {
         (x - self.centre).norm() < self.radius
     }

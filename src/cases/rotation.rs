@@ -16,7 +16,7 @@ use crate::cases::bar::{DENSITY, Method};
 use crate::cases::block::{self, BlockSpec};
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
-use crate::least_squares::NodalVelocity;
+use crate::least_squares::NodalRule;
 use crate::math::{Dim, Vector};
 use crate::particles::Scheme;
 use crate::shape::ShapeFn;
@@ -62,7 +62,7 @@ pub struct Spin {
     /// consistent coupling; see [`Method`]).
     pub method: Method,
     /// How the grid forms nodal velocities.
-    pub nodal_velocity: NodalVelocity,
+    pub nodal_velocity: NodalRule,
     /// Time integrator.
     pub integrator: IntegratorKind,
     /// Speed at the middle of an edge (m/s); [`EDGE_SPEED`] by default.
@@ -77,7 +77,7 @@ pub struct Spin {
 
 impl Spin {
     /// A spin at [`EDGE_SPEED`], without re-typing.
-    pub fn new(cells: usize, method: Method, nodal_velocity: NodalVelocity, integrator: IntegratorKind) -> Self {
+    pub fn new(cells: usize, method: Method, nodal_velocity: NodalRule, integrator: IntegratorKind) -> Self {
         Self { cells, method, nodal_velocity, integrator, edge_speed: EDGE_SPEED, retype: false, interface: 0.5 }
     }
 
@@ -96,7 +96,7 @@ pub fn spin<const D: usize, S: ShapeFn<D>>(
     shape: S,
     cells: usize,
     method: Method,
-    nodal_velocity: NodalVelocity,
+    nodal_velocity: NodalRule,
     integrator: IntegratorKind,
     checkpoints: &[u64],
 ) -> Result<SpinResult, Error>

@@ -40,7 +40,7 @@ use crate::bc::ParticleBcs;
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalVelocity;
+use crate::least_squares::NodalRule;
 use crate::math::{Matrix, Vector};
 use crate::mpm::{GridState, NodeVelocity};
 use crate::particles::Particles;
@@ -85,7 +85,7 @@ pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// Nodes lighter than this get no acceleration (kg).
     pub mass_cutoff: f64,
     /// How the grid forms nodal velocities.
-    pub nodal_velocity: NodalVelocity,
+    pub nodal_velocity: NodalRule,
     /// Volumes m/ρ of this evaluation.
     pub volume: &'a [f64],
     /// Dilatational wave speeds of this evaluation (empty when

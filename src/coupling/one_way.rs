@@ -9,7 +9,7 @@
 use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::least_squares::{FitInput, NodalVelocity};
+use crate::least_squares::{FitInput, NodalRule};
 use crate::math::{Matrix, Vector};
 use crate::mpm::{self, G2pOutput, GridState, P2gInput};
 use crate::neighbors::NeighborList;
@@ -165,7 +165,7 @@ impl<const D: usize, R: ScatterRule> Coupling<D> for R {
         sph_kinematics(&mut ws.sph, cx, state, dt, out);
     }
     fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, _ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
-        cx.nodal_velocity == NodalVelocity::MassWeighted
+        cx.nodal_velocity == NodalRule::MassWeighted
     }
     fn schemes_changed(&self, ws: &mut Self::Workspace) {
         ws.shares.clear();

@@ -10,7 +10,7 @@
 
 use crate::error::Error;
 use crate::math::Vector;
-use crate::particles::{Shape, lattice};
+use crate::particles::{Region, lattice};
 use serde::{Deserialize, Serialize};
 
 /// A shape as written in a scene file (dimension-free).
@@ -160,7 +160,7 @@ impl<const D: usize> Solid<D> {
     }
 }
 
-impl<const D: usize> Shape<D> for Solid<D> {
+impl<const D: usize> Region<D> for Solid<D> {
     fn contains(&self, x: &Vector<D>) -> bool {
         match self {
             Solid::Box(lo, hi) => (0..D).all(|d| x[d] >= lo[d] && x[d] < hi[d]),

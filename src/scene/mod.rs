@@ -32,7 +32,7 @@ pub use runner::{
 
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
-pub use crate::least_squares::NodalVelocity;
+pub use crate::least_squares::NodalRule;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -547,7 +547,7 @@ pub struct NumericsSpec {
     /// `least_squares` (exact for linear fields at free surfaces; see
     /// [`crate::least_squares`]).
     #[serde(default)]
-    pub nodal_velocity: NodalVelocity,
+    pub nodal_velocity: NodalRule,
 }
 
 fn default_integrator() -> IntegratorKind {
@@ -570,7 +570,7 @@ impl Default for NumericsSpec {
             courant: default_courant(),
             dt: None,
             node_mass_cutoff: 0.0,
-            nodal_velocity: NodalVelocity::MassWeighted,
+            nodal_velocity: NodalRule::MassWeighted,
         }
     }
 }

@@ -9,7 +9,7 @@ use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::material::{Constitutive, LinearElastic};
 use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
-use crate::particles::{Scheme, Shape};
+use crate::particles::{Region, Scheme};
 use crate::shape::{Gimp, Linear, ShapeFn};
 use crate::sim::{Simulation, SimulationBuilder};
 use nalgebra::Const;

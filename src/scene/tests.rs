@@ -137,7 +137,7 @@ fn least_squares_nodal_velocities_are_refused_with_gimp_and_named_by_their_scene
     let text =
         crate::cases::cell_crossing::SCENE_2D.replace("dt = 1.2e-6", "dt = 1.2e-6\nnodal_velocity = \"least_squares\"");
     let scene = Scene::from_toml(&text, "cc.toml").unwrap();
-    assert_eq!(scene.numerics.nodal_velocity, NodalVelocity::LeastSquares);
+    assert_eq!(scene.numerics.nodal_velocity, NodalRule::LeastSquares);
     let e = scene.build().err().map(|e| e.to_string()).unwrap_or_default();
     assert!(e.contains("numerics.nodal_velocity") && e.contains("gimp"), "{e}");
     let linear = text.replace("shape_function = \"gimp\"", "shape_function = \"linear\"");

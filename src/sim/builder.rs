@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalVelocity;
+use crate::least_squares::NodalRule;
 use crate::material::{Body, Constitutive};
 use crate::math::{Dim, Vector};
 use crate::mpm::NodeVelocity;
@@ -40,7 +40,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     node_bcs: Vec<NodeVelocity>,
     bcs: ParticleBcs<D>,
     spacing: f64,
-    nodal_velocity: NodalVelocity,
+    nodal_velocity: NodalRule,
     retype: Option<SchemeMap<D>>,
 }
 
@@ -66,7 +66,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             node_bcs: Vec::new(),
             bcs: ParticleBcs::default(),
             spacing: f64::INFINITY,
-            nodal_velocity: NodalVelocity::MassWeighted,
+            nodal_velocity: NodalRule::MassWeighted,
             retype: None,
         }
     }
@@ -204,7 +204,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
     }
     /// How nodal velocities are formed (see [`crate::least_squares`]); the
     /// least-squares fit needs linear hats.
-    pub fn nodal_velocity(mut self, nv: NodalVelocity) -> Self {
+    pub fn nodal_velocity(mut self, nv: NodalRule) -> Self {
         self.nodal_velocity = nv;
         self
     }
@@ -277,7 +277,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 ),
             ));
         }
-        if self.nodal_velocity == NodalVelocity::LeastSquares {
+        if self.nodal_velocity == NodalRule::LeastSquares {
             let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
             if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {
                 return Err(Error::invalid(

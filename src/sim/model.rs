@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::System;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalVelocity;
+use crate::least_squares::NodalRule;
 use crate::material::strain_rate;
 use crate::math::{Matrix, Vector, ddot};
 use crate::mpm::{GridState, NodeVelocity};
@@ -79,7 +79,7 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// the adjoint couplings' grid operator, kinematics and band correction
     /// (mass-weighted by default); set by the builder, which checks it
     /// against the shape function.
-    pub(crate) nodal_velocity: NodalVelocity,
+    pub(crate) nodal_velocity: NodalRule,
     /// Re-typing: after every step each particle takes the scheme this map
     /// gives at its position (`None`: schemes stay as built).
     pub(crate) retype: Option<SchemeMap<D>>,

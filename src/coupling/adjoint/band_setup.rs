@@ -7,7 +7,7 @@ use super::{AdjointForm, AdjointWorkspace, Fields, core};
 use crate::coupling::{Context, GridPass, Shares};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalVelocity;
+use crate::least_squares::NodalRule;
 use crate::math::{Matrix, Vector};
 use crate::mpm;
 use crate::neighbors::NeighborList;
@@ -192,7 +192,7 @@ fn column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         for (i, w, g) in full_stencils[p].iter() {
             full_mass[i] += mass[p] * w;
             b[i] += g * volume[p];
-            if nodal_velocity == NodalVelocity::LeastSquares {
+            if nodal_velocity == NodalRule::LeastSquares {
                 let wdx = (state.x[p] - grid.node_position(i)) * (mass[p] * w);
                 first[i] += wdx;
                 second[i] += wdx * (state.x[p] - grid.node_position(i)).transpose();
@@ -203,7 +203,7 @@ fn column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let penalty = crate::least_squares::slope_penalty(grid);
     let full_coef: Vec<(f64, Vector<D>)> = (0..nn)
         .map(|i| match nodal_velocity {
-            NodalVelocity::LeastSquares if full_mass[i] > 0.0 => {
+            NodalRule::LeastSquares if full_mass[i] > 0.0 => {
                 crate::least_squares::coefficients(full_mass[i], &first[i], &second[i], penalty)
             }
             _ => (0.0, Vector::zeros()),
@@ -221,8 +221,8 @@ fn column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             for (i, w, _) in gp.stencils[q].iter() {
                 if full_mass[i] > 0.0 && !bc_node[i] {
                     t += match nodal_velocity {
-                        NodalVelocity::MassWeighted => b[i] * (mass[q] * w / full_mass[i]),
-                        NodalVelocity::LeastSquares => {
+                        NodalRule::MassWeighted => b[i] * (mass[q] * w / full_mass[i]),
+                        NodalRule::LeastSquares => {
                             let (alpha, beta) = full_coef[i];
                             b[i] * (mass[q] * w * (alpha + beta.dot(&(state.x[q] - grid.node_position(i)))))
                         }

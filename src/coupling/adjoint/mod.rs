@@ -5,7 +5,7 @@
 //! row): the grid rows come from P2G, the nodal rule and G2P of the particles
 //! with a grid share ([`GridPass`]), the SPH rows from [`operator`]. The
 //! consistent coupling adds the band correction ([`band`], set up by
-//! [`band_setup`]), a fixed sparse operator that restores the patch test.
+//! `band_setup`), a fixed sparse operator that restores the patch test.
 
 pub mod band;
 mod band_setup;
@@ -18,7 +18,7 @@ use super::one_way::{self, OneWayWorkspace, Paper};
 use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::least_squares::{FitInput, NodalVelocity};
+use crate::least_squares::{FitInput, NodalRule};
 use crate::math::{Matrix, Vector};
 use crate::mpm::{self, G2pOutput, GridState, P2gInput};
 use crate::neighbors::NeighborList;
@@ -165,7 +165,7 @@ macro_rules! adjoint_coupling {
             fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
                 // The pass couples every velocity to every other through the
                 // band: only the plain MPM pass (no SPH share) fuses a kick.
-                !ws.shares().any_sph_share && cx.nodal_velocity == NodalVelocity::MassWeighted
+                !ws.shares().any_sph_share && cx.nodal_velocity == NodalRule::MassWeighted
             }
             fn schemes_changed(&self, ws: &mut Self::Workspace) {
                 ws.base.shares.clear();
