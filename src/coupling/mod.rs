@@ -69,10 +69,11 @@ pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub gravity: Option<Vector<D>>,
     /// Artificial viscosity of SPH pairs.
     pub viscosity: Option<ArtificialViscosity>,
-    /// Artificial stress against the tensile instability, with 1/W(Δpₐ, h)
-    /// of every particle (empty without it).
+    /// Artificial stress against the tensile instability (its per-particle
+    /// scale is [`Context::inv_w_dp`]).
     pub artificial_stress: Option<ArtificialStress>,
-    /// 1/W(Δpₐ, h) of every particle when artificial stress is on.
+    /// 1/W(Δpₐ, h) of every particle when artificial stress is on (empty
+    /// without it).
     pub inv_w_dp: &'a [f64],
     /// Positive part of a symmetric tensor in this dimension.
     pub positive_part: fn(&Matrix<D>) -> Matrix<D>,
@@ -88,8 +89,10 @@ pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub nodal_velocity: NodalRule,
     /// Volumes m/ρ of this evaluation.
     pub volume: &'a [f64],
-    /// Dilatational wave speeds of this evaluation (empty when
-    /// [`Coupling::prepare`] said no SPH sum runs).
+    /// Dilatational wave speeds of this evaluation; when
+    /// [`Coupling::prepare`] said no SPH sum runs they are not recomputed and
+    /// hold an earlier evaluation's values (or zeros): read them only in SPH
+    /// sums.
     pub wave: &'a [f64],
     /// Particles advanced by SPH.
     pub sph: &'a [bool],
