@@ -25,7 +25,7 @@ fn block(effect: &str) -> Simulation<2, CubicSpline, Gimp> {
         "viscosity-zero" => m.viscosity = Some(ArtificialViscosity { alpha: 0.0, beta: 0.0, eps: 0.01 }),
         "viscosity" => m.viscosity = Some(ArtificialViscosity::default()),
         "artificial-stress" => m.artificial_stress = Some(ArtificialStress::default()),
-        "damping" => m.damping = Some(1.0),
+        "damping" => m.effects.push(Box::new(mpmsph::effect::Damping(1.0))),
         _ => unreachable!(),
     }
     let st = sim.state_mut();

@@ -12,7 +12,7 @@ use mpmsph::cases::bar::Method;
 use mpmsph::cases::rotation::{Spin, SpinResult, centripetal_ratio, spin, spin_with};
 use mpmsph::error::Error;
 use mpmsph::integrate::IntegratorKind;
-use mpmsph::least_squares::NodalRule;
+use mpmsph::mpm::NodalRule;
 use mpmsph::shape::{Gimp, Linear};
 
 fn row(label: String, r: Result<SpinResult, Error>) {
@@ -39,7 +39,7 @@ fn main() {
             let name = |shape: &str| format!("2, {shape}, {nv:?}, {}", integrator.name());
             row(name("linear"), spin::<2, _>(Linear, 6, Method::Mpm, nv, integrator, &steps));
             if nv == NodalRule::MassWeighted {
-                // Least squares refuses GIMP (see mpmsph::least_squares).
+                // Least squares refuses GIMP (see mpmsph::mpm::least_squares).
                 row(name("GIMP"), spin::<2, _>(Gimp, 6, Method::Mpm, nv, integrator, &steps));
             }
             row(name("linear, coupled"), spin::<2, _>(Linear, 6, Method::Coupled, nv, integrator, &steps));

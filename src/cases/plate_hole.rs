@@ -265,7 +265,7 @@ pub fn measure_state(st: &State<2>, scheme: &[Scheme], reference: &[Vector<2>], 
     // initial configuration. (The cut cells at the hole start closer than a
     // spacing, so the spacing itself is not the reference.)
     let q: Vec<bool> = (0..st.len()).map(|p| scheme[p] == Scheme::Sph).collect();
-    let dmin = crate::neighbors::nearest_neighbour_ratio(&st.x, reference, &q, spec.cell);
+    let dmin = crate::sph::neighbors::nearest_neighbour_ratio(&st.x, reference, &q, spec.cell);
     PlateResult {
         nominal_stress: s,
         scf,

@@ -7,7 +7,7 @@
 //! MPM's mass-weighted nodal velocities are the field at the particles'
 //! centroid, which at a free surface is not the node, so a rotation strains
 //! the surface layer; least-squares nodal velocities
-//! ([`crate::least_squares`]) reproduce it. The coupled body (SPH in one
+//! ([`crate::mpm::least_squares`]) reproduce it. The coupled body (SPH in one
 //! half, MPM in the other, the consistent coupling) needs them too: its
 //! grid kinematics and its band correction are built on the nodal rule, and
 //! with the mean its band strains at several ρcv.
@@ -16,8 +16,8 @@ use crate::cases::bar::{DENSITY, Method};
 use crate::cases::block::{self, BlockSpec};
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
-use crate::least_squares::NodalRule;
 use crate::math::{Dim, Vector};
+use crate::mpm::NodalRule;
 use crate::particles::Scheme;
 use crate::shape::ShapeFn;
 use nalgebra::Const;

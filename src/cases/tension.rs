@@ -8,11 +8,11 @@ use crate::coupling::adjoint::Hourglass;
 use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::Dim;
-use crate::neighbors::nearest_neighbour_ratio;
 use crate::particles::Scheme;
 use crate::scene::{Scene, SchemeName, ShapeSpec};
 use crate::shape::Gimp;
 use crate::sph::ArtificialStress;
+use crate::sph::neighbors::nearest_neighbour_ratio;
 use nalgebra::Const;
 
 /// The 1-D case as a scene file.

@@ -9,12 +9,11 @@
 use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::least_squares::{FitInput, NodalRule};
 use crate::math::{Matrix, Vector};
-use crate::mpm::{self, G2pOutput, GridState, P2gInput};
-use crate::neighbors::NeighborList;
+use crate::mpm::{self, G2pOutput, GridState, P2gInput, Transfer};
 use crate::particles::Scheme;
 use crate::shape::ShapeFn;
+use crate::sph::neighbors::NeighborList;
 use crate::sph::{self, ArtificialStress, ArtificialStressTerm, NoPairTerm, SphInput, SphOutput, TensionTensors};
 use crate::state::{Rates, State};
 use rayon::prelude::*;
@@ -164,8 +163,8 @@ impl<const D: usize, R: ScatterRule> Coupling<D> for R {
     ) {
         sph_kinematics(&mut ws.sph, cx, state, dt, out);
     }
-    fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, _ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
-        cx.nodal_velocity == NodalRule::MassWeighted
+    fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
+        ws.grid.nodal.get(cx.nodal_velocity).fuses_kick()
     }
     fn schemes_changed(&self, ws: &mut Self::Workspace) {
         ws.shares.clear();
@@ -196,7 +195,7 @@ pub(crate) fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>
     }
     if cx.any_mpm() {
         let out = Output { rates: &mut *rates, vel_grad: &mut *vel_grad, clock: &mut *clock };
-        mpm_pass(rule, &mut ws.grid, &ws.shares, cx, state, t, out, kick)?;
+        mpm_pass(rule, ws, cx, state, t, out, kick)?;
     }
     loads::on_particles(cx, &ws.shares.alpha, ws.shares.any_sph_share, t, rates);
     Ok(())
@@ -264,11 +263,9 @@ fn sph_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
 
 /// The MPM pass under `rule`: stencils and scatter flags, P2G, the nodal
 /// solve (with the kick of a fused step) and G2P to the material points.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
+fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
     rule: R,
-    gp: &mut GridPass<D>,
-    shares: &Shares,
+    ws: &mut OneWayWorkspace<D>,
     cx: &Context<'_, D, K, S>,
     state: &State<D>,
     t: f64,
@@ -276,6 +273,7 @@ pub(crate) fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRu
     kick: Option<f64>,
 ) -> Result<(), Error> {
     let Output { rates: out, vel_grad, clock } = out;
+    let (gp, shares) = (&mut ws.grid, &ws.shares);
     gp.resize(state.len());
     gp.grid.reset(cx.grid.num_nodes());
     let outside =
@@ -320,18 +318,18 @@ pub(crate) fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRu
         active.par_iter_mut().zip(&*mass).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &m)| *a = m > 0.0);
     }
     clock.lap("P2G");
-    // A kick is fused only with the mean (see `Coupling::fuses_kick`).
-    let fit = FitInput {
+    // A kick is fused only by a rule that can (see `Coupling::fuses_kick`).
+    let tr = Transfer {
+        grid: cx.grid,
         x: &state.x,
-        v: &state.v,
-        mass: &cx.particles.mass,
-        scatter: &gp.scatter,
         stencils: &gp.stencils,
+        scatter: &gp.scatter,
         mass_cutoff: cx.mass_cutoff,
         bcs: cx.node_bcs,
     };
-    let g2p_out = G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut *vel_grad };
-    cx.nodal_velocity.update_nodes_and_g2p(&mut gp.least_squares, &mut gp.grid, cx.grid, &fit, kick, cx.mpm, g2p_out);
+    let rule = gp.nodal.get_mut(cx.nodal_velocity);
+    rule.solve(&mut gp.grid, &tr, &state.v, &cx.particles.mass, kick);
+    rule.g2p(&gp.grid, &tr, cx.mpm, G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut *vel_grad });
     let (mpm, vel_grad) = (cx.mpm, &*vel_grad);
     out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
         if mpm[p] {

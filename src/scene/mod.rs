@@ -32,7 +32,7 @@ pub use runner::{
 
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
-pub use crate::least_squares::NodalRule;
+pub use crate::mpm::NodalRule;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -545,7 +545,7 @@ pub struct NumericsSpec {
     pub node_mass_cutoff: f64,
     /// How the grid forms nodal velocities: `mass_weighted` (default) or
     /// `least_squares` (exact for linear fields at free surfaces; see
-    /// [`crate::least_squares`]).
+    /// [`crate::mpm::least_squares`]).
     #[serde(default)]
     pub nodal_velocity: NodalRule,
 }
@@ -700,12 +700,17 @@ impl Scene {
     /// Parse a scene from TOML text; `file` names it in errors, which give
     /// the line and column of the offending key or value.
     pub fn from_toml(text: &str, file: &str) -> Result<Self, Error> {
-        let scene: Scene = toml::from_str(text).map_err(|e| {
-            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-            Error::Scene { file: file.into(), line, column: col, message: e.message().to_string() }
-        })?;
+        let scene = Self::parse(text, file)?;
         scene.validate().map_err(|e| located(e, text, file))?;
         Ok(scene)
+    }
+
+    /// Parse without validating (building validates).
+    fn parse(text: &str, file: &str) -> Result<Self, Error> {
+        toml::from_str(text).map_err(|e| {
+            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
+            Error::Scene { file: file.into(), line, column: col, message: e.message().to_string() }
+        })
     }
 
     /// Read, parse and build a scene file; an error found only when building
@@ -714,7 +719,8 @@ impl Scene {
     pub fn build_file(path: &std::path::Path) -> Result<(Self, Box<dyn Runner>), Error> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
         let file = path.display().to_string();
-        let scene = Self::from_toml(&text, &file)?;
+        // Validated once, by the build.
+        let scene = Self::parse(&text, &file)?;
         let runner = scene.build().map_err(|e| located(e, &text, &file))?;
         Ok((scene, runner))
     }
@@ -820,15 +826,6 @@ impl Scene {
                     ),
                 ));
             }
-        }
-        if !crate::coupling::NAMES.contains(&self.numerics.coupling.as_str()) {
-            return Err(Error::invalid(
-                "numerics.coupling",
-                format!(
-                    "unknown coupling `{}` (allowed: consistent, paper, blended, uncoupled)",
-                    self.numerics.coupling
-                ),
-            ));
         }
         positive("numerics.courant", self.numerics.courant)?;
         if let Some(dt) = self.numerics.dt {

@@ -4,6 +4,7 @@
 
 use super::{Idealisation, KernelName, MaterialSpec, RampSpec, RunSpec, Scene, ShapeFnName, geometry};
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
+use crate::coupling::CouplingPass;
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::material::{Constitutive, LinearElastic};
@@ -138,6 +139,23 @@ pub trait MaterialLibrary {
     ) -> Result<(), Error>
     where
         Const<D>: Dim<D>;
+
+    /// The library's coupling named `name` (a scene's `numerics.coupling`),
+    /// or `None` if it has none of that name; the built-in couplings are
+    /// looked up after the library's. Made with [`crate::coupling::boxed`].
+    fn coupling<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+        &self,
+        name: &str,
+    ) -> Option<Box<dyn CouplingPass<D, K, S>>> {
+        let _ = name;
+        None
+    }
+
+    /// The names [`MaterialLibrary::coupling`] knows, listed in the error
+    /// for an unknown coupling.
+    fn coupling_names(&self) -> &[&str] {
+        &[]
+    }
 }
 
 /// The library of a program with no laws of its own: `custom` materials are refused.
@@ -353,7 +371,11 @@ where
         }
     }
     let grid = crate::grid::Grid::covering(lo, hi, scene.grid.cell)?;
-    let coupling = crate::coupling::by_name(&scene.numerics.coupling).expect("validated coupling name");
+    let name = scene.numerics.coupling.as_str();
+    let coupling = lib.coupling(name).or_else(|| crate::coupling::by_name(name)).ok_or_else(|| {
+        let known: Vec<&str> = lib.coupling_names().iter().copied().chain(crate::coupling::NAMES).collect();
+        Error::invalid("numerics.coupling", format!("unknown coupling `{name}` (allowed: {})", known.join(", ")))
+    })?;
     let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_pass(coupling);
     let regions: Vec<(Scheme, geometry::Solid<D>)> = scene
         .regions
@@ -478,16 +500,22 @@ where
             map.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s)
         }));
     }
-    let mut initial = Vec::new();
     for (i, v) in scene.initial_velocity.iter().enumerate() {
         let path = format!("initial_velocity[{i}]");
         let particles = match &v.select {
             Some(sel) => select(&b, sel, &path)?,
             None => (0..b.particle_count()).collect(),
         };
-        initial.push((particles, geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine));
+        let (velocity, sine) = (geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine);
+        b = b.initial_velocity(&particles, |x| {
+            velocity * sine.map_or(1.0, |s| (s.wavenumber * x[s.axis] + s.phase).sin())
+        });
     }
-    let mut sim = b.build(scene.numerics.integrator, scene.numerics.courant).map_err(|e| match e {
+    b = b.node_mass_cutoff(scene.numerics.node_mass_cutoff);
+    if let Some(dt) = scene.numerics.dt {
+        b = b.fixed_dt(dt);
+    }
+    let sim = b.build(scene.numerics.integrator, scene.numerics.courant).map_err(|e| match e {
         Error::ParticleOutsideGrid { particle, position, .. } => {
             let body = ranges.iter().position(|r| r.contains(&particle)).unwrap_or(0);
             Error::invalid(
@@ -497,33 +525,8 @@ where
                 ),
             )
         }
-        Error::InvalidParameter { path, reason } if path == "nodal_velocity" => {
-            Error::invalid("numerics.nodal_velocity", reason)
-        }
         e => e,
     })?;
-    if !initial.is_empty() {
-        let st = sim.state_mut();
-        for (particles, velocity, sine) in initial {
-            for p in particles {
-                let f = sine.map_or(1.0, |s| (s.wavenumber * st.x[p][s.axis] + s.phase).sin());
-                st.v[p] += velocity * f;
-            }
-        }
-        sim.apply_constraints();
-        // The step limit counts |v|: set it again for the moving state.
-        sim.set_courant(scene.numerics.courant)?;
-    }
-    if scene.numerics.node_mass_cutoff > 0.0 {
-        let lightest = sim.model.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
-        sim.model.mass_cutoff = scene.numerics.node_mass_cutoff * lightest;
-    }
-    if let Some(dt) = scene.numerics.dt {
-        sim.set_dt(dt).map_err(|e| match e {
-            e @ Error::TimeStepTooLarge { .. } => Error::invalid("numerics.dt", e.to_string()),
-            e => e,
-        })?;
-    }
     Ok(sim)
 }
 
@@ -580,12 +583,6 @@ where
         }
         if m.hourglass.is_some() {
             v.push("hourglass control".into());
-        }
-        if m.damping.is_some() {
-            v.push("damping".into());
-        }
-        if m.gravity.is_some() {
-            v.push("gravity".into());
         }
         v.extend(m.effects.iter().map(|e| e.name().to_string()));
         let bcs = &m.bcs;

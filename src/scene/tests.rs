@@ -45,9 +45,18 @@ fn errors_name_file_line_column_and_field() {
     let line = text.lines().position(|l| l.starts_with("spacing = \"fine\"")).unwrap() + 1;
     let e = err(&text);
     assert!(e.starts_with(&format!("bad.toml:{line}:11:")) && e.contains("expected f64"), "{e}");
-    // An unknown name.
-    let e = err(&PLATE.replace("coupling = \"consistent\"", "coupling = \"magic\""));
-    assert!(e.contains("numerics.coupling") && e.contains("allowed"), "{e}");
+    // An unknown name: couplings are looked up when building (a program's
+    // library may add its own), and the error is still located.
+    let text = PLATE.replace("coupling = \"consistent\"", "coupling = \"magic\"");
+    let dir = std::env::temp_dir().join(format!("mpmsph-bad-coupling-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, &text).unwrap();
+    let e = Scene::build_file(&file).err().expect("an unknown coupling is refused").to_string();
+    let line = text.lines().position(|l| l.starts_with("coupling = \"magic\"")).unwrap() + 1;
+    assert!(e.contains("numerics.coupling") && e.contains("allowed: consistent"), "{e}");
+    assert!(e.contains(&format!("bad.toml:{line}:")), "{e} (key on line {line})");
+    std::fs::remove_dir_all(&dir).unwrap();
     let e = err(&PLATE.replace("integrator = \"predictor-corrector\"", "integrator = \"rk4\""));
     assert!(e.contains("rk4") && e.contains("leapfrog"), "{e}");
 }

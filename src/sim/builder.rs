@@ -5,14 +5,14 @@ use super::{BodySlot, Model, SchemeMap, Simulation};
 use crate::bc::ParticleBcs;
 use crate::coupling::adjoint::Hourglass;
 use crate::coupling::{self, Consistent, Coupling, CouplingPass};
-use crate::effect::Effect;
+use crate::effect::{Damping, Effect, Effects, Gravity};
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalRule;
 use crate::material::{Body, Constitutive};
 use crate::math::{Dim, Vector};
+use crate::mpm::NodalRule;
 use crate::mpm::NodeVelocity;
 use crate::particles::{Particles, Scheme};
 use crate::shape::{ShapeFn, Stencil};
@@ -42,6 +42,10 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     spacing: f64,
     nodal_velocity: NodalRule,
     retype: Option<SchemeMap<D>>,
+    /// Initial velocities, sized to the particles when one is given.
+    v: Vec<Vector<D>>,
+    dt: Option<f64>,
+    node_mass_cutoff: f64,
 }
 
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
@@ -68,6 +72,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             spacing: f64::INFINITY,
             nodal_velocity: NodalRule::MassWeighted,
             retype: None,
+            v: Vec::new(),
+            dt: None,
+            node_mass_cutoff: 0.0,
         }
     }
 
@@ -202,10 +209,33 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.retype = Some(map);
         self
     }
-    /// How nodal velocities are formed (see [`crate::least_squares`]); the
+    /// How nodal velocities are formed (see [`crate::mpm::least_squares`]); the
     /// least-squares fit needs linear hats.
     pub fn nodal_velocity(mut self, nv: NodalRule) -> Self {
         self.nodal_velocity = nv;
+        self
+    }
+    /// Add `velocity(x)` to the initial velocity of each of `particles`, x
+    /// being its initial position (calls add up). Prescribed particle
+    /// velocities then overwrite theirs, and the time step of a Courant
+    /// number is set for the moving state.
+    pub fn initial_velocity(mut self, particles: &[usize], velocity: impl Fn(&Vector<D>) -> Vector<D>) -> Self {
+        self.v.resize(self.x.len(), Vector::zeros());
+        for &p in particles {
+            self.v[p] += velocity(&self.x[p]);
+        }
+        self
+    }
+    /// A fixed time step (s) instead of the Courant number's, refused at
+    /// build above the stability limit.
+    pub fn fixed_dt(mut self, dt: f64) -> Self {
+        self.dt = Some(dt);
+        self
+    }
+    /// Nodes lighter than `fraction` × the lightest particle's mass get no
+    /// acceleration (zero by default: see [`crate::mpm::MassWeighted`]).
+    pub fn node_mass_cutoff(mut self, fraction: f64) -> Self {
+        self.node_mass_cutoff = fraction;
         self
     }
     /// Add an effect of the program's own (see [`crate::effect`]).
@@ -229,8 +259,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         &mut self.bcs
     }
 
-    /// Finish with an integrator and a Courant number.
-    pub fn build(self, integrator: IntegratorKind, courant: f64) -> Result<Simulation<D, K, S>, Error>
+    /// Finish with an integrator and a Courant number. A setting that is
+    /// refused is named by its path in a scene file (`numerics.courant`,
+    /// `effects.damping`, ...), so a scene's errors need no translation.
+    pub fn build(mut self, integrator: IntegratorKind, courant: f64) -> Result<Simulation<D, K, S>, Error>
     where
         Const<D>: Dim<D>,
     {
@@ -266,11 +298,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         if let Some(c) = self.damping
             && !(c >= 0.0 && c.is_finite())
         {
-            return Err(Error::invalid("damping", format!("must be non-negative, got {c}")));
+            return Err(Error::invalid("effects.damping", format!("must be non-negative, got {c}")));
         }
         if self.hourglass.is_some() && !self.coupling.supports_hourglass() {
             return Err(Error::invalid(
-                "hourglass",
+                "effects.hourglass",
                 format!(
                     "hourglass control needs an adjoint coupling (blended or consistent), not `{}`",
                     self.coupling.name()
@@ -281,16 +313,40 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             let lp = self.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
             if self.shape.radius(self.grid.dx, lp) > self.grid.dx * (1.0 + 1e-12) {
                 return Err(Error::invalid(
-                    "nodal_velocity",
+                    "numerics.nodal_velocity",
                     format!(
-                        "least-squares nodal velocities need a shape function whose support is the cell (linear hats), not `{}`: a free surface's points sit on the edge of the next nodes' support, whose fits then cannot see the slope (see mpmsph::least_squares)",
+                        "least-squares nodal velocities need a shape function whose support is the cell (linear hats), not `{}`: a free surface's points sit on the edge of the next nodes' support, whose fits then cannot see the slope (see mpmsph::mpm::least_squares)",
                         self.shape.name()
                     ),
                 ));
             }
         }
+        // Damping first, then gravity, then the program's effects, as added.
+        let mut effects = Effects::default();
+        if let Some(c) = self.damping {
+            effects.push(Box::new(Damping(c)));
+        }
+        if let Some(g) = self.gravity {
+            effects.push(Box::new(Gravity(g)));
+        }
+        for e in self.effects {
+            effects.push(e);
+        }
+        if !(self.node_mass_cutoff >= 0.0 && self.node_mass_cutoff.is_finite()) {
+            return Err(Error::invalid(
+                "numerics.node_mass_cutoff",
+                format!("must be non-negative, got {}", self.node_mass_cutoff),
+            ));
+        }
+        let lightest = self.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
+        let mass_cutoff = if self.node_mass_cutoff > 0.0 { self.node_mass_cutoff * lightest } else { 0.0 };
+        let moving = !self.v.is_empty();
         let mut state = State::zeros(n);
         state.x = self.x;
+        if moving {
+            self.v.resize(n, Vector::zeros());
+            state.v = self.v;
+        }
         state.density = self.particles.rest_density.clone();
         let model = Model {
             particles: self.particles,
@@ -300,17 +356,15 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             shape: self.shape,
             coupling: self.coupling,
             viscosity: self.viscosity,
-            damping: self.damping,
             hourglass: self.hourglass,
             artificial_stress: self.artificial_stress,
             positive_part: <Const<D> as Dim<D>>::positive_part,
             reference: state.x.clone(),
-            gravity: self.gravity,
-            effects: self.effects,
+            effects,
             node_bcs: self.node_bcs,
             bcs: self.bcs,
             spacing: self.spacing,
-            mass_cutoff: 0.0,
+            mass_cutoff,
             nodal_velocity: self.nodal_velocity,
             retype: self.retype,
             coupling_reference: None,
@@ -341,7 +395,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             speeds: Vec::new(),
             retyped: 0,
         };
-        sim.set_courant(courant)?;
+        if moving {
+            crate::integrate::System::constrain(&sim.model, &mut sim.state, 0.0);
+        }
+        sim.set_courant(courant).map_err(|e| match e {
+            Error::InvalidParameter { reason, .. } => Error::invalid("numerics.courant", reason),
+            e => e,
+        })?;
+        if let Some(dt) = self.dt {
+            sim.set_dt(dt).map_err(|e| match e {
+                Error::InvalidParameter { reason, .. } => Error::invalid("numerics.dt", reason),
+                e @ Error::TimeStepTooLarge { .. } => Error::invalid("numerics.dt", e.to_string()),
+                e => e,
+            })?;
+        }
         Ok(sim)
     }
 }

@@ -5,18 +5,18 @@ use super::{BodySlot, SchemeMap, StageClock};
 use crate::bc::ParticleBcs;
 use crate::coupling::adjoint::{CorrectionReport, Hourglass};
 use crate::coupling::{Context, CouplingPass, Output};
-use crate::effect::Effect;
+use crate::effect::Effects;
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::System;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalRule;
 use crate::material::strain_rate;
 use crate::math::{Matrix, Vector, ddot};
+use crate::mpm::NodalRule;
 use crate::mpm::{GridState, NodeVelocity};
-use crate::neighbors::NeighborList;
 use crate::particles::{Particles, Scheme};
 use crate::shape::ShapeFn;
+use crate::sph::neighbors::NeighborList;
 use crate::sph::{ArtificialStress, ArtificialViscosity};
 use crate::state::{Rates, State};
 use rayon::prelude::*;
@@ -53,8 +53,6 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub(crate) coupling: Box<dyn CouplingPass<D, K, S>>,
     /// Artificial viscosity; `None` removes it from the SPH loop entirely.
     pub viscosity: Option<ArtificialViscosity>,
-    /// Mass-proportional damping coefficient c (1/s) (dv/dt −= c v); `None` for none.
-    pub damping: Option<f64>,
     /// Hourglass control of SPH pairs (adjoint couplings only); `None` for none.
     pub hourglass: Option<Hourglass>,
     /// Artificial stress against the SPH tensile instability; `None` for none.
@@ -63,17 +61,15 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub(crate) positive_part: fn(&Matrix<D>) -> Matrix<D>,
     /// Initial positions X, the reference of displacement-based terms.
     pub reference: Vec<Vector<D>>,
-    /// Uniform body acceleration (m/s²).
-    pub gravity: Option<Vector<D>>,
-    /// Effects added by the program (see [`crate::effect`]); empty by default.
-    pub effects: Vec<Box<dyn Effect<D>>>,
+    /// Effects, built in (gravity, damping) and the program's own, in order (see [`crate::effect`]).
+    pub effects: Effects<D>,
     /// Prescribed nodal velocities.
     pub node_bcs: Vec<NodeVelocity>,
     /// Particle boundary conditions.
     pub bcs: ParticleBcs<D>,
     /// Smallest particle spacing (m).
     pub spacing: f64,
-    /// Nodes lighter than this get no acceleration (kg); zero by default (see [`crate::mpm::solve`]).
+    /// Nodes lighter than this get no acceleration (kg); zero by default (see [`crate::mpm::MassWeighted`]).
     pub mass_cutoff: f64,
     /// How the grid forms nodal velocities, in the one-way MPM pass and in
     /// the adjoint couplings' grid operator, kinematics and band correction
@@ -101,7 +97,7 @@ macro_rules! context {
             shape: &$m.shape,
             reference: &$m.reference,
             spacing: $m.spacing,
-            gravity: $m.gravity,
+            gravity: $m.effects.body_acceleration(),
             viscosity: $m.viscosity,
             artificial_stress: $m.artificial_stress,
             inv_w_dp: &$m.ws.inv_w_dp,
@@ -136,7 +132,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.coupling.rates(&context!(self), state, t, o, kick)?;
         self.ws.clock.lap("external forces");
         self.forces_and_conditions(state, t, out, kick);
-        self.ws.clock.lap("damping and boundary conditions");
+        self.ws.clock.lap("effects and boundary conditions");
         if let Some(dt) = kick {
             let o = Output { rates: &mut *out, vel_grad: &mut self.ws.vel_grad, clock: &mut self.ws.clock };
             self.coupling.after_kick(&context!(self), state, dt, o);
@@ -155,14 +151,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         });
     }
 
-    /// Damping, the program's effects and the prescribed particle velocities.
+    /// The effects and the prescribed particle velocities.
     fn forces_and_conditions(&self, state: &State<D>, t: f64, out: &mut Rates<D>, kick: Option<f64>) {
-        if let Some(c) = self.damping {
-            out.v.par_iter_mut().zip(&state.v).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, v)| *a -= v * c);
-        }
-        for e in &self.effects {
-            e.accelerate(t, state, &self.particles, &mut out.v);
-        }
+        self.effects.accelerate(t, state, &self.particles, &mut out.v);
         for pv in &self.bcs.velocity {
             let a = pv.velocity * pv.ramp.rate(t);
             for &p in &pv.particles {

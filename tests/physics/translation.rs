@@ -197,7 +197,7 @@ where
     Const<D>: Dim<D>,
 {
     use mpmsph::cases::rotation::{centripetal_ratio, spin};
-    use mpmsph::least_squares::NodalRule::{LeastSquares, MassWeighted};
+    use mpmsph::mpm::NodalRule::{LeastSquares, MassWeighted};
     let bound = 2.0 * centripetal_ratio();
     let integrators: &[IntegratorKind] =
         if D == 2 { &[IntegratorKind::Leapfrog, IntegratorKind::SymplecticEuler] } else { &[IntegratorKind::Leapfrog] };
@@ -232,7 +232,7 @@ fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velociti
         Gimp,
         6,
         Method::Mpm,
-        mpmsph::least_squares::NodalRule::LeastSquares,
+        mpmsph::mpm::NodalRule::LeastSquares,
         IntegratorKind::Leapfrog,
         &[1],
     )
@@ -253,8 +253,7 @@ fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velociti
 #[test]
 fn a_square_turning_through_fixed_regions_switches_scheme_at_the_centripetal_stress() {
     use mpmsph::cases::rotation::{Spin, spin_with};
-    let mut spin =
-        Spin::new(12, Method::Coupled, mpmsph::least_squares::NodalRule::LeastSquares, IntegratorKind::Leapfrog);
+    let mut spin = Spin::new(12, Method::Coupled, mpmsph::mpm::NodalRule::LeastSquares, IntegratorKind::Leapfrog);
     spin.retype = true;
     spin.interface = 0.52;
     let r = spin_with::<2, _>(Linear, &spin, &[2500, 5000, 7500, 10000]).unwrap();

@@ -8,12 +8,16 @@
 //! - [`Foundation`], an effect (`mpmsph::effect::Effect`): every particle
 //!   tied to where it started by a spring, a Winkler foundation;
 //! - [`RungeKutta4`], an integrator (`mpmsph::integrate::Integrator`): the
-//!   classical fourth-order Runge–Kutta method.
+//!   classical fourth-order Runge–Kutta method;
+//! - [`Blind`], a coupling (`mpmsph::coupling::ScatterRule`): the paper's
+//!   grid rule with SPH's sums blind to material points, the scene name
+//!   `blind` through [`Library`].
 //!
 //! Its tests run mpmsph's material harness on the law and scenes with all
 //! three; its example runs a scene file with the law through
 //! `mpmsph::scene::execute`, frames and summary included.
 
+use mpmsph::coupling::{CouplingPass, ScatterRule};
 use mpmsph::effect::Effect;
 use mpmsph::error::Error;
 use mpmsph::integrate::{Integrator, System};
@@ -96,8 +100,38 @@ impl MaterialLibrary for Library {
             _ => Err(body.unknown(&["maxwell"])),
         }
     }
+
+    fn coupling<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+        &self,
+        name: &str,
+    ) -> Option<Box<dyn CouplingPass<D, K, S>>> {
+        (name == "blind").then(|| mpmsph::coupling::boxed(Blind))
+    }
+
+    fn coupling_names(&self) -> &[&str] {
+        &["blind"]
+    }
 }
 // ANCHOR_END: library
+
+// ANCHOR: coupling
+/// The paper's coupling with SPH's sums blind to material points: an SPH
+/// particle's neighbours are SPH particles only, and the grid couples as in
+/// the paper (material points, and SPH particles that reach a node a
+/// material point activates). A one-way coupling is its rule: these few
+/// lines are the whole coupling.
+#[derive(Clone, Copy, Debug)]
+pub struct Blind;
+
+impl ScatterRule for Blind {
+    fn name(&self) -> &'static str {
+        "blind"
+    }
+    fn sph_sees_points(&self) -> bool {
+        false
+    }
+}
+// ANCHOR_END: coupling
 
 // ANCHOR: kernel
 /// Wendland's C4 kernel in the support-radius convention (W = 0 for r ≥ h):

@@ -43,6 +43,28 @@ fn the_maxwell_bar_creeps_as_the_closed_form() {
 }
 
 #[test]
+fn this_crates_coupling_runs_from_a_scene_and_keeps_a_translation_unstressed() {
+    let s = crate_scene("blind_translation.toml");
+    let mut sim = scene::simulation_with::<1, _, _>(&s, mpmsph::kernel::CubicSpline, Gimp, &Library).unwrap();
+    assert_eq!(sim.model.coupling_name(), "blind");
+    let steps = s.run.total_steps(sim.dt());
+    sim.run(steps, |_| {}).unwrap();
+    let st = sim.state();
+    // ρ c v = 3.4e7 Pa at 1 m/s: a stress of round-off size is none.
+    let smax = st.stress.iter().map(|s| s[(0, 0)].abs()).fold(0.0, f64::max);
+    let vmax = st.v.iter().map(|v| (v[0] - 1.0).abs()).fold(0.0, f64::max);
+    eprintln!("blind coupling, {steps} steps of translation: stress {smax:.3e} Pa, velocity error {vmax:.3e} m/s");
+    assert!(smax < 1e-6, "stress {smax:e} Pa under a rigid translation");
+    assert!(vmax < 1e-12, "velocity changed by {vmax:e} m/s");
+    // The scene runner (frames, summary) takes it too.
+    let mut runner = s.build_with(&Library).unwrap();
+    runner.advance(3).unwrap();
+    // Without the library the name is unknown, and the error lists the built-in ones.
+    let e = s.build().err().expect("refused").to_string();
+    assert!(e.contains("numerics.coupling") && e.contains("consistent"), "{e}");
+}
+
+#[test]
 fn an_unknown_law_is_refused_with_the_names_this_library_has() {
     let mut s = crate_scene("creep_bar.toml");
     if let scene::MaterialSpec::Custom { name, .. } = s.materials.get_mut("copper").unwrap() {

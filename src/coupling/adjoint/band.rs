@@ -28,8 +28,8 @@
 //! δg K (columns through Kᵀ).
 
 use crate::math::{Matrix, Vector};
-use crate::neighbors::NeighborList;
 use crate::particles::Scheme;
+use crate::sph::neighbors::NeighborList;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 

@@ -7,12 +7,12 @@ use super::{AdjointForm, AdjointWorkspace, Fields, core};
 use crate::coupling::{Context, GridPass, Shares};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::least_squares::NodalRule;
 use crate::math::{Matrix, Vector};
 use crate::mpm;
-use crate::neighbors::NeighborList;
+use crate::mpm::{NodalRule, Transfer};
 use crate::shape::{ShapeFn, Stencil};
 use crate::sim::StageClock;
+use crate::sph::neighbors::NeighborList;
 use crate::state::State;
 use std::collections::BTreeMap;
 
@@ -49,7 +49,7 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let mass = &cx.particles.mass;
     // A free node's velocity as weights on particle velocities,
     // vᵢ = Σ_r Kᵢr v_r: the particles (r, Sᵢr) of a node whose velocity is
-    // not prescribed or zero (as in mpm::solve), and `pre` Kᵢr, with
+    // not prescribed or zero (as in the nodal solve), and `pre` Kᵢr, with
     // Kᵢr = m_r Sᵢr / Mᵢ for the mean, m_r Sᵢr (αᵢ + βᵢ·(x_r − xᵢ)) for the
     // least-squares fit.
     let node_list = |i: usize| -> Option<&[(u32, f64)]> {
@@ -59,11 +59,19 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let grid = cx.grid;
     // Kᵢr is m_r times the rule's adjoint weight (the same weights the
     // routing uses), over Mᵢ for the mean.
-    let rule = mpm::AdjointWeights::of(cx.nodal_velocity, &gp.least_squares, grid, &state.x);
+    let rule = gp.nodal.get(cx.nodal_velocity);
+    let tr = Transfer {
+        grid,
+        x: &state.x,
+        stencils: &gp.stencils,
+        scatter: &gp.scatter,
+        mass_cutoff: cx.mass_cutoff,
+        bcs: cx.node_bcs,
+    };
     let node_weight = |i: usize, r: u32, s: f64, pre: f64| -> f64 {
         let r = r as usize;
         let per_mass = if rule.per_mass() { 1.0 / gp.grid.mass[i] } else { 1.0 };
-        pre * mass[r] * rule.weight(r, i, s, grid.multi(i)) * per_mass
+        pre * mass[r] * rule.weight(&tr, r, i, s, grid.multi(i)) * per_mass
     };
     // The velocity SPH rows (and the correction) read for particle q, as
     // weights on the particle velocities: its own, or with grid kinematics
@@ -200,11 +208,11 @@ fn column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         }
     }
     // Kᵢq / m_q of pure MPM on all particles under the scene's rule.
-    let penalty = crate::least_squares::slope_penalty(grid);
+    let penalty = crate::mpm::least_squares::slope_penalty(grid);
     let full_coef: Vec<(f64, Vector<D>)> = (0..nn)
         .map(|i| match nodal_velocity {
             NodalRule::LeastSquares if full_mass[i] > 0.0 => {
-                crate::least_squares::coefficients(full_mass[i], &first[i], &second[i], penalty)
+                crate::mpm::least_squares::coefficients(full_mass[i], &first[i], &second[i], penalty)
             }
             _ => (0.0, Vector::zeros()),
         })

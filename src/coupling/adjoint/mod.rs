@@ -18,13 +18,12 @@ use super::one_way::{self, OneWayWorkspace, Paper};
 use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::least_squares::{FitInput, NodalRule};
 use crate::math::{Matrix, Vector};
-use crate::mpm::{self, G2pOutput, GridState, P2gInput};
-use crate::neighbors::NeighborList;
+use crate::mpm::{self, G2pOutput, GridState, P2gInput, RouteWork, Transfer};
 use crate::shape::ShapeFn;
 use crate::sim::StageClock;
 use crate::sph::TensionTensors;
+use crate::sph::neighbors::NeighborList;
 use crate::state::State;
 use operator::{ForceInput, SphRows};
 use rayon::prelude::*;
@@ -102,8 +101,7 @@ pub struct AdjointWorkspace<const D: usize> {
     w_kin: Vec<Vector<D>>,
     f_route: Vec<Vector<D>>,
     acc_route: Vec<Vector<D>>,
-    node_force: Vec<Vector<D>>,
-    node_accel: Vec<Vector<D>>,
+    route: RouteWork<D>,
     band: Option<BandCorrection<D>>,
     tension: TensionTensors<D>,
     disp: Vec<Vector<D>>,
@@ -165,7 +163,7 @@ macro_rules! adjoint_coupling {
             fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
                 // The pass couples every velocity to every other through the
                 // band: only the plain MPM pass (no SPH share) fuses a kick.
-                !ws.shares().any_sph_share && cx.nodal_velocity == NodalRule::MassWeighted
+                !ws.shares().any_sph_share && ws.base.grid.nodal.get(cx.nodal_velocity).fuses_kick()
             }
             fn schemes_changed(&self, ws: &mut Self::Workspace) {
                 ws.base.shares.clear();
@@ -331,17 +329,18 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     };
     mpm::p2g(&mut gp.grid, &inp);
     loads::through_grid(cx, f.x, f.t, &shares.grid_share, &mut gp.grid.force);
-    let fit = FitInput {
+    let tr = Transfer {
+        grid: cx.grid,
         x: f.x,
-        v: f.v,
-        mass: &cx.particles.mass,
-        scatter: &gp.scatter,
         stencils: &gp.stencils,
+        scatter: &gp.scatter,
         mass_cutoff: cx.mass_cutoff,
         bcs: cx.node_bcs,
     };
     let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
-    cx.nodal_velocity.update_nodes_and_g2p(&mut gp.least_squares, &mut gp.grid, cx.grid, &fit, None, &gp.scatter, out);
+    let rule = gp.nodal.get_mut(cx.nodal_velocity);
+    rule.solve(&mut gp.grid, &tr, f.v, &cx.particles.mass, None);
+    rule.g2p(&gp.grid, &tr, &gp.scatter, out);
 }
 
 /// The SPH rows' inputs, reading velocities `v`.
@@ -507,19 +506,15 @@ fn route_and_gather<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             },
         );
         // The adjoint of the nodal rule the grid velocity was read with.
-        let rule = mpm::AdjointWeights::of(cx.nodal_velocity, &gp.least_squares, cx.grid, &state.x);
-        mpm::route_weighted(
-            &mut gp.grid,
-            &gp.stencils,
-            &gp.scatter,
-            &ws.f_route,
-            cx.mass_cutoff,
-            cx.node_bcs,
-            &mut ws.node_force,
-            &mut ws.node_accel,
-            &mut ws.acc_route,
-            rule,
-        );
+        let tr = Transfer {
+            grid: cx.grid,
+            x: &state.x,
+            stencils: &gp.stencils,
+            scatter: &gp.scatter,
+            mass_cutoff: cx.mass_cutoff,
+            bcs: cx.node_bcs,
+        };
+        gp.nodal.get(cx.nodal_velocity).route(&mut gp.grid, &tr, &ws.f_route, &mut ws.route, &mut ws.acc_route);
         clock.lap("forces routed through the grid");
     }
     let (scatter, acc_grid, acc_route) = (&gp.scatter, &ws.acc_grid, &ws.acc_route);

@@ -12,12 +12,12 @@
 //! receive only the reactions of their SPH neighbours. With grid kinematics
 //! the rows read neighbours at the velocity they move with, and the caller
 //! passes the (1 − α) share of each reaction back through the grid
-//! ([`crate::mpm::route_through_grid`]), which is the adjoint of that read.
+//! ([`crate::mpm::route`]), which is the adjoint of that read.
 
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
-use crate::neighbors::NeighborList;
 use crate::particles::Scheme;
+use crate::sph::neighbors::NeighborList;
 use crate::sph::{ArtificialViscosity, Pair, PairTerm};
 use rayon::prelude::*;
 
@@ -65,7 +65,7 @@ pub struct SphRows<'a, const D: usize> {
     pub mass: &'a [f64],
     /// Blend weights α.
     pub alpha: &'a [f64],
-    /// Neighbour lists (see [`crate::neighbors::NeighborList::build_one_sided`]:
+    /// Neighbour lists (see [`crate::sph::neighbors::NeighborList::build_one_sided`]:
     /// pairs of two particles with α = 0 may be left out).
     pub neighbors: &'a NeighborList,
     /// ∇ₐWₐb of every listed pair, aligned with the lists' entries

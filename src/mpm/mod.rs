@@ -13,17 +13,28 @@
 //!   velocity is the one the strain rate was computed from, so position and
 //!   strain stay consistent.
 //!
+//! The nodal solve between P2G and G2P is a rule ([`NodalVelocities`], in
+//! [`nodal`]): the mass-weighted mean or the least-squares fit. This module is
+//! the pass around it: stencils, binning, P2G, G2P and forces routed through
+//! the grid with the rule's adjoint.
+//!
 //! Writing MPM as rates lets every integrator (predictor–corrector, leapfrog)
 //! advance MPM, SPH and coupled runs with one time discretisation. Sums over
-//! particles are formed in one fixed order (see [`crate::scatter`]), so they
+//! particles are formed in one fixed order (see [`scatter`]), so they
 //! do not depend on threads.
 
+pub mod least_squares;
+pub mod nodal;
+pub mod scatter;
+
+pub use least_squares::LeastSquares;
+pub use nodal::{MassWeighted, NodalRule, NodalVelocities, Transfer};
+
 use crate::grid::Grid;
-use crate::least_squares::{LeastSquares, NodalRule};
 use crate::math::{Matrix, Vector};
-use crate::scatter::Bins;
 use crate::shape::{ShapeFn, Stencil, node_range};
 use rayon::prelude::*;
+use scatter::Bins;
 
 /// A prescribed component of nodal velocity.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,7 +62,7 @@ pub struct GridState<const D: usize> {
     pub accel: Vec<Vector<D>>,
     /// Nodes touched by a material point.
     pub active: Vec<bool>,
-    /// The particles binned for the parallel sums (see [`crate::scatter`]).
+    /// The particles binned for the parallel sums (see [`scatter`]).
     bins: Bins<D>,
     sum_patches: Vec<Vec<NodeSums<D>>>,
     weight_patches: Vec<Vec<f64>>,
@@ -85,7 +96,7 @@ impl<const D: usize> std::ops::AddAssign for NodeSums<D> {
 impl<const D: usize> GridState<D> {
     /// Zero the sums (mass, momentum, force) and the active marks for `n`
     /// nodes. The velocities and accelerations are only sized: the nodal
-    /// solve ([`solve`] or the least-squares fit) writes every node's.
+    /// rule's [`NodalVelocities::solve`] writes every node's.
     pub fn reset(&mut self, n: usize) {
         self.mass.clear();
         self.mass.resize(n, 0.0);
@@ -100,13 +111,12 @@ impl<const D: usize> GridState<D> {
     }
 
     /// The particles as binned by [`GridState::bin`].
-    pub(crate) fn bins(&self) -> &Bins<D> {
+    pub fn bins(&self) -> &Bins<D> {
         &self.bins
     }
 
     /// Bin the particles at `x` for the sums of this evaluation (call after
-    /// [`GridState::reset`], before [`mark_active`], [`p2g`] and
-    /// [`route_through_grid`]).
+    /// [`GridState::reset`], before [`mark_active`], [`p2g`] and [`route`]).
     pub fn bin(&mut self, grid: &Grid<D>, x: &[Vector<D>]) {
         self.bins.build(grid, x);
     }
@@ -275,85 +285,6 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
     );
 }
 
-/// Nodal velocities and accelerations (eqs 3.6–3.7), then velocity boundary
-/// conditions.
-///
-/// vᵢ = pᵢ/Mᵢ is a mass-weighted average of particle velocities, bounded for any
-/// Mᵢ > 0, so every touched node gets it. The acceleration aᵢ = fᵢ/Mᵢ is kept
-/// only above `mass_cutoff`. In this rates form a material point receives
-/// S_ip aᵢ, which stays bounded even for tiny Mᵢ (Mᵢ ≥ m_p S_ip), so the default
-/// cut-off is zero and no nodal force, hence no momentum, is ever dropped; a
-/// positive cut-off drops the force of lighter nodes.
-pub fn solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity]) {
-    nodal_solve(grid, mass_cutoff, bcs, None);
-}
-
-/// [`solve`], then vᵢ += Δt aᵢ on every node (the grid kick of an
-/// update-stress-last step, so that [`g2p`] moves points and measures
-/// strain rates with the kicked velocities; prescribed components keep their
-/// value, their aᵢ being zero), in one pass over the nodes.
-pub fn solve_and_kick<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity], dt: f64) {
-    nodal_solve(grid, mass_cutoff, bcs, Some(dt));
-}
-
-fn nodal_solve<const D: usize>(grid: &mut GridState<D>, mass_cutoff: f64, bcs: &[NodeVelocity], kick: Option<f64>) {
-    let GridState { mass, momentum, force, velocity, accel, active, .. } = grid;
-    velocity.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
-        |(n, (v, a))| {
-            let m = mass[n];
-            *v = if active[n] && m > 0.0 { momentum[n] / m } else { Vector::zeros() };
-            *a = if keeps_force(active[n], m, mass_cutoff) { force[n] / m } else { Vector::zeros() };
-            if let Some(dt) = kick {
-                *v += *a * dt;
-            }
-        },
-    );
-    // A prescribed component keeps its value, kicked or not: its aᵢ is zero.
-    for bc in bcs {
-        for &n in &bc.nodes {
-            velocity[n][bc.axis] = bc.value;
-            accel[n][bc.axis] = 0.0;
-        }
-    }
-}
-
-/// Whether a node keeps its force (touched, heavier than the cut-off): one
-/// rule for the internal force and for forces routed through the grid, so
-/// that the two stay each other's adjoint.
-#[inline]
-fn keeps_force(active: bool, m: f64, mass_cutoff: f64) -> bool {
-    active && m > mass_cutoff && m > 0.0
-}
-
-/// aᵢ = fᵢ/Mᵢ on active nodes above the cut-off, zero elsewhere and in every
-/// prescribed velocity component. One rule for the internal force and for
-/// forces routed through the grid, so that the two stay each other's adjoint.
-fn accelerations<const D: usize>(
-    mass: &[f64],
-    active: &[bool],
-    force: &[Vector<D>],
-    mass_cutoff: f64,
-    bcs: &[NodeVelocity],
-    per_mass: bool,
-    accel: &mut [Vector<D>],
-) {
-    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, a)| {
-        let m = mass[n];
-        *a = if !keeps_force(active[n], m, mass_cutoff) {
-            Vector::zeros()
-        } else if per_mass {
-            force[n] / m
-        } else {
-            force[n]
-        };
-    });
-    for bc in bcs {
-        for &n in &bc.nodes {
-            accel[n][bc.axis] = 0.0;
-        }
-    }
-}
-
 /// Outputs of grid-to-particle (written only for receiving particles).
 pub struct G2pOutput<'a, const D: usize> {
     /// dv/dt.
@@ -364,20 +295,15 @@ pub struct G2pOutput<'a, const D: usize> {
     pub vel_grad: &'a mut [Matrix<D>],
 }
 
-/// Grid-to-particle (eqs 3.8–3.10) for the receiving particles.
-pub fn g2p<const D: usize>(grid: &GridState<D>, stencils: &[Stencil<D>], receive: &[bool], out: G2pOutput<'_, D>) {
-    g2p_weighted(grid, stencils, receive, out, |_, _, w, _| w);
-}
-
-/// [`g2p`] with each node's acceleration weighted by `accel_weight(p, node,
-/// S_ip, node multi-index)` instead of S_ip (the least-squares transfer's
-/// adjoint weights); velocities and gradients as in [`g2p`].
-pub(crate) fn g2p_weighted<const D: usize>(
+/// Grid-to-particle (eqs 3.8–3.10) for the receiving particles, after
+/// `rule` solved the nodes: each one's acceleration Σᵢ (the rule's weight)
+/// aᵢ, grid velocity Σᵢ S_ip vᵢ and velocity gradient Σᵢ vᵢ ⊗ ∇S_ip.
+pub fn g2p<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &R,
     grid: &GridState<D>,
-    stencils: &[Stencil<D>],
+    tr: &Transfer<'_, D>,
     receive: &[bool],
     out: G2pOutput<'_, D>,
-    accel_weight: impl Fn(usize, usize, f64, [usize; D]) -> f64 + Sync,
 ) {
     out.accel
         .par_iter_mut()
@@ -391,8 +317,8 @@ pub(crate) fn g2p_weighted<const D: usize>(
             let mut acc = Vector::<D>::zeros();
             let mut vel = Vector::<D>::zeros();
             let mut grad = Matrix::<D>::zeros();
-            stencils[p].for_each_at(|n, w, g, k| {
-                acc += grid.accel[n] * accel_weight(p, n, w, k);
+            tr.stencils[p].for_each_at(|n, w, g, k| {
+                acc += grid.accel[n] * rule.weight(tr, p, n, w, k);
                 vel += grid.velocity[n] * w;
                 grad += grid.velocity[n] * g.transpose();
             });
@@ -402,116 +328,47 @@ pub(crate) fn g2p_weighted<const D: usize>(
         });
 }
 
-/// Forces `force[p]` on scattering particles passed through the grid as the
-/// FLIP transfer passes the internal force: nodal fᵢ = Σₚ Sᵢₚ forceₚ, aᵢ = fᵢ/Mᵢ
-/// (the same cut-off and velocity conditions as [`solve`]), and every
-/// scattering particle receives Σᵢ Sᵢₚ aᵢ in `accel` (overwritten). This is the
-/// adjoint of reading a particle's grid velocity Σᵢ Sᵢₚ vᵢ. `node_force` and
-/// `node_accel` are work buffers. Sums run in the fixed order of
-/// [`crate::scatter`], so they do not depend on threads.
-#[allow(clippy::too_many_arguments)]
-pub fn route_through_grid<const D: usize>(
+/// The work buffers of [`route`]: nodal forces and accelerations.
+#[derive(Clone, Debug, Default)]
+pub struct RouteWork<const D: usize> {
+    node_force: Vec<Vector<D>>,
+    node_accel: Vec<Vector<D>>,
+}
+
+/// Forces `force[p]` on the particles `tr` scatters, passed through the grid
+/// as the FLIP transfer passes the internal force: nodal fᵢ = Σₚ Sᵢₚ forceₚ,
+/// the node's acceleration by `rule` (the same cut-off and velocity
+/// conditions as its solve), and every scattering particle receives Σᵢ (the
+/// rule's weight) aᵢ in `accel` (overwritten). This is the adjoint of reading
+/// a particle's grid velocity under `rule`. Sums run in the fixed order of
+/// [`scatter`], so they do not depend on threads.
+pub fn route<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &R,
     grid: &mut GridState<D>,
-    stencils: &[Stencil<D>],
-    scatter: &[bool],
+    tr: &Transfer<'_, D>,
     force: &[Vector<D>],
-    mass_cutoff: f64,
-    bcs: &[NodeVelocity],
-    node_force: &mut Vec<Vector<D>>,
-    node_accel: &mut Vec<Vector<D>>,
+    work: &mut RouteWork<D>,
     accel: &mut [Vector<D>],
 ) {
-    route_weighted(
-        grid,
-        stencils,
-        scatter,
-        force,
-        mass_cutoff,
-        bcs,
-        node_force,
-        node_accel,
-        accel,
-        AdjointWeights::Mean,
-    );
-}
-
-/// The adjoint of a nodal-velocity rule, as [`route_weighted`] applies it:
-/// which nodal force a particle receives, and with what weight.
-#[derive(Clone, Copy)]
-pub(crate) enum AdjointWeights<'a, const D: usize> {
-    /// The mass-weighted mean: the node's force over its mass, weighted by
-    /// S_ip.
-    Mean,
-    /// The least-squares fit: the node's force itself, weighted by
-    /// S_ip (αᵢ + βᵢ·(x_p − xᵢ)) (valid after [`LeastSquares::fit`]).
-    Fit {
-        /// The fit's coefficients.
-        ls: &'a LeastSquares<D>,
-        /// The grid.
-        grid: &'a Grid<D>,
-        /// Particle positions.
-        x: &'a [Vector<D>],
-    },
-}
-
-impl<'a, const D: usize> AdjointWeights<'a, D> {
-    /// The adjoint weights of the nodal rule `rule` (the fit's read `ls`,
-    /// valid after [`LeastSquares::fit`], with particle positions `x`).
-    pub(crate) fn of(rule: NodalRule, ls: &'a LeastSquares<D>, grid: &'a Grid<D>, x: &'a [Vector<D>]) -> Self {
-        match rule {
-            NodalRule::MassWeighted => Self::Mean,
-            NodalRule::LeastSquares => Self::Fit { ls, grid, x },
-        }
-    }
-
-    /// Whether the nodal force is divided by the nodal mass.
-    pub(crate) fn per_mass(&self) -> bool {
-        matches!(self, Self::Mean)
-    }
-
-    /// The weight of node `i`'s (scaled) force on particle `p`, whose shape
-    /// weight at the node (multi-index `k`) is `w`.
-    #[inline]
-    pub(crate) fn weight(&self, p: usize, i: usize, w: f64, k: [usize; D]) -> f64 {
-        match self {
-            Self::Mean => w,
-            Self::Fit { ls, grid, x } => ls.adjoint_weight(grid, &x[p], i, w, k),
-        }
-    }
-}
-
-/// [`route_through_grid`] for any nodal-velocity rule (the least-squares
-/// fit's adjoint weights, say).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn route_weighted<const D: usize>(
-    grid: &mut GridState<D>,
-    stencils: &[Stencil<D>],
-    scatter: &[bool],
-    force: &[Vector<D>],
-    mass_cutoff: f64,
-    bcs: &[NodeVelocity],
-    node_force: &mut Vec<Vector<D>>,
-    node_accel: &mut Vec<Vector<D>>,
-    accel: &mut [Vector<D>],
-    rule: AdjointWeights<'_, D>,
-) {
+    let RouteWork { node_force, node_accel } = work;
     node_force.clear();
     node_force.resize(grid.mass.len(), Vector::zeros());
+    let scatter = tr.scatter;
     grid.bins.scatter(
         Vector::zeros(),
-        stencils,
+        tr.stencils,
         &mut grid.vector_patches,
         node_force,
         |p| scatter[p].then(|| force[p]),
         |f, w, _| f * w,
     );
     node_accel.resize(grid.mass.len(), Vector::zeros());
-    accelerations(&grid.mass, &grid.active, node_force, mass_cutoff, bcs, rule.per_mass(), node_accel);
+    nodal::accelerations(&grid.mass, &grid.active, node_force, tr, rule.per_mass(), node_accel);
     let a: &[Vector<D>] = node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         *acc = Vector::zeros();
         if scatter[p] {
-            stencils[p].for_each_at(|n, w, _, k| *acc += a[n] * rule.weight(p, n, w, k));
+            tr.stencils[p].for_each_at(|n, w, _, k| *acc += a[n] * rule.weight(tr, p, n, w, k));
         }
     });
 }
@@ -593,7 +450,8 @@ mod tests {
             *u = Vector::from_fn(|d, _| noise(i, 40 + d));
         }
         let (mut acc, mut vel, mut l) = (vec![Vector::zeros(); n], vec![Vector::zeros(); n], vec![Matrix::zeros(); n]);
-        g2p(&gs, &st, &all, G2pOutput { accel: &mut acc, dx: &mut vel, vel_grad: &mut l });
+        let tr = Transfer { grid: &grid, x: &x, stencils: &st, scatter: &all, mass_cutoff: 0.0, bcs: &[] };
+        g2p(&MassWeighted, &gs, &tr, &all, G2pOutput { accel: &mut acc, dx: &mut vel, vel_grad: &mut l });
         let work: f64 = gs.force.iter().zip(&gs.velocity).map(|(f, u)| f.dot(u)).sum();
         let power: f64 = -(0..n).map(|p| volume[p] * stress[p].dot(&l[p])).sum::<f64>();
         let scale: f64 = (0..n).map(|p| volume[p] * stress[p].norm() * l[p].norm()).sum();

@@ -143,7 +143,6 @@ impl<const D: usize> Bins<D> {
     /// gives `Some(q)` adds `node(&q, S_ip, ∇S_ip)` into each node `i` of its
     /// stencil. `zero` is the additive identity of `T`; `patches` is a
     /// reusable work buffer.
-    #[allow(clippy::too_many_arguments)]
     pub fn scatter<T, Q>(
         &self,
         zero: T,
@@ -160,7 +159,6 @@ impl<const D: usize> Bins<D> {
 
     /// [`Bins::scatter`] whose `node` also gets the node's multi-index on the
     /// grid (for sums of positions relative to the node).
-    #[allow(clippy::too_many_arguments)]
     pub fn scatter_at<T, Q>(
         &self,
         zero: T,

@@ -47,59 +47,11 @@
 //! square of the hard cases then grows unstable with symplectic Euler and the
 //! predictor–corrector.)
 
+use super::GridState;
+use super::nodal::{NodalVelocities, Transfer, prescribe};
 use crate::grid::Grid;
 use crate::math::{Matrix, Vector};
-use crate::mpm::{G2pOutput, GridState, NodeVelocity};
-use crate::shape::Stencil;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-
-/// How the grid forms nodal velocities from the particles' velocities.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum NodalRule {
-    /// vᵢ = Σ m S v / Σ m S, MPM's usual rule.
-    #[default]
-    MassWeighted,
-    /// The value at the node of the weighted least-squares linear fit
-    /// (this module): exact for linear fields at free surfaces too.
-    LeastSquares,
-}
-
-impl NodalRule {
-    /// After P2G, the grid update and G2P under this rule: nodal velocities
-    /// and accelerations (the mean's [`crate::mpm::solve`], or the fit), an
-    /// optional explicit kick of the nodal velocities by `kick` × the
-    /// acceleration (the mean only: the fit's velocities are not a nodal
-    /// momentum), then each receiving particle's acceleration, grid
-    /// velocity and velocity gradient (the fit with its adjoint weights).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn update_nodes_and_g2p<const D: usize>(
-        self,
-        fit: &mut LeastSquares<D>,
-        state: &mut GridState<D>,
-        grid: &Grid<D>,
-        inp: &FitInput<'_, D>,
-        kick: Option<f64>,
-        receive: &[bool],
-        out: G2pOutput<'_, D>,
-    ) {
-        match self {
-            NodalRule::MassWeighted => {
-                match kick {
-                    Some(dt) => crate::mpm::solve_and_kick(state, inp.mass_cutoff, inp.bcs, dt),
-                    None => crate::mpm::solve(state, inp.mass_cutoff, inp.bcs),
-                }
-                crate::mpm::g2p(state, inp.stencils, receive, out);
-            }
-            NodalRule::LeastSquares => {
-                debug_assert!(kick.is_none(), "a kick is never fused with the least-squares fit");
-                fit.fit(state, grid, inp);
-                fit.g2p(state, grid, inp.stencils, receive, inp.x, out);
-            }
-        }
-    }
-}
 
 /// Penalty λ on the fitted slope, relative to Mᵢ h²: the fit treats a
 /// spread of points below ~√λ h as none.
@@ -140,24 +92,6 @@ pub struct LeastSquares<const D: usize> {
     coef: Vec<(f64, Vector<D>)>,
 }
 
-/// Inputs of the fit.
-pub struct FitInput<'a, const D: usize> {
-    /// Positions.
-    pub x: &'a [Vector<D>],
-    /// Velocities.
-    pub v: &'a [Vector<D>],
-    /// Masses.
-    pub mass: &'a [f64],
-    /// Which particles scatter.
-    pub scatter: &'a [bool],
-    /// Stencils.
-    pub stencils: &'a [Stencil<D>],
-    /// Nodes lighter than this get no acceleration (kg).
-    pub mass_cutoff: f64,
-    /// Prescribed nodal velocity components.
-    pub bcs: &'a [NodeVelocity],
-}
-
 /// λ h² of the slope penalty (per unit nodal mass).
 pub(crate) fn slope_penalty<const D: usize>(grid: &Grid<D>) -> f64 {
     SLOPE_PENALTY * grid.dx * grid.dx
@@ -183,25 +117,34 @@ fn node_position<const D: usize>(grid: &Grid<D>, k: [usize; D]) -> Vector<D> {
     grid.origin + Vector::<D>::from_fn(|d, _| k[d] as f64 * grid.dx)
 }
 
-impl<const D: usize> LeastSquares<D> {
-    /// In place of [`crate::mpm::solve`], after [`crate::mpm::p2g`]: nodal
-    /// velocities from the fit, then the boundary conditions; `accel` holds
-    /// each node's force (zero below the cut-off and in prescribed
-    /// components), which [`LeastSquares::g2p`] divides by the fit's
-    /// per-particle inverse mass.
-    pub fn fit(&mut self, state: &mut GridState<D>, grid: &Grid<D>, inp: &FitInput<'_, D>) {
+/// In place of the mean after [`super::p2g`]: nodal velocities from the
+/// fit, then the boundary conditions; `accel` holds each node's force (zero
+/// below the cut-off and in prescribed components), which G2P weighs by the
+/// fit's adjoint S (α + β·dx) fᵢ. The fit's velocity is not a nodal momentum
+/// over a mass, so it never fuses a kick.
+impl<const D: usize> NodalVelocities<D> for LeastSquares<D> {
+    fn solve(
+        &mut self,
+        state: &mut GridState<D>,
+        tr: &Transfer<'_, D>,
+        v: &[Vector<D>],
+        mass: &[f64],
+        kick: Option<f64>,
+    ) {
+        debug_assert!(kick.is_none(), "a kick is never fused with the least-squares fit");
         let n = state.mass.len();
         self.moments.clear();
         self.moments.resize(n, Moments::zero());
         self.coef.clear();
         self.coef.resize(n, (0.0, Vector::zeros()));
+        let (grid, scatter, x) = (tr.grid, tr.scatter, tr.x);
         let penalty = slope_penalty(grid);
         state.bins().scatter_at(
             Moments::zero(),
-            inp.stencils,
+            tr.stencils,
             &mut self.patches,
             &mut self.moments,
-            |p| inp.scatter[p].then(|| (inp.mass[p], inp.x[p], inp.v[p])),
+            |p| scatter[p].then(|| (mass[p], x[p], v[p])),
             |&(m, x, v), w, _, k| {
                 let dx = x - node_position(grid, k);
                 let wdx = dx * (m * w);
@@ -209,7 +152,7 @@ impl<const D: usize> LeastSquares<D> {
             },
         );
         let GridState { mass, momentum, force, velocity, accel, active, .. } = state;
-        let cutoff = inp.mass_cutoff;
+        let cutoff = tr.mass_cutoff;
         velocity
             .par_iter_mut()
             .zip(accel.par_iter_mut())
@@ -229,36 +172,18 @@ impl<const D: usize> LeastSquares<D> {
                 *v = momentum[i] * alpha + mo.velocity * beta;
                 *a = if m > cutoff { force[i] } else { Vector::zeros() };
             });
-        for bc in inp.bcs {
-            for &i in &bc.nodes {
-                velocity[i][bc.axis] = bc.value;
-                accel[i][bc.axis] = 0.0;
-            }
-        }
+        prescribe(tr.bcs, velocity, accel);
     }
 
-    /// In place of [`crate::mpm::g2p`] after [`LeastSquares::fit`]: each
-    /// receiving particle's acceleration Σ S (α + β·dx) fᵢ (the adjoint of
-    /// the fit), grid velocity and velocity gradient.
-    pub fn g2p(
-        &self,
-        state: &GridState<D>,
-        grid: &Grid<D>,
-        stencils: &[Stencil<D>],
-        receive: &[bool],
-        x: &[Vector<D>],
-        out: G2pOutput<'_, D>,
-    ) {
-        crate::mpm::g2p_weighted(state, stencils, receive, out, |p, i, w, k| self.adjoint_weight(grid, &x[p], i, w, k));
+    fn per_mass(&self) -> bool {
+        false
     }
 
-    /// S_ip (αᵢ + βᵢ·(x_p − xᵢ)) for a particle at `xp` and node `i` (multi-index
-    /// `k`) with weight `w` = S_ip: the weight of node i's force on the
-    /// particle, and (times m_p) of the particle's velocity in vᵢ. Valid after
-    /// [`LeastSquares::fit`].
+    /// S_ip (αᵢ + βᵢ·(x_p − xᵢ)): the weight of node i's force on the
+    /// particle, and (times m_p) of the particle's velocity in vᵢ.
     #[inline]
-    pub(crate) fn adjoint_weight(&self, grid: &Grid<D>, xp: &Vector<D>, i: usize, w: f64, k: [usize; D]) -> f64 {
+    fn weight(&self, tr: &Transfer<'_, D>, p: usize, i: usize, w: f64, k: [usize; D]) -> f64 {
         let (alpha, beta) = self.coef[i];
-        w * (alpha + beta.dot(&(xp - node_position(grid, k))))
+        w * (alpha + beta.dot(&(tr.x[p] - node_position(tr.grid, k))))
     }
 }
