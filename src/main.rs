@@ -206,9 +206,18 @@ fn describe(r: &dyn Runner) {
     let (limit, why) = r.stable_dt();
     println!("scene `{}`, {}-D", s.name, s.dimension);
     println!("  particles: {} ({sph} SPH, {mpm} MPM)", r.particle_count());
-    println!("  grid: {} nodes, cell {} m", r.grid_nodes(), s.grid.cell);
+    let (origin, dims) = r.grid_layout();
+    let list = |v: Vec<String>| v.join(", ");
+    println!(
+        "  grid: {} nodes ({}), cell {} m, nodes at ({}) + k·cell",
+        r.grid_nodes(),
+        list(dims.iter().map(|n| n.to_string()).collect()),
+        s.grid.cell,
+        list(origin.iter().map(|x| format!("{x}")).collect())
+    );
     println!("  time step {:.4e} s (stability limit {limit:.4e} s: {why})", r.dt());
-    println!("  steps: {} to t = {:.4e} s", r.total_steps(), r.total_steps() as f64 * r.dt());
+    let end = s.run.end_time.unwrap_or(r.total_steps() as f64 * r.dt());
+    println!("  steps: {} to t = {end:.4e} s", r.total_steps());
     println!("  active: {}", r.active_effects().join(", "));
 }
 

@@ -30,6 +30,16 @@ pub enum NodalRule {
     LeastSquares,
 }
 
+impl NodalRule {
+    /// The rule's name, as a run reports it.
+    pub fn name(self) -> &'static str {
+        match self {
+            NodalRule::MassWeighted => "mass-weighted",
+            NodalRule::LeastSquares => "least-squares",
+        }
+    }
+}
+
 /// The particles a pass through the grid moves data between, and the
 /// nodal conditions it applies.
 #[derive(Clone, Copy)]

@@ -2,17 +2,13 @@
 //! function are chosen at run time and fixed in the types from there on, so
 //! the time loop is the same monomorphised code a hand-written program gets.
 
-use super::{Idealisation, KernelName, MaterialSpec, RampSpec, RunSpec, Scene, ShapeFnName, geometry};
-use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
-use crate::coupling::CouplingPass;
+use super::{KernelName, MaterialLibrary, RunSpec, Scene, ShapeFnName, simulation_with};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
-use crate::material::{Constitutive, LinearElastic};
-use crate::math::{Dim, Matrix, Vector};
-use crate::mpm::NodeVelocity;
-use crate::particles::{Region, Scheme};
+use crate::math::{Dim, Vector};
+use crate::particles::Scheme;
 use crate::shape::{Gimp, Linear, ShapeFn};
-use crate::sim::{Simulation, SimulationBuilder};
+use crate::sim::Simulation;
 use nalgebra::Const;
 use std::path::Path;
 
@@ -33,6 +29,9 @@ pub trait Runner {
     fn scheme_counts(&self) -> (usize, usize);
     /// Grid nodes.
     fn grid_nodes(&self) -> usize;
+    /// The grid's node 0 (its lowest corner, m) and nodes per axis: node
+    /// k = (k₀, k₁, …) lies at origin + k·cell.
+    fn grid_layout(&self) -> (Vec<f64>, Vec<usize>);
     /// The time step (s).
     fn dt(&self) -> f64;
     /// The stability limit of the time step now (s), and what sets it.
@@ -100,124 +99,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SceneSim<D, K, S> {
     }
 }
 
-/// Where the `custom` materials of a scene come from: a program that links
-/// mpmsph implements this for its own constitutive laws and passes it to
-/// [`Scene::build_with`]. The law is chosen at run time by name and then
-/// fixed in the types like a built-in one (no virtual call per particle).
-///
-/// ```
-/// use mpmsph::prelude::*;
-/// use mpmsph::scene::{MaterialLibrary, NewBody};
-/// /// A library with one law, "hooke": linear elasticity under another name.
-/// struct Mine;
-/// impl MaterialLibrary for Mine {
-///     fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-///         &self,
-///         name: &str,
-///         body: NewBody<'_, D, K, S>,
-///     ) -> Result<(), Error>
-///     where
-///         Const<D>: Dim<D>,
-///     {
-///         match name {
-///             "hooke" => {
-///                 let m = LinearElastic::plane_strain(body.param("young")?, body.param("poisson")?)?;
-///                 body.fill_with(m)
-///             }
-///             _ => Err(body.unknown(&["hooke"])),
-///         }
-///     }
-/// }
-/// ```
-pub trait MaterialLibrary {
-    /// Add `body` with the library's law `name` (parameters from
-    /// [`NewBody::param`]); an unknown name is [`NewBody::unknown`].
-    fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-        &self,
-        name: &str,
-        body: NewBody<'_, D, K, S>,
-    ) -> Result<(), Error>
-    where
-        Const<D>: Dim<D>;
-
-    /// The library's coupling named `name` (a scene's `numerics.coupling`),
-    /// or `None` if it has none of that name; the built-in couplings are
-    /// looked up after the library's. Made with [`crate::coupling::boxed`].
-    fn coupling<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-        &self,
-        name: &str,
-    ) -> Option<Box<dyn CouplingPass<D, K, S>>> {
-        let _ = name;
-        None
-    }
-
-    /// The names [`MaterialLibrary::coupling`] knows, listed in the error
-    /// for an unknown coupling.
-    fn coupling_names(&self) -> &[&str] {
-        &[]
-    }
-}
-
-/// The library of a program with no laws of its own: `custom` materials are refused.
-pub struct BuiltinMaterials;
-
-impl MaterialLibrary for BuiltinMaterials {
-    fn add_body<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-        &self,
-        _: &str,
-        body: NewBody<'_, D, K, S>,
-    ) -> Result<(), Error>
-    where
-        Const<D>: Dim<D>,
-    {
-        Err(body.unknown(&[]))
-    }
-}
-
-/// A body of a scene waiting for its material: its particles, spacing,
-/// density and schemes are fixed by the scene; [`NewBody::fill_with`] gives it a law.
-pub struct NewBody<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
-    builder: &'a mut SimulationBuilder<D, K, S>,
-    points: &'a [Vector<D>],
-    fractions: &'a [f64],
-    spacing: f64,
-    density: f64,
-    params: &'a std::collections::BTreeMap<String, f64>,
-    scheme_at: &'a dyn Fn(&Vector<D>) -> Scheme,
-    path: String,
-    name: &'a str,
-}
-
-impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> NewBody<'_, D, K, S> {
-    /// A parameter of the material; an error naming the material if absent.
-    pub fn param(&self, key: &str) -> Result<f64, Error> {
-        self.params.get(key).copied().ok_or_else(|| {
-            let have: Vec<&String> = self.params.keys().collect();
-            Error::invalid(format!("{}.params.{key}", self.path), format!("`{}` needs it (given: {have:?})", self.name))
-        })
-    }
-    /// Where the material is defined in the scene (`materials.NAME`).
-    pub fn path(&self) -> &str {
-        &self.path
-    }
-    /// The error for a law the library does not have, listing those it has.
-    pub fn unknown(&self, known: &[&str]) -> Error {
-        Error::invalid(
-            format!("{}.name", self.path),
-            format!(
-                "custom model `{}` is not known to this program (known: {known:?}); a program that links mpmsph provides its own through Scene::build_with",
-                self.name
-            ),
-        )
-    }
-    /// Fill the body with particles of `material`.
-    pub fn fill_with<M: Constitutive<D>>(self, material: M) -> Result<(), Error> {
-        self.builder
-            .body_with_fractions(self.points, self.fractions, self.spacing, self.density, material, self.scheme_at)
-            .map(|_| ())
-    }
-}
-
 pub(super) fn build(scene: &Scene, lib: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error> {
     match scene.dimension {
         1 => with_dim::<1>(scene, lib),
@@ -265,271 +146,6 @@ where
     Box::new(SceneSim { scene: scene.clone(), total_dt: sim.dt(), sim, total })
 }
 
-/// Linear elasticity in an idealisation (by default the dimension's own).
-fn elastic<const D: usize>(
-    young: f64,
-    poisson: f64,
-    idealisation: Option<Idealisation>,
-) -> Result<LinearElastic, Error> {
-    let ideal = idealisation.unwrap_or(match D {
-        1 => Idealisation::Bar,
-        2 => Idealisation::PlaneStrain,
-        _ => Idealisation::Solid,
-    });
-    match ideal {
-        Idealisation::Bar => LinearElastic::bar(young),
-        Idealisation::PlaneStrain => LinearElastic::plane_strain(young, poisson),
-        Idealisation::PlaneStress => LinearElastic::plane_stress(young, poisson),
-        Idealisation::Solid => LinearElastic::solid(young, poisson),
-    }
-}
-
-/// Lattice cells in a solid's bounding box: an upper bound on its particles.
-fn particle_bound<const D: usize>(solid: &geometry::Solid<D>, spacing: f64) -> f64 {
-    let (l, h) = solid.bounds();
-    (0..D).map(|d| ((h[d] - l[d]) / spacing).max(0.0).ceil()).product()
-}
-
-/// [`Scene::particle_bounds`] in `D` dimensions.
-pub(super) fn particle_bounds<const D: usize>(scene: &Scene) -> Result<Vec<f64>, Error> {
-    scene
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(i, b)| b.shape.solid::<D>(&format!("bodies[{i}].shape")).map(|s| particle_bound(&s, b.spacing)))
-        .collect()
-}
-
-fn ramp(r: &RampSpec) -> Ramp {
-    match r.hold {
-        Some(h) => Ramp::pulse(r.rise, h),
-        None => Ramp::over(r.rise),
-    }
-}
-
-/// The typed simulation of a scene, for programs that want to reach into it
-/// (the examples and tests measure through this).
-pub fn simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-    scene: &Scene,
-    kernel: K,
-    shape: S,
-) -> Result<Simulation<D, K, S>, Error>
-where
-    Const<D>: Dim<D>,
-{
-    simulation_with(scene, kernel, shape, &BuiltinMaterials)
-}
-
-/// [`simulation`] with the scene's `custom` materials from `lib`.
-pub fn simulation_with<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-    scene: &Scene,
-    kernel: K,
-    shape: S,
-    lib: &impl MaterialLibrary,
-) -> Result<Simulation<D, K, S>, Error>
-where
-    Const<D>: Dim<D>,
-{
-    scene.validate()?;
-    let body_solids: Vec<geometry::Solid<D>> = scene
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(i, b)| b.shape.solid::<D>(&format!("bodies[{i}].shape")))
-        .collect::<Result<_, _>>()?;
-    let (lo, hi) = match (&scene.grid.lo, &scene.grid.hi) {
-        (Some(lo), Some(hi)) => (geometry::vector::<D>(lo, "grid.lo")?, geometry::vector::<D>(hi, "grid.hi")?),
-        _ => {
-            let pad = scene.grid.pad_cells.unwrap_or(1.0) * scene.grid.cell;
-            let (lo, hi) = body_solids.iter().map(|s| s.bounds()).fold(
-                (Vector::repeat(f64::INFINITY), Vector::repeat(f64::NEG_INFINITY)),
-                |(lo, hi): (Vector<D>, Vector<D>), (l, h)| (lo.inf(&l), hi.sup(&h)),
-            );
-            (lo.add_scalar(-pad), hi.add_scalar(pad))
-        }
-    };
-    let nodes: f64 = (0..D).map(|d| ((hi[d] - lo[d]) / scene.grid.cell).ceil() + 1.0).product();
-    if !(nodes <= MAX_GRID_NODES) {
-        return Err(Error::invalid(
-            "grid.cell",
-            format!(
-                "a cell of {} m gives about {nodes:.3e} grid nodes, more than mpmsph allows ({MAX_GRID_NODES:e})",
-                scene.grid.cell
-            ),
-        ));
-    }
-    for (i, (b, solid)) in scene.bodies.iter().zip(&body_solids).enumerate() {
-        let count = particle_bound(solid, b.spacing);
-        if !(count <= MAX_PARTICLES) {
-            return Err(Error::invalid(
-                format!("bodies[{i}].spacing"),
-                format!(
-                    "a spacing of {} m gives up to {count:.3e} particles, more than mpmsph allows ({MAX_PARTICLES:e})",
-                    b.spacing
-                ),
-            ));
-        }
-    }
-    let grid = crate::grid::Grid::covering(lo, hi, scene.grid.cell)?;
-    let name = scene.numerics.coupling.as_str();
-    let coupling = lib.coupling(name).or_else(|| crate::coupling::by_name(name)).ok_or_else(|| {
-        let known: Vec<&str> = lib.coupling_names().iter().copied().chain(crate::coupling::NAMES).collect();
-        Error::invalid("numerics.coupling", format!("unknown coupling `{name}` (allowed: {})", known.join(", ")))
-    })?;
-    let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_pass(coupling);
-    let regions: Vec<(Scheme, geometry::Solid<D>)> = scene
-        .regions
-        .iter()
-        .enumerate()
-        .map(|(i, r)| r.shape.solid::<D>(&format!("regions[{i}].shape")).map(|g| (r.scheme.into(), g)))
-        .collect::<Result<_, _>>()?;
-    let default_scheme: Scheme = scene.default_scheme.into();
-    let mut solids: Vec<geometry::Solid<D>> = Vec::new();
-    let mut ranges: Vec<std::ops::Range<usize>> = Vec::new();
-    for ((i, body), solid) in scene.bodies.iter().enumerate().zip(body_solids) {
-        let filled = geometry::fill(&solid, body.spacing, body.conforming);
-        if filled.is_empty() {
-            return Err(Error::invalid(
-                format!("bodies[{i}]"),
-                format!("no particles: the shape holds no lattice cell of spacing {}", body.spacing),
-            ));
-        }
-        if let Some((j, _)) = solids.iter().enumerate().find(|(_, s)| filled.iter().any(|(x, _)| s.contains(x))) {
-            return Err(Error::invalid(format!("bodies[{i}]"), format!("overlaps bodies[{j}]")));
-        }
-        let (pts, frac): (Vec<Vector<D>>, Vec<f64>) = filled.into_iter().unzip();
-        let scheme_at = |x: &Vector<D>| regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s);
-        match &scene.materials[&body.material] {
-            MaterialSpec::LinearElastic { young, poisson, density, idealisation } => {
-                let mat = elastic::<D>(*young, *poisson, *idealisation)?;
-                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
-            }
-            spec @ (MaterialSpec::J2Plastic { young, poisson, density, idealisation, .. }
-            | MaterialSpec::DruckerPrager { young, poisson, density, idealisation, .. }) => {
-                let el = elastic::<D>(*young, *poisson, *idealisation)?;
-                ranges.push(match spec.j2_plastic(el) {
-                    Some(j2) => b.body_with_fractions(&pts, &frac, body.spacing, *density, j2?, scheme_at)?,
-                    None => {
-                        let dp = spec.drucker_prager(el).expect("a Drucker–Prager material")?;
-                        b.body_with_fractions(&pts, &frac, body.spacing, *density, dp, scheme_at)?
-                    }
-                });
-            }
-            MaterialSpec::Custom { name, density, params } => {
-                let before = b.particle_count();
-                let new = NewBody {
-                    builder: &mut b,
-                    points: &pts,
-                    fractions: &frac,
-                    spacing: body.spacing,
-                    density: *density,
-                    params,
-                    scheme_at: &scheme_at,
-                    path: format!("materials.{}", body.material),
-                    name,
-                };
-                lib.add_body(name, new)?;
-                ranges.push(before..b.particle_count());
-            }
-        }
-        solids.push(solid);
-    }
-    let select = |b: &SimulationBuilder<D, K, S>, spec: &super::SelectSpec, path: &str| -> Result<Vec<usize>, Error> {
-        let list = match spec {
-            super::SelectSpec::Shape(shape) => {
-                let solid = shape.solid::<D>(&format!("{path}.where"))?;
-                b.particles_where(|x| solid.contains(x))
-            }
-            super::SelectSpec::Layers { layers } => {
-                b.outer_layers(layers.axis, layers.side == super::Side::Max, layers.count)
-            }
-        };
-        if list.is_empty() {
-            return Err(Error::invalid(format!("{path}.where"), "selects no particles"));
-        }
-        Ok(list)
-    };
-    for (i, t) in scene.traction.iter().enumerate() {
-        let path = format!("traction[{i}]");
-        let particles = select(&b, &t.select, &path)?;
-        let normal = geometry::vector::<D>(&t.normal, &format!("{path}.normal"))?;
-        b.bcs().tractions.push(Traction { particles, normal, normal_stress: t.stress, ramp: ramp(&t.ramp) });
-    }
-    for (i, l) in scene.layer_stress.iter().enumerate() {
-        let path = format!("layer_stress[{i}]");
-        let particles = select(&b, &l.select, &path)?;
-        let stress = Matrix::<D>::from_fn(|r, c| l.stress[r][c]);
-        b.bcs().layer_stress.push(LayerStress { particles, stress, ramp: ramp(&l.ramp) });
-    }
-    for (i, v) in scene.particle_velocity.iter().enumerate() {
-        let path = format!("particle_velocity[{i}]");
-        let particles = select(&b, &v.select, &path)?;
-        let velocity = geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?;
-        b.bcs().velocity.push(ParticleVelocity { particles, velocity, ramp: ramp(&v.ramp) });
-    }
-    let mut b = b;
-    for (i, n) in scene.node_velocity.iter().enumerate() {
-        let path = format!("node_velocity[{i}].where");
-        let solid = n.select.solid::<D>(&path)?;
-        let nodes = b.nodes_where(|x| solid.contains(x));
-        if nodes.is_empty() {
-            return Err(Error::invalid(path, "selects no grid nodes"));
-        }
-        b = b.node_velocity(NodeVelocity { nodes, axis: n.axis, value: n.value });
-    }
-    let fx = &scene.effects;
-    if let Some(g) = &fx.gravity {
-        b = b.gravity(geometry::vector::<D>(g, "effects.gravity")?);
-    }
-    if let Some(av) = fx.artificial_viscosity {
-        b = b.viscosity(av);
-    }
-    if let Some(a) = fx.artificial_stress {
-        b = b.artificial_stress(a);
-    }
-    if let Some(c) = fx.damping {
-        b = b.damping(c);
-    }
-    if let Some(h) = fx.hourglass {
-        b = b.hourglass(h);
-    }
-    b = b.nodal_velocity(scene.numerics.nodal_velocity);
-    if scene.retype {
-        let map = regions.clone();
-        b = b.retype(Box::new(move |x: &Vector<D>| {
-            map.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s)
-        }));
-    }
-    for (i, v) in scene.initial_velocity.iter().enumerate() {
-        let path = format!("initial_velocity[{i}]");
-        let particles = match &v.select {
-            Some(sel) => select(&b, sel, &path)?,
-            None => (0..b.particle_count()).collect(),
-        };
-        let (velocity, sine) = (geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine);
-        b = b.initial_velocity(&particles, |x| {
-            velocity * sine.map_or(1.0, |s| (s.wavenumber * x[s.axis] + s.phase).sin())
-        });
-    }
-    b = b.node_mass_cutoff(scene.numerics.node_mass_cutoff);
-    if let Some(dt) = scene.numerics.dt {
-        b = b.fixed_dt(dt);
-    }
-    let sim = b.build(scene.numerics.integrator, scene.numerics.courant).map_err(|e| match e {
-        Error::ParticleOutsideGrid { particle, position, .. } => {
-            let body = ranges.iter().position(|r| r.contains(&particle)).unwrap_or(0);
-            Error::invalid(
-                format!("bodies[{body}]"),
-                format!(
-                    "particle {particle} at {position:?} is advanced by MPM but its shape function reaches outside the grid (widen grid.lo/grid.hi or grid.pad_cells)"
-                ),
-            )
-        }
-        e => e,
-    })?;
-    Ok(sim)
-}
-
 impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Runner for SceneSim<D, K, S>
 where
     Const<D>: Dim<D>,
@@ -546,6 +162,10 @@ where
     }
     fn grid_nodes(&self) -> usize {
         self.sim.model.grid.num_nodes()
+    }
+    fn grid_layout(&self) -> (Vec<f64>, Vec<usize>) {
+        let g = &self.sim.model.grid;
+        (g.origin.iter().copied().collect(), g.dims.to_vec())
     }
     fn dt(&self) -> f64 {
         self.sim.dt()
@@ -569,8 +189,8 @@ where
         if sph > 0 {
             v.push(format!("sph ({} kernel)", m.kernel.name()));
         }
-        if mpm > 0 || m.coupling_reads_grid() && sph > 0 {
-            v.push(format!("mpm ({} shape)", m.shape.name()));
+        if mpm > 0 {
+            v.push(format!("mpm ({} shape, {} nodal velocities)", m.shape.name(), m.nodal_rule().name()));
         }
         if sph > 0 && mpm > 0 {
             v.push(format!("coupling `{}`", m.coupling_name()));
@@ -599,9 +219,18 @@ where
         v
     }
     fn advance(&mut self, n: u64) -> Result<(), Error> {
-        let res = self.sim.run(n, |_| {});
-        self.recount();
-        res
+        // The last step of a run to an end time ends on it.
+        let end = self.scene.run.end_time.filter(|_| self.scene.run.steps.is_none());
+        for _ in 0..n {
+            let last = self.sim.step + 1 >= self.total;
+            let res = match end {
+                Some(t) if last && t > self.sim.time && t - self.sim.time < self.sim.dt() => self.sim.advance_to(t),
+                _ => self.sim.advance(),
+            };
+            self.recount();
+            res?;
+        }
+        Ok(())
     }
     fn checkpoint(&self) -> crate::checkpoint::Checkpoint {
         self.sim.checkpoint()

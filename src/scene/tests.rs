@@ -45,6 +45,12 @@ fn errors_name_file_line_column_and_field() {
     let line = text.lines().position(|l| l.starts_with("spacing = \"fine\"")).unwrap() + 1;
     let e = err(&text);
     assert!(e.starts_with(&format!("bad.toml:{line}:11:")) && e.contains("expected f64"), "{e}");
+    // A value that is not a number, as a Python script may write one.
+    let text = PLATE.replace("spacing = 0.0005", "spacing = np.float64(0.0005)");
+    let line = text.lines().position(|l| l.starts_with("spacing = np.float64")).unwrap() + 1;
+    let e = err(&text);
+    assert!(e.starts_with(&format!("bad.toml:{line}:")), "{e}");
+    assert!(e.contains("bodies[].spacing") && e.contains("needs a number") && e.contains("np.float64(0.0005)"), "{e}");
     // An unknown name: couplings are looked up when building (a program's
     // library may add its own), and the error is still located.
     let text = PLATE.replace("coupling = \"consistent\"", "coupling = \"magic\"");
@@ -136,7 +142,7 @@ fn a_node_mass_cutoff_is_a_fraction_of_the_lightest_particle_and_out_of_range_is
     assert!(e.contains("numerics.node_mass_cutoff") && e.contains("[0, 1)"), "{e}");
     let mut scene = Scene::from_toml(crate::cases::cell_crossing::SCENE_2D, "cc.toml").unwrap();
     scene.numerics.node_mass_cutoff = 0.05;
-    let sim = runner::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Linear).unwrap();
+    let sim = super::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Linear).unwrap();
     let lightest = sim.model.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
     assert!((sim.model.mass_cutoff / lightest - 0.05).abs() < 1e-12, "{} kg", sim.model.mass_cutoff);
 }
@@ -163,7 +169,7 @@ fn a_scene_that_retypes_switches_the_particles_that_cross_into_another_region() 
     for coupling in ["paper", "consistent"] {
         let text = text.replace("coupling = \"paper\"", &format!("coupling = \"{coupling}\""));
         let scene = Scene::from_toml(&text, "through_regions_2d.toml").unwrap();
-        let mut sim = runner::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Gimp).unwrap();
+        let mut sim = super::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Gimp).unwrap();
         let x0 = sim.state().x.clone();
         let steps = scene.run.total_steps(sim.dt());
         sim.run(steps, |_| {}).unwrap();
@@ -194,4 +200,26 @@ fn a_scene_that_retypes_switches_the_particles_that_cross_into_another_region() 
 fn the_default_scene_is_the_plate_file_at_the_demo_resolution() {
     use crate::cases::plate_hole::{Resolution, scene};
     assert_eq!(super::default_scene(), scene(Resolution::Demo));
+}
+
+#[test]
+fn a_run_to_an_end_time_ends_on_it_and_one_by_steps_on_its_last_step() {
+    let mut s = Scene::from_toml(crate::cases::bar::COMPRESSION_SCENE, "bar.toml").unwrap();
+    let dt = s.build().unwrap().dt();
+    // 10.37 steps: ten of the scene's step and a last one of 0.37.
+    let end = 10.37 * dt;
+    s.run.end_time = Some(end);
+    s.run.steps = None;
+    let mut r = s.build().unwrap();
+    assert_eq!(r.total_steps(), 11);
+    while r.step() < r.total_steps() {
+        r.advance(1).unwrap();
+    }
+    assert_eq!((r.step(), r.time()), (11, end), "the last step lands on the end time");
+    assert_eq!(r.dt(), dt, "and the step size stays");
+    s.run.end_time = None;
+    s.run.steps = Some(11);
+    let mut r = s.build().unwrap();
+    r.advance(11).unwrap();
+    assert!((r.time() / (11.0 * dt) - 1.0).abs() < 1e-12, "a run by steps takes whole steps");
 }

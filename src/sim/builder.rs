@@ -259,13 +259,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         &mut self.bcs
     }
 
-    /// Finish with an integrator and a Courant number. A setting that is
-    /// refused is named by its path in a scene file (`numerics.courant`,
-    /// `effects.damping`, ...), so a scene's errors need no translation.
-    pub fn build(mut self, integrator: IntegratorKind, courant: f64) -> Result<Simulation<D, K, S>, Error>
-    where
-        Const<D>: Dim<D>,
-    {
+    /// Every setting checked before anything is built.
+    fn check(&self) -> Result<(), Error> {
         if self.x.is_empty() {
             return Err(Error::invalid("bodies", "the simulation has no particles"));
         }
@@ -321,6 +316,24 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 ));
             }
         }
+        if !(self.node_mass_cutoff >= 0.0 && self.node_mass_cutoff.is_finite()) {
+            return Err(Error::invalid(
+                "numerics.node_mass_cutoff",
+                format!("must be non-negative, got {}", self.node_mass_cutoff),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Finish with an integrator and a Courant number. A setting that is
+    /// refused is named by its path in a scene file (`numerics.courant`,
+    /// `effects.damping`, ...), so a scene's errors need no translation.
+    pub fn build(mut self, integrator: IntegratorKind, courant: f64) -> Result<Simulation<D, K, S>, Error>
+    where
+        Const<D>: Dim<D>,
+    {
+        self.check()?;
+        let n = self.x.len();
         // Damping first, then gravity, then the program's effects, as added.
         let mut effects = Effects::default();
         if let Some(c) = self.damping {
@@ -331,12 +344,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         }
         for e in self.effects {
             effects.push(e);
-        }
-        if !(self.node_mass_cutoff >= 0.0 && self.node_mass_cutoff.is_finite()) {
-            return Err(Error::invalid(
-                "numerics.node_mass_cutoff",
-                format!("must be non-negative, got {}", self.node_mass_cutoff),
-            ));
         }
         let lightest = self.particles.mass.iter().copied().fold(f64::INFINITY, f64::min);
         let mass_cutoff = if self.node_mass_cutoff > 0.0 { self.node_mass_cutoff * lightest } else { 0.0 };

@@ -204,10 +204,40 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     /// Advance one step. A non-finite field stops the run with the step,
     /// particle and field named; the state is left as it was before the step.
     pub fn advance(&mut self) -> Result<(), Error> {
+        self.advance_clocked(true)
+    }
+
+    /// One step that ends at time `t`, less than a step after the current
+    /// time, as the last step of a run that must land on an end time; the
+    /// steps after it keep the step size (and the integrator starts them
+    /// afresh).
+    pub fn advance_to(&mut self, t: f64) -> Result<(), Error> {
+        let dt = t - self.time;
+        if !(dt > 0.0 && dt <= self.dt) {
+            return Err(Error::invalid(
+                "advance_to",
+                format!("{t} s must lie within one step ({} s) after the time now, {} s", self.dt, self.time),
+            ));
+        }
+        let keep = self.dt;
+        self.integrator.invalidate();
+        self.dt = dt;
+        let res = self.advance_clocked(false);
+        self.dt = keep;
+        self.integrator.invalidate();
+        if res.is_ok() {
+            self.time = t;
+        }
+        res
+    }
+
+    /// [`Simulation::advance`] in the stage clock's step; `follow`: let the
+    /// step size follow the stability limit first.
+    fn advance_clocked(&mut self, follow: bool) -> Result<(), Error> {
         let clock = &mut self.model.ws.clock;
         clock.in_step = true;
         clock.start();
-        let res = self.advance_timed();
+        let res = self.advance_timed(follow);
         let clock = &mut self.model.ws.clock;
         clock.lap(INTEGRATOR_STAGE);
         clock.in_step = false;
@@ -215,8 +245,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     }
 
     /// [`Simulation::advance`], inside the stage clock's step.
-    fn advance_timed(&mut self) -> Result<(), Error> {
-        self.follow_stability_limit()?;
+    fn advance_timed(&mut self, follow: bool) -> Result<(), Error> {
+        if follow {
+            self.follow_stability_limit()?;
+        }
         // The step writes into the second buffer and the state before it
         // stays where it is, to fall back on if the step fails; the buffers
         // are swapped once it succeeded (no copy of the state per step).

@@ -202,6 +202,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.grid.dx
     }
 
+    /// The rule that forms nodal velocities.
+    pub fn nodal_rule(&self) -> NodalRule {
+        self.nodal_velocity
+    }
+
     /// Name of the coupling.
     pub fn coupling_name(&self) -> &'static str {
         self.coupling.name()

@@ -223,50 +223,8 @@ impl NeighborList {
             self.verlet.start.push(0);
             return;
         }
-        let mut lo = x[0];
-        let mut hi = x[0];
-        for p in x {
-            for d in 0..D {
-                lo[d] = lo[d].min(p[d]);
-                hi[d] = hi[d].max(p[d]);
-            }
-        }
-        // Cells are at least one search radius wide. A body blown apart (or a
-        // non-finite position, which the step then reports) would ask for a
-        // huge cell table, so cells widen until the table has at most 8n + 64
-        // entries: the search stays correct, only slower.
-        let limit = (8 * n + 64) as f64;
-        let mut cell = radius;
-        loop {
-            let total: f64 = (0..D).map(|d| ((hi[d] - lo[d]) / cell).floor() + 1.0).product();
-            if total.is_finite() && total <= limit {
-                break;
-            }
-            cell = if total.is_finite() { cell * 2.0 } else { f64::MAX };
-            if cell == f64::MAX {
-                break;
-            }
-        }
-        let mut dims = [1usize; D];
-        for d in 0..D {
-            let k = ((hi[d] - lo[d]) / cell).floor();
-            dims[d] = if k.is_finite() { k as usize + 1 } else { 1 };
-        }
-        let cell_coord = |p: &Vector<D>| {
-            let mut c = [0usize; D];
-            for d in 0..D {
-                // `as usize` maps NaN and negatives to 0.
-                c[d] = (((p[d] - lo[d]) / cell).floor() as usize).min(dims[d] - 1);
-            }
-            c
-        };
-        let linear = |c: [usize; D]| {
-            let mut k = 0;
-            for d in (0..D).rev() {
-                k = k * dims[d] + c[d];
-            }
-            k
-        };
+        let table = CellTable::fit(x, radius);
+        let (cell_coord, linear, dims) = (|p: &Vector<D>| table.coord(p), |c| table.linear(c), table.dims);
         let n_cells: usize = dims.iter().product();
         self.cell_of.clear();
         self.cell_of.extend(x.iter().map(|p| linear(cell_coord(p))));
@@ -336,6 +294,71 @@ impl NeighborList {
                 });
             }
         });
+    }
+}
+
+/// The cells of a search: a box over the points, cut into cells at least
+/// one search radius wide.
+struct CellTable<const D: usize> {
+    lo: Vector<D>,
+    cell: f64,
+    dims: [usize; D],
+}
+
+impl<const D: usize> CellTable<D> {
+    fn fit(x: &[Vector<D>], radius: f64) -> Self {
+        let n = x.len();
+        let mut lo = x[0];
+        let mut hi = x[0];
+        for p in x {
+            for d in 0..D {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        // A body blown apart (or a non-finite position, which the step then
+        // reports) would ask for a huge cell table, so cells widen until the
+        // table has at most 8n + 64 entries: the search stays correct, only
+        // slower.
+        let limit = (8 * n + 64) as f64;
+        let mut cell = radius;
+        loop {
+            let total: f64 = (0..D).map(|d| ((hi[d] - lo[d]) / cell).floor() + 1.0).product();
+            if total.is_finite() && total <= limit {
+                break;
+            }
+            cell = if total.is_finite() { cell * 2.0 } else { f64::MAX };
+            if cell == f64::MAX {
+                break;
+            }
+        }
+        let mut dims = [1usize; D];
+        for d in 0..D {
+            let k = ((hi[d] - lo[d]) / cell).floor();
+            dims[d] = if k.is_finite() { k as usize + 1 } else { 1 };
+        }
+        Self { lo, cell, dims }
+    }
+
+    /// The cell holding `p`, clamped to the table.
+    #[inline]
+    fn coord(&self, p: &Vector<D>) -> [usize; D] {
+        let mut c = [0usize; D];
+        for d in 0..D {
+            // `as usize` maps NaN and negatives to 0.
+            c[d] = (((p[d] - self.lo[d]) / self.cell).floor() as usize).min(self.dims[d] - 1);
+        }
+        c
+    }
+
+    /// The linear index of a cell.
+    #[inline]
+    fn linear(&self, c: [usize; D]) -> usize {
+        let mut k = 0;
+        for d in (0..D).rev() {
+            k = k * self.dims[d] + c[d];
+        }
+        k
     }
 }
 

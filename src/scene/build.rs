@@ -1,0 +1,326 @@
+//! From a scene to a typed simulation: its bodies, conditions, effects and
+//! numerics passed to a [`SimulationBuilder`].
+
+use super::{BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody};
+use super::{Idealisation, MaterialSpec, RampSpec, Scene, geometry};
+use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
+use crate::error::Error;
+use crate::kernel::Kernel;
+use crate::material::LinearElastic;
+use crate::math::{Dim, Matrix, Vector};
+use crate::mpm::NodeVelocity;
+use crate::particles::{Region, Scheme};
+use crate::shape::ShapeFn;
+use crate::sim::{Simulation, SimulationBuilder};
+use nalgebra::Const;
+
+/// Linear elasticity in an idealisation (by default the dimension's own).
+fn elastic<const D: usize>(
+    young: f64,
+    poisson: f64,
+    idealisation: Option<Idealisation>,
+) -> Result<LinearElastic, Error> {
+    let ideal = idealisation.unwrap_or(match D {
+        1 => Idealisation::Bar,
+        2 => Idealisation::PlaneStrain,
+        _ => Idealisation::Solid,
+    });
+    match ideal {
+        Idealisation::Bar => LinearElastic::bar(young),
+        Idealisation::PlaneStrain => LinearElastic::plane_strain(young, poisson),
+        Idealisation::PlaneStress => LinearElastic::plane_stress(young, poisson),
+        Idealisation::Solid => LinearElastic::solid(young, poisson),
+    }
+}
+
+/// Lattice cells in a solid's bounding box: an upper bound on its particles.
+fn particle_bound<const D: usize>(solid: &geometry::Solid<D>, spacing: f64) -> f64 {
+    let (l, h) = solid.bounds();
+    (0..D).map(|d| ((h[d] - l[d]) / spacing).max(0.0).ceil()).product()
+}
+
+/// [`Scene::particle_bounds`] in `D` dimensions.
+pub(super) fn particle_bounds<const D: usize>(scene: &Scene) -> Result<Vec<f64>, Error> {
+    scene
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| b.shape.solid::<D>(&format!("bodies[{i}].shape")).map(|s| particle_bound(&s, b.spacing)))
+        .collect()
+}
+
+fn ramp(r: &RampSpec) -> Ramp {
+    match r.hold {
+        Some(h) => Ramp::pulse(r.rise, h),
+        None => Ramp::over(r.rise),
+    }
+}
+
+/// The typed simulation of a scene, for programs that want to reach into it
+/// (the examples and tests measure through this).
+pub fn simulation<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    kernel: K,
+    shape: S,
+) -> Result<Simulation<D, K, S>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    simulation_with(scene, kernel, shape, &BuiltinMaterials)
+}
+
+/// [`simulation`] with the scene's `custom` materials from `lib`.
+pub fn simulation_with<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    kernel: K,
+    shape: S,
+    lib: &impl MaterialLibrary,
+) -> Result<Simulation<D, K, S>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    scene.validate()?;
+    let (grid, body_solids) = grid_of::<D>(scene)?;
+    let name = scene.numerics.coupling.as_str();
+    let coupling = lib.coupling(name).or_else(|| crate::coupling::by_name(name)).ok_or_else(|| {
+        let known: Vec<&str> = lib.coupling_names().iter().copied().chain(crate::coupling::NAMES).collect();
+        Error::invalid("numerics.coupling", format!("unknown coupling `{name}` (allowed: {})", known.join(", ")))
+    })?;
+    let mut b = SimulationBuilder::new(grid, kernel, shape).coupling_pass(coupling);
+    let regions: Vec<(Scheme, geometry::Solid<D>)> = scene
+        .regions
+        .iter()
+        .enumerate()
+        .map(|(i, r)| r.shape.solid::<D>(&format!("regions[{i}].shape")).map(|g| (r.scheme.into(), g)))
+        .collect::<Result<_, _>>()?;
+    let ranges = add_bodies(scene, &mut b, body_solids, &regions, lib)?;
+    let b = add_conditions(scene, b)?;
+    let b = add_effects_and_numerics(scene, b, regions)?;
+    let sim = b.build(scene.numerics.integrator, scene.numerics.courant).map_err(|e| match e {
+        Error::ParticleOutsideGrid { particle, position, .. } => {
+            let body = ranges.iter().position(|r| r.contains(&particle)).unwrap_or(0);
+            Error::invalid(
+                format!("bodies[{body}]"),
+                format!(
+                    "particle {particle} at {position:?} is advanced by MPM but its shape function reaches outside the grid (widen grid.lo/grid.hi or grid.pad_cells)"
+                ),
+            )
+        }
+        e => e,
+    })?;
+    Ok(sim)
+}
+
+/// The grid a scene names, or the one covering its bodies, and the bodies' solids.
+fn grid_of<const D: usize>(scene: &Scene) -> Result<(crate::grid::Grid<D>, Vec<geometry::Solid<D>>), Error> {
+    let body_solids: Vec<geometry::Solid<D>> = scene
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(i, b)| b.shape.solid::<D>(&format!("bodies[{i}].shape")))
+        .collect::<Result<_, _>>()?;
+    let (lo, hi) = match (&scene.grid.lo, &scene.grid.hi) {
+        (Some(lo), Some(hi)) => (geometry::vector::<D>(lo, "grid.lo")?, geometry::vector::<D>(hi, "grid.hi")?),
+        _ => {
+            let pad = scene.grid.pad_cells.unwrap_or(1.0) * scene.grid.cell;
+            let (lo, hi) = body_solids.iter().map(|s| s.bounds()).fold(
+                (Vector::repeat(f64::INFINITY), Vector::repeat(f64::NEG_INFINITY)),
+                |(lo, hi): (Vector<D>, Vector<D>), (l, h)| (lo.inf(&l), hi.sup(&h)),
+            );
+            (lo.add_scalar(-pad), hi.add_scalar(pad))
+        }
+    };
+    let nodes: f64 = (0..D).map(|d| ((hi[d] - lo[d]) / scene.grid.cell).ceil() + 1.0).product();
+    if !(nodes <= MAX_GRID_NODES) {
+        return Err(Error::invalid(
+            "grid.cell",
+            format!(
+                "a cell of {} m gives about {nodes:.3e} grid nodes, more than mpmsph allows ({MAX_GRID_NODES:e})",
+                scene.grid.cell
+            ),
+        ));
+    }
+    for (i, (b, solid)) in scene.bodies.iter().zip(&body_solids).enumerate() {
+        let count = particle_bound(solid, b.spacing);
+        if !(count <= MAX_PARTICLES) {
+            return Err(Error::invalid(
+                format!("bodies[{i}].spacing"),
+                format!(
+                    "a spacing of {} m gives up to {count:.3e} particles, more than mpmsph allows ({MAX_PARTICLES:e})",
+                    b.spacing
+                ),
+            ));
+        }
+    }
+    Ok((crate::grid::Grid::covering(lo, hi, scene.grid.cell)?, body_solids))
+}
+
+/// The scene's bodies filled with particles of their materials and schemes;
+/// returns each body's particle range.
+fn add_bodies<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    b: &mut SimulationBuilder<D, K, S>,
+    body_solids: Vec<geometry::Solid<D>>,
+    regions: &[(Scheme, geometry::Solid<D>)],
+    lib: &impl MaterialLibrary,
+) -> Result<Vec<std::ops::Range<usize>>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    let default_scheme: Scheme = scene.default_scheme.into();
+    let mut solids: Vec<geometry::Solid<D>> = Vec::new();
+    let mut ranges: Vec<std::ops::Range<usize>> = Vec::new();
+    for ((i, body), solid) in scene.bodies.iter().enumerate().zip(body_solids) {
+        let filled = geometry::fill(&solid, body.spacing, body.conforming);
+        if filled.is_empty() {
+            return Err(Error::invalid(
+                format!("bodies[{i}]"),
+                format!("no particles: the shape holds no lattice cell of spacing {}", body.spacing),
+            ));
+        }
+        if let Some((j, _)) = solids.iter().enumerate().find(|(_, s)| filled.iter().any(|(x, _)| s.contains(x))) {
+            return Err(Error::invalid(format!("bodies[{i}]"), format!("overlaps bodies[{j}]")));
+        }
+        let (pts, frac): (Vec<Vector<D>>, Vec<f64>) = filled.into_iter().unzip();
+        let scheme_at = |x: &Vector<D>| regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s);
+        match &scene.materials[&body.material] {
+            MaterialSpec::LinearElastic { young, poisson, density, idealisation } => {
+                let mat = elastic::<D>(*young, *poisson, *idealisation)?;
+                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
+            }
+            spec @ (MaterialSpec::J2Plastic { young, poisson, density, idealisation, .. }
+            | MaterialSpec::DruckerPrager { young, poisson, density, idealisation, .. }) => {
+                let el = elastic::<D>(*young, *poisson, *idealisation)?;
+                ranges.push(match spec.j2_plastic(el) {
+                    Some(j2) => b.body_with_fractions(&pts, &frac, body.spacing, *density, j2?, scheme_at)?,
+                    None => {
+                        let dp = spec.drucker_prager(el).expect("a Drucker–Prager material")?;
+                        b.body_with_fractions(&pts, &frac, body.spacing, *density, dp, scheme_at)?
+                    }
+                });
+            }
+            MaterialSpec::Custom { name, density, params } => {
+                let before = b.particle_count();
+                let new = NewBody {
+                    builder: b,
+                    points: &pts,
+                    fractions: &frac,
+                    spacing: body.spacing,
+                    density: *density,
+                    params,
+                    scheme_at: &scheme_at,
+                    path: format!("materials.{}", body.material),
+                    name,
+                };
+                lib.add_body(name, new)?;
+                ranges.push(before..b.particle_count());
+            }
+        }
+        solids.push(solid);
+    }
+    Ok(ranges)
+}
+
+/// The particles a condition's `where` selects (an error if none).
+fn select<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    b: &SimulationBuilder<D, K, S>,
+    spec: &super::SelectSpec,
+    path: &str,
+) -> Result<Vec<usize>, Error> {
+    let list = match spec {
+        super::SelectSpec::Shape(shape) => {
+            let solid = shape.solid::<D>(&format!("{path}.where"))?;
+            b.particles_where(|x| solid.contains(x))
+        }
+        super::SelectSpec::Layers { layers } => {
+            b.outer_layers(layers.axis, layers.side == super::Side::Max, layers.count)
+        }
+    };
+    if list.is_empty() {
+        return Err(Error::invalid(format!("{path}.where"), "selects no particles"));
+    }
+    Ok(list)
+}
+
+/// Boundary and initial conditions.
+fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    mut b: SimulationBuilder<D, K, S>,
+) -> Result<SimulationBuilder<D, K, S>, Error> {
+    for (i, t) in scene.traction.iter().enumerate() {
+        let path = format!("traction[{i}]");
+        let particles = select(&b, &t.select, &path)?;
+        let normal = geometry::vector::<D>(&t.normal, &format!("{path}.normal"))?;
+        b.bcs().tractions.push(Traction { particles, normal, normal_stress: t.stress, ramp: ramp(&t.ramp) });
+    }
+    for (i, l) in scene.layer_stress.iter().enumerate() {
+        let path = format!("layer_stress[{i}]");
+        let particles = select(&b, &l.select, &path)?;
+        let stress = Matrix::<D>::from_fn(|r, c| l.stress[r][c]);
+        b.bcs().layer_stress.push(LayerStress { particles, stress, ramp: ramp(&l.ramp) });
+    }
+    for (i, v) in scene.particle_velocity.iter().enumerate() {
+        let path = format!("particle_velocity[{i}]");
+        let particles = select(&b, &v.select, &path)?;
+        let velocity = geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?;
+        b.bcs().velocity.push(ParticleVelocity { particles, velocity, ramp: ramp(&v.ramp) });
+    }
+    for (i, n) in scene.node_velocity.iter().enumerate() {
+        let path = format!("node_velocity[{i}].where");
+        let solid = n.select.solid::<D>(&path)?;
+        let nodes = b.nodes_where(|x| solid.contains(x));
+        if nodes.is_empty() {
+            return Err(Error::invalid(path, "selects no grid nodes"));
+        }
+        b = b.node_velocity(NodeVelocity { nodes, axis: n.axis, value: n.value });
+    }
+    for (i, v) in scene.initial_velocity.iter().enumerate() {
+        let path = format!("initial_velocity[{i}]");
+        let particles = match &v.select {
+            Some(sel) => select(&b, sel, &path)?,
+            None => (0..b.particle_count()).collect(),
+        };
+        let (velocity, sine) = (geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine);
+        b = b.initial_velocity(&particles, |x| {
+            velocity * sine.map_or(1.0, |s| (s.wavenumber * x[s.axis] + s.phase).sin())
+        });
+    }
+    Ok(b)
+}
+
+/// Effects, pair terms, the nodal rule, re-typing and the time step.
+fn add_effects_and_numerics<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    mut b: SimulationBuilder<D, K, S>,
+    regions: Vec<(Scheme, geometry::Solid<D>)>,
+) -> Result<SimulationBuilder<D, K, S>, Error> {
+    let default_scheme: Scheme = scene.default_scheme.into();
+    let fx = &scene.effects;
+    if let Some(g) = &fx.gravity {
+        b = b.gravity(geometry::vector::<D>(g, "effects.gravity")?);
+    }
+    if let Some(av) = fx.artificial_viscosity {
+        b = b.viscosity(av);
+    }
+    if let Some(a) = fx.artificial_stress {
+        b = b.artificial_stress(a);
+    }
+    if let Some(c) = fx.damping {
+        b = b.damping(c);
+    }
+    if let Some(h) = fx.hourglass {
+        b = b.hourglass(h);
+    }
+    b = b.nodal_velocity(scene.numerics.nodal_velocity);
+    if scene.retype {
+        let map = regions;
+        b = b.retype(Box::new(move |x: &Vector<D>| {
+            map.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s)
+        }));
+    }
+    b = b.node_mass_cutoff(scene.numerics.node_mass_cutoff);
+    if let Some(dt) = scene.numerics.dt {
+        b = b.fixed_dt(dt);
+    }
+    Ok(b)
+}

@@ -1,0 +1,583 @@
+//! The parts of a scene: what each table of a scene file holds.
+
+use super::geometry::ShapeSpec;
+use super::yes;
+use crate::error::Error;
+use crate::integrate::IntegratorKind;
+use crate::mpm::NodalRule;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The background grid: nodes covering [lo, hi] at spacing `cell`, or, if
+/// `lo` and `hi` are left out, covering the bodies with `pad_cells` cells to
+/// spare on every side (so the grid follows the bodies when refined).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridSpec {
+    /// Cell width (m); also the SPH kernel's support radius.
+    pub cell: f64,
+    /// Lower corner (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lo: Option<Vec<f64>>,
+    /// Upper corner (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hi: Option<Vec<f64>>,
+    /// Cells between the bodies' bounding box and the grid's edge when `lo`
+    /// and `hi` are not given (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pad_cells: Option<f64>,
+}
+
+/// Which particles a boundary condition acts on: those whose initial
+/// position lies in a shape, or the outermost lattice layers on one side.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SelectSpec {
+    /// `{ layers = { axis, side, count } }`: the `count` outermost particle
+    /// layers on the `min` or `max` side along `axis` (a layer is one particle
+    /// spacing), whatever the resolution.
+    Layers {
+        /// The layers.
+        layers: LayersSpec,
+    },
+    /// Any shape: `{ box = ... }`, `{ ball = ... }`, ...
+    Shape(ShapeSpec),
+}
+
+/// The outermost particle layers along an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayersSpec {
+    /// Axis (0-based).
+    pub axis: usize,
+    /// `min` or `max`.
+    pub side: Side,
+    /// Number of layers (at least 1).
+    pub count: usize,
+}
+
+/// One side along an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// The lowest coordinates.
+    Min,
+    /// The highest coordinates.
+    Max,
+}
+
+/// A material: a constitutive model and a density.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialSpec {
+    /// Small-strain linear elasticity.
+    LinearElastic {
+        /// Young's modulus (Pa).
+        young: f64,
+        /// Poisson's ratio, in (−1, 0.5); ignored by the 1-D bar.
+        #[serde(default)]
+        poisson: f64,
+        /// Density (kg/m³).
+        density: f64,
+        /// `bar` (1-D), `plane_strain` or `plane_stress` (2-D), `solid` (3-D);
+        /// by default the one of the scene's dimension (plane strain in 2-D).
+        #[serde(default)]
+        idealisation: Option<Idealisation>,
+    },
+    /// J2 (von Mises) plasticity with linear isotropic hardening on top of
+    /// linear elasticity (bar, plane strain or solid; not plane stress).
+    J2Plastic {
+        /// Young's modulus (Pa).
+        young: f64,
+        /// Poisson's ratio, in (−1, 0.5); ignored by the 1-D bar.
+        #[serde(default)]
+        poisson: f64,
+        /// Density (kg/m³).
+        density: f64,
+        /// `bar`, `plane_strain` or `solid`; by default the one of the dimension.
+        #[serde(default)]
+        idealisation: Option<Idealisation>,
+        /// Initial yield stress in uniaxial terms (Pa).
+        yield_stress: f64,
+        /// Hardening modulus H = dσ_y/dē_p (Pa); 0 for perfect plasticity.
+        #[serde(default)]
+        hardening: f64,
+    },
+    /// Drucker–Prager plasticity (soils) with linear cohesion hardening and
+    /// its own dilatancy angle, on top of linear elasticity (bar, plane strain
+    /// or solid; not plane stress).
+    DruckerPrager {
+        /// Young's modulus (Pa).
+        young: f64,
+        /// Poisson's ratio, in (−1, 0.5); ignored by the 1-D bar.
+        #[serde(default)]
+        poisson: f64,
+        /// Density (kg/m³).
+        density: f64,
+        /// `bar`, `plane_strain` or `solid`; by default the one of the dimension.
+        #[serde(default)]
+        idealisation: Option<Idealisation>,
+        /// Cohesion c₀ (Pa).
+        cohesion: f64,
+        /// Friction angle φ (degrees, in [0, 90)).
+        friction_angle: f64,
+        /// Dilatancy angle ψ (degrees, in [0, φ]); 0 by default (no dilatancy).
+        #[serde(default)]
+        dilatancy_angle: f64,
+        /// Cohesion hardening modulus H = dc/dē_p (Pa); 0 for perfect plasticity.
+        #[serde(default)]
+        hardening: f64,
+    },
+    /// A model the program running the scene provides (a downstream crate's
+    /// own law), looked up by `name` in the [`MaterialLibrary`] given to
+    /// [`Scene::build_with`]; `mpmsph` itself knows none.
+    Custom {
+        /// The model's name in the library.
+        name: String,
+        /// Density (kg/m³).
+        density: f64,
+        /// The model's parameters, by name.
+        #[serde(default)]
+        params: BTreeMap<String, f64>,
+    },
+}
+
+impl MaterialSpec {
+    /// The plastic law of a `j2_plastic` material on top of `elastic`
+    /// (whose constants are its own); `None` for another model.
+    pub fn j2_plastic(
+        &self,
+        elastic: crate::material::LinearElastic,
+    ) -> Option<Result<crate::material::J2Plastic, Error>> {
+        match self {
+            MaterialSpec::J2Plastic { yield_stress, hardening, .. } => {
+                Some(crate::material::J2Plastic::new(elastic, *yield_stress, *hardening))
+            }
+            _ => None,
+        }
+    }
+
+    /// The plastic law of a `drucker_prager` material on top of `elastic`;
+    /// `None` for another model.
+    pub fn drucker_prager(
+        &self,
+        elastic: crate::material::LinearElastic,
+    ) -> Option<Result<crate::material::DruckerPrager, Error>> {
+        match self {
+            MaterialSpec::DruckerPrager { cohesion, friction_angle, dilatancy_angle, hardening, .. } => Some(
+                crate::material::DruckerPrager::new(elastic, *cohesion, *friction_angle, *dilatancy_angle, *hardening),
+            ),
+            _ => None,
+        }
+    }
+
+    /// Density (kg/m³).
+    pub fn density(&self) -> f64 {
+        match self {
+            MaterialSpec::LinearElastic { density, .. }
+            | MaterialSpec::J2Plastic { density, .. }
+            | MaterialSpec::DruckerPrager { density, .. }
+            | MaterialSpec::Custom { density, .. } => *density,
+        }
+    }
+}
+
+/// An elastic part of the given idealisation for checking a plastic model's
+/// own constants (its elastic constants are checked separately).
+pub(super) fn probe_elastic(idealisation: Option<Idealisation>) -> crate::material::LinearElastic {
+    let probe = match idealisation {
+        Some(Idealisation::PlaneStress) => crate::material::LinearElastic::plane_stress(1.0, 0.0),
+        _ => crate::material::LinearElastic::solid(1.0, 0.0),
+    };
+    probe.expect("unit constants are valid")
+}
+
+/// How a linear-elastic material is idealised in D dimensions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Idealisation {
+    /// 1-D bar under uniaxial stress.
+    Bar,
+    /// 2-D plane strain.
+    PlaneStrain,
+    /// 2-D plane stress.
+    PlaneStress,
+    /// 3-D solid.
+    Solid,
+}
+
+/// A body: a shape filled with particles of one material.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Name of a material in `materials`.
+    pub material: String,
+    /// The shape filled.
+    pub shape: ShapeSpec,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// Cells cut by a curved surface keep their material part (see
+    /// [`geometry::fill`]); `false` keeps whole cells whose centres are inside.
+    #[serde(default = "yes")]
+    pub conforming: bool,
+}
+
+/// Which scheme advances a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SchemeName {
+    /// Smoothed particle hydrodynamics.
+    Sph,
+    /// The material point method.
+    Mpm,
+}
+
+impl From<SchemeName> for crate::particles::Scheme {
+    fn from(s: SchemeName) -> Self {
+        match s {
+            SchemeName::Sph => Self::Sph,
+            SchemeName::Mpm => Self::Mpm,
+        }
+    }
+}
+
+/// A region advanced by one scheme.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegionSpec {
+    /// The scheme.
+    pub scheme: SchemeName,
+    /// Where (particles are assigned by their initial position).
+    pub shape: ShapeSpec,
+}
+
+/// A time factor: rises smoothly (half-cosine) from 0 to 1 over `rise`
+/// seconds, and, if `hold` is given, falls back to 0 after holding for `hold`
+/// seconds (a pulse). No `ramp` at all is a constant 1.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RampSpec {
+    /// Rise (and fall) time (s).
+    #[serde(default)]
+    pub rise: f64,
+    /// Hold time of a pulse (s).
+    #[serde(default)]
+    pub hold: Option<f64>,
+}
+
+/// A surface traction through the outer faces of the particles in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TractionSpec {
+    /// The loaded particles (the outermost layer).
+    #[serde(rename = "where")]
+    pub select: SelectSpec,
+    /// Outward unit normal along a coordinate axis.
+    pub normal: Vec<f64>,
+    /// Normal stress at full load (Pa), tension positive.
+    pub stress: f64,
+    /// Time factor.
+    #[serde(default)]
+    pub ramp: RampSpec,
+}
+
+/// Stress prescribed on the particles in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerStressSpec {
+    /// The particles.
+    #[serde(rename = "where")]
+    pub select: SelectSpec,
+    /// Stress at full load, D rows of D numbers (Pa).
+    pub stress: Vec<Vec<f64>>,
+    /// Time factor.
+    #[serde(default)]
+    pub ramp: RampSpec,
+}
+
+/// Velocity prescribed on the particles in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleVelocitySpec {
+    /// The particles.
+    #[serde(rename = "where")]
+    pub select: SelectSpec,
+    /// Velocity at full ramp (m/s).
+    pub velocity: Vec<f64>,
+    /// Time factor.
+    #[serde(default)]
+    pub ramp: RampSpec,
+}
+
+/// An initial velocity: `velocity` on the particles in `select` (all if
+/// absent), times sin(k·x_axis + phase) if `sine` is given. Several add up
+/// (a sum of modes).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialVelocitySpec {
+    /// The particles (all if absent).
+    #[serde(rename = "where", default, skip_serializing_if = "Option::is_none")]
+    pub select: Option<SelectSpec>,
+    /// Velocity, or its amplitude with `sine` (m/s).
+    pub velocity: Vec<f64>,
+    /// A standing-wave profile.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sine: Option<SineSpec>,
+}
+
+/// The profile sin(k·x_axis + phase).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SineSpec {
+    /// Axis of the coordinate (0-based).
+    pub axis: usize,
+    /// Wavenumber k (rad/m): mode n of a bar of length L fixed at both ends is nπ/L.
+    pub wavenumber: f64,
+    /// Phase (rad).
+    #[serde(default)]
+    pub phase: f64,
+}
+
+/// One velocity component prescribed on the grid nodes in `select`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeVelocitySpec {
+    /// The nodes, by position.
+    #[serde(rename = "where")]
+    pub select: ShapeSpec,
+    /// Axis of the component (0-based).
+    pub axis: usize,
+    /// Its value (m/s).
+    #[serde(default)]
+    pub value: f64,
+}
+
+/// Effects a scene may name. Each one left out is not computed at all: the
+/// SPH loop is compiled without the pair terms not named, and a stage whose
+/// effect is absent is not run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsSpec {
+    /// Uniform body acceleration (m/s²), D numbers.
+    #[serde(default)]
+    pub gravity: Option<Vec<f64>>,
+    /// Monaghan artificial viscosity in the SPH momentum equation.
+    #[serde(default)]
+    pub artificial_viscosity: Option<crate::sph::ArtificialViscosity>,
+    /// Monaghan–Gray artificial stress against the SPH tensile instability.
+    #[serde(default)]
+    pub artificial_stress: Option<crate::sph::ArtificialStress>,
+    /// Mass-proportional damping dv/dt −= c v, c in 1/s.
+    #[serde(default)]
+    pub damping: Option<f64>,
+    /// Hourglass control of SPH pairs (adjoint couplings only).
+    #[serde(default)]
+    pub hourglass: Option<crate::coupling::adjoint::Hourglass>,
+}
+
+/// SPH kernels by name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KernelName {
+    /// [`crate::kernel::CubicSpline`] (support radius = cell).
+    #[default]
+    CubicSpline,
+    /// [`crate::kernel::WendlandC2`].
+    WendlandC2,
+}
+
+/// MPM shape functions by name.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShapeFnName {
+    /// Linear hats.
+    Linear,
+    /// uGIMP.
+    #[default]
+    Gimp,
+}
+
+/// Numerics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsSpec {
+    /// SPH kernel.
+    #[serde(default)]
+    pub kernel: KernelName,
+    /// MPM shape function.
+    #[serde(default)]
+    pub shape_function: ShapeFnName,
+    /// Time integrator.
+    #[serde(default = "default_integrator")]
+    pub integrator: IntegratorKind,
+    /// Coupling: `consistent` (default), `paper`, `blended`, `uncoupled`.
+    #[serde(default = "default_coupling")]
+    pub coupling: String,
+    /// Courant number of the automatic time step (ignored if `dt` is given).
+    #[serde(default = "default_courant")]
+    pub courant: f64,
+    /// A fixed time step (s), refused if above the stability limit.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Grid nodes lighter than this fraction of the lightest particle's mass
+    /// get no acceleration (their force is dropped, and with it a little
+    /// momentum). Zero (the default) drops nothing. Needed only by linear
+    /// hats with the one-transfer `symplectic-euler` step where points cross
+    /// cells: a node a point has just reached has mass m S and force ∝ m/h,
+    /// so its kicked velocity grows like 1/S and the strain rate with it
+    /// (the "cell crossing" hard case: in 2-D, 1e-3 stops the blow-up and
+    /// 5e-2 brings the noise down to the predictor–corrector's).
+    #[serde(default)]
+    pub node_mass_cutoff: f64,
+    /// How the grid forms nodal velocities: `mass_weighted` (default) or
+    /// `least_squares` (exact for linear fields at free surfaces; see
+    /// [`crate::mpm::least_squares`]).
+    #[serde(default)]
+    pub nodal_velocity: NodalRule,
+}
+
+fn default_integrator() -> IntegratorKind {
+    IntegratorKind::PredictorCorrector
+}
+fn default_coupling() -> String {
+    "consistent".into()
+}
+fn default_courant() -> f64 {
+    0.2
+}
+
+impl Default for NumericsSpec {
+    fn default() -> Self {
+        Self {
+            kernel: KernelName::default(),
+            shape_function: ShapeFnName::default(),
+            integrator: default_integrator(),
+            coupling: default_coupling(),
+            courant: default_courant(),
+            dt: None,
+            node_mass_cutoff: 0.0,
+            nodal_velocity: NodalRule::MassWeighted,
+        }
+    }
+}
+
+/// How long to run: an end time or a step count (exactly one).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Simulated time to reach (s).
+    #[serde(default)]
+    pub end_time: Option<f64>,
+    /// Steps to take.
+    #[serde(default)]
+    pub steps: Option<u64>,
+}
+
+impl RunSpec {
+    /// Steps the run takes at time step `dt`: `steps`, or enough to reach
+    /// `end_time` (the last step may pass it by less than one step).
+    pub fn total_steps(&self, dt: f64) -> u64 {
+        match (self.steps, self.end_time) {
+            (Some(n), _) => n,
+            (None, Some(t)) => (t / dt - 1e-9).ceil().max(1.0) as u64,
+            (None, None) => 0,
+        }
+    }
+}
+
+/// What a run writes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Write a VTK frame every this many steps (and the last one); none if absent.
+    #[serde(default)]
+    pub vtk_every: Option<u64>,
+    /// Write a PNG map of the final von Mises stress (2-D).
+    #[serde(default)]
+    pub von_mises_png: bool,
+    /// Values sampled along lines at the end of the run, one CSV each.
+    #[serde(default)]
+    pub probe: Vec<ProbeSpec>,
+}
+
+/// A line of sample points from `from` to `to`; at each, the particle
+/// nearest to it (by current position) gives the fields, and the CSV says
+/// which particle and how far it was.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSpec {
+    /// File name stem: `probe_<name>.csv`.
+    pub name: String,
+    /// Start of the line (m).
+    pub from: Vec<f64>,
+    /// End of the line (m).
+    pub to: Vec<f64>,
+    /// Sample points, ends included (at least 2).
+    pub points: usize,
+    /// Fields: `stress_ij`, `strain_ij`, `velocity_i`, `displacement_i` (i, j
+    /// among x, y, z), `von_mises`, `density`, `scheme` (0 SPH, 1 MPM).
+    pub fields: Vec<String>,
+}
+
+/// What a probe field reads from a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProbeField {
+    /// A stress component.
+    Stress(usize, usize),
+    /// A strain component.
+    Strain(usize, usize),
+    /// A velocity component.
+    Velocity(usize),
+    /// A displacement component (from the initial position).
+    Displacement(usize),
+    /// von Mises stress.
+    VonMises,
+    /// Density.
+    Density,
+    /// Scheme (0 SPH, 1 MPM).
+    Scheme,
+}
+
+impl ProbeField {
+    /// Parse a field name for dimension `d`.
+    pub fn parse(name: &str, d: usize) -> Option<Self> {
+        let axis = |c: char| {
+            match c {
+                'x' => Some(0),
+                'y' => Some(1),
+                'z' => Some(2),
+                _ => None,
+            }
+            .filter(|&a| a < d)
+        };
+        let pair = |s: &str| {
+            let mut c = s.chars();
+            match (c.next(), c.next(), c.next()) {
+                (Some(a), Some(b), None) => Some((axis(a)?, axis(b)?)),
+                _ => None,
+            }
+        };
+        let one = |s: &str| {
+            let mut c = s.chars();
+            match (c.next(), c.next()) {
+                (Some(a), None) => axis(a),
+                _ => None,
+            }
+        };
+        match name {
+            "von_mises" => Some(ProbeField::VonMises),
+            "density" => Some(ProbeField::Density),
+            "scheme" => Some(ProbeField::Scheme),
+            _ => {
+                let (kind, comp) = name.rsplit_once('_')?;
+                match kind {
+                    "stress" => pair(comp).map(|(i, j)| ProbeField::Stress(i, j)),
+                    "strain" => pair(comp).map(|(i, j)| ProbeField::Strain(i, j)),
+                    "velocity" => one(comp).map(ProbeField::Velocity),
+                    "displacement" => one(comp).map(ProbeField::Displacement),
+                    _ => None,
+                }
+            }
+        }
+    }
+}
