@@ -23,7 +23,7 @@ fn main() -> Result<(), Error> {
     let base = b.nodes_where(|x| x[1] < 1e-9);
     let c = (young / rho).sqrt();
     let mut sim = b
-        .node_velocity(NodeVelocity { nodes: base, axis: 1, value: 0.0 })
+        .node_velocity(NodeVelocity::constant(base, 1, 0.0))
         .gravity(Vector::<2>::new(0.0, -g))
         .damping(0.5 * std::f64::consts::PI * c / height) // about critical for the first mode
         .build(IntegratorKind::PredictorCorrector, 0.2)?;

@@ -326,6 +326,7 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
         scatter: &gp.scatter,
         mass_cutoff: cx.mass_cutoff,
         bcs: cx.node_bcs,
+        t,
     };
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
     rule.solve(&mut gp.grid, &tr, &state.v, &cx.particles.mass, kick);

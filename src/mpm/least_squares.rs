@@ -172,7 +172,7 @@ impl<const D: usize> NodalVelocities<D> for LeastSquares<D> {
                 *v = momentum[i] * alpha + mo.velocity * beta;
                 *a = if m > cutoff { force[i] } else { Vector::zeros() };
             });
-        prescribe(tr.bcs, velocity, accel);
+        prescribe(tr, None, velocity, accel);
     }
 
     fn per_mass(&self) -> bool {

@@ -30,6 +30,7 @@ pub mod scatter;
 pub use least_squares::LeastSquares;
 pub use nodal::{MassWeighted, NodalRule, NodalVelocities, Transfer};
 
+use crate::bc::Ramp;
 use crate::grid::Grid;
 use crate::math::{Matrix, Vector};
 use crate::shape::{ShapeFn, Stencil, node_range};
@@ -43,8 +44,17 @@ pub struct NodeVelocity {
     pub nodes: Vec<usize>,
     /// Velocity component that is prescribed.
     pub axis: usize,
-    /// Prescribed value (m/s).
+    /// Prescribed value (m/s) at full ramp.
     pub value: f64,
+    /// Time factor of the value ([`Ramp::over`]`(0.0)` for a constant).
+    pub ramp: Ramp,
+}
+
+impl NodeVelocity {
+    /// A constant prescribed component.
+    pub fn constant(nodes: Vec<usize>, axis: usize, value: f64) -> Self {
+        Self { nodes, axis, value, ramp: Ramp::over(0.0) }
+    }
 }
 
 /// Nodal fields, reset at every rate evaluation.
@@ -450,7 +460,7 @@ mod tests {
             *u = Vector::from_fn(|d, _| noise(i, 40 + d));
         }
         let (mut acc, mut vel, mut l) = (vec![Vector::zeros(); n], vec![Vector::zeros(); n], vec![Matrix::zeros(); n]);
-        let tr = Transfer { grid: &grid, x: &x, stencils: &st, scatter: &all, mass_cutoff: 0.0, bcs: &[] };
+        let tr = Transfer { grid: &grid, x: &x, stencils: &st, scatter: &all, mass_cutoff: 0.0, bcs: &[], t: 0.0 };
         g2p(&MassWeighted, &gs, &tr, &all, G2pOutput { accel: &mut acc, dx: &mut vel, vel_grad: &mut l });
         let work: f64 = gs.force.iter().zip(&gs.velocity).map(|(f, u)| f.dot(u)).sum();
         let power: f64 = -(0..n).map(|p| volume[p] * stress[p].dot(&l[p])).sum::<f64>();

@@ -56,6 +56,8 @@ pub struct Transfer<'a, const D: usize> {
     pub mass_cutoff: f64,
     /// Prescribed nodal velocity components.
     pub bcs: &'a [NodeVelocity],
+    /// The time (s), for ramped prescribed components.
+    pub t: f64,
 }
 
 /// A rule for nodal velocities and its adjoint, implementable outside the
@@ -147,7 +149,7 @@ impl<const D: usize> NodalVelocities<D> for MassWeighted {
                 }
             },
         );
-        prescribe(tr.bcs, velocity, accel);
+        prescribe(tr, kick, velocity, accel);
     }
 
     fn fuses_kick(&self) -> bool {
@@ -164,13 +166,22 @@ impl<const D: usize> NodalVelocities<D> for MassWeighted {
     }
 }
 
-/// The prescribed components: each keeps its value, and its acceleration
-/// is zero.
-pub(crate) fn prescribe<const D: usize>(bcs: &[NodeVelocity], velocity: &mut [Vector<D>], accel: &mut [Vector<D>]) {
-    for bc in bcs {
+/// The prescribed components at the time of `tr`: each takes its value and
+/// the value's rate as the acceleration (zero for a constant), so that the
+/// particles reading the node follow it; kicked by `kick` × that rate.
+pub(crate) fn prescribe<const D: usize>(
+    tr: &Transfer<'_, D>,
+    kick: Option<f64>,
+    velocity: &mut [Vector<D>],
+    accel: &mut [Vector<D>],
+) {
+    for bc in tr.bcs {
+        let rate = bc.ramp.rate(tr.t);
+        let a = if rate == 0.0 { 0.0 } else { bc.value * rate };
+        let v = bc.value * bc.ramp.value(tr.t) + kick.map_or(0.0, |dt| a * dt);
         for &n in &bc.nodes {
-            velocity[n][bc.axis] = bc.value;
-            accel[n][bc.axis] = 0.0;
+            velocity[n][bc.axis] = v;
+            accel[n][bc.axis] = a;
         }
     }
 }

@@ -272,7 +272,7 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         if nodes.is_empty() {
             return Err(Error::invalid(path, "selects no grid nodes"));
         }
-        b = b.node_velocity(NodeVelocity { nodes, axis: n.axis, value: n.value });
+        b = b.node_velocity(NodeVelocity { nodes, axis: n.axis, value: n.value, ramp: ramp(&n.ramp) });
     }
     for (i, v) in scene.initial_velocity.iter().enumerate() {
         let path = format!("initial_velocity[{i}]");

@@ -347,9 +347,12 @@ pub struct NodeVelocitySpec {
     pub select: ShapeSpec,
     /// Axis of the component (0-based).
     pub axis: usize,
-    /// Its value (m/s).
+    /// Its value (m/s) at full ramp.
     #[serde(default)]
     pub value: f64,
+    /// Time factor of the value (none: constant).
+    #[serde(default)]
+    pub ramp: RampSpec,
 }
 
 /// Effects a scene may name. Each one left out is not computed at all: the

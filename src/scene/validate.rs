@@ -193,6 +193,7 @@ impl Scene {
         }
         for (i, n) in self.node_velocity.iter().enumerate() {
             finite(&format!("node_velocity[{i}].value"), n.value)?;
+            ramp(&format!("node_velocity[{i}].ramp"), &n.ramp)?;
             if n.axis >= d {
                 return Err(Error::invalid(
                     format!("node_velocity[{i}].axis"),

@@ -269,3 +269,56 @@ fn a_square_turning_through_fixed_regions_switches_scheme_at_the_centripetal_str
 fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velocities_3d() {
     spin_stays_centripetal::<3>(&[2500]);
 }
+
+/// A block all of whose grid nodes are driven at v(t) = V·ramp(t) along x:
+/// the ramp's rate is the nodes' acceleration, so every material point
+/// accelerates with them (v_p = v(t)), moves with them (x_p − X_p = ∫v dt)
+/// and stays unstressed. Returns the worst velocity and displacement errors
+/// relative to V and to ∫v dt.
+fn driven_by_every_node<const D: usize>() -> (f64, f64, f64)
+where
+    Const<D>: Dim<D>,
+{
+    let (dp, speed) = (0.05, 2.0);
+    let grid = Grid::<D>::covering(Vector::repeat(-0.3), Vector::repeat(1.3), 2.0 * dp).unwrap();
+    let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp);
+    let pts = lattice(Vector::repeat(0.0), Vector::repeat(1.0), dp);
+    b.body(&pts, dp, 8960.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Mpm).unwrap();
+    let nodes = b.nodes_where(|_| true);
+    let rise = 2e-4;
+    let ramp = Ramp::over(rise);
+    let mut sim = b
+        .node_velocity(NodeVelocity { nodes, axis: 0, value: speed, ramp })
+        .build(IntegratorKind::PredictorCorrector, 0.2)
+        .unwrap();
+    let x0 = sim.state().x.clone();
+    // ∫ of the half-cosine rise: t/2 − sin(πt/T) T/(2π) during it.
+    let travelled = |t: f64| {
+        let w = std::f64::consts::PI / rise;
+        speed * if t < rise { 0.5 * t - (w * t).sin() / (2.0 * w) } else { t - 0.5 * rise }
+    };
+    let (mut dv, mut dx, mut stress) = (0.0f64, 0.0f64, 0.0f64);
+    while sim.time < 2.0 * rise {
+        sim.advance().unwrap();
+        let (st, t) = (sim.state(), sim.time);
+        for p in 0..st.len() {
+            dv = dv.max((st.v[p][0] - speed * ramp.value(t)).abs() / speed);
+            dx = dx.max(((st.x[p][0] - x0[p][0]) - travelled(t)).abs() / travelled(2.0 * rise));
+            stress = stress.max(st.stress[p].amax());
+        }
+    }
+    (dv, dx, stress)
+}
+
+#[test]
+fn particles_follow_nodes_driven_by_a_ramped_velocity_in_every_dimension() {
+    for (d, (dv, dx, stress)) in
+        [driven_by_every_node::<1>(), driven_by_every_node::<2>(), driven_by_every_node::<3>()].into_iter().enumerate()
+    {
+        eprintln!("{}-D: velocity {dv:.2e}, displacement {dx:.2e}, stress {stress:.2e} Pa", d + 1);
+        // Second-order time integration of a ramp resolved by ~100 steps.
+        assert!(dv < 1e-4 && dx < 1e-4, "{}-D: velocity error {dv:e}, displacement error {dx:e}", d + 1);
+        // ρ c V = 6.8e7 Pa: a rigid motion strains nothing.
+        assert!(stress < 1e-6, "{}-D: stress {stress:e} Pa", d + 1);
+    }
+}

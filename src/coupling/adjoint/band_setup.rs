@@ -67,6 +67,7 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         scatter: &gp.scatter,
         mass_cutoff: cx.mass_cutoff,
         bcs: cx.node_bcs,
+        t: 0.0,
     };
     let node_weight = |i: usize, r: u32, s: f64, pre: f64| -> f64 {
         let r = r as usize;

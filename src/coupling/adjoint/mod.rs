@@ -336,6 +336,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         scatter: &gp.scatter,
         mass_cutoff: cx.mass_cutoff,
         bcs: cx.node_bcs,
+        t: f.t,
     };
     let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
@@ -513,6 +514,7 @@ fn route_and_gather<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             scatter: &gp.scatter,
             mass_cutoff: cx.mass_cutoff,
             bcs: cx.node_bcs,
+            t: 0.0, // routing reads no prescribed value
         };
         gp.nodal.get(cx.nodal_velocity).route(&mut gp.grid, &tr, &ws.f_route, &mut ws.route, &mut ws.acc_route);
         clock.lap("forces routed through the grid");
