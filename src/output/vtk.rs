@@ -65,25 +65,36 @@ pub fn write_particles<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let st = sim.state();
     let n = st.len();
     let points: Vec<f64> = st.x.iter().flat_map(pad3).collect();
-    let tensor = |m: &crate::math::Matrix<D>| {
+    let tensor = |m: &crate::math::Matrix<D>, zz: f64| {
         let mut t = [0.0; 9];
         for i in 0..D {
             for j in 0..D {
                 t[3 * i + j] = m[(i, j)];
             }
         }
+        if D == 2 {
+            t[8] = zz;
+        }
         t
     };
+    // In 2-D the stress carries each material's out-of-plane σ_zz (plane
+    // strain's ν(σxx + σyy)), the one von Mises is taken with.
+    let szz = sim.model.out_of_plane_stress(st);
     let vm = sim.model.von_mises(st);
+    let mass = sim.model.particles.mass.clone();
+    let volume: Vec<f64> = mass.iter().zip(&st.density).map(|(m, rho)| m / rho).collect();
     let scheme: Vec<f64> =
         sim.model.particles.scheme.iter().map(|s| if *s == Scheme::Sph { 0.0 } else { 1.0 }).collect();
     let data = Attributes {
         point: vec![
             Attribute::vectors("velocity").with_data(st.v.iter().flat_map(pad3).collect::<Vec<f64>>()),
-            Attribute::tensors("stress").with_data(st.stress.iter().flat_map(tensor).collect::<Vec<f64>>()),
-            Attribute::tensors("strain").with_data(st.strain.iter().flat_map(tensor).collect::<Vec<f64>>()),
+            Attribute::tensors("stress")
+                .with_data(st.stress.iter().zip(&szz).flat_map(|(s, &z)| tensor(s, z)).collect::<Vec<f64>>()),
+            Attribute::tensors("strain").with_data(st.strain.iter().flat_map(|e| tensor(e, 0.0)).collect::<Vec<f64>>()),
             Attribute::scalars("von_mises", 1).with_data(vm),
             Attribute::scalars("density", 1).with_data(st.density.clone()),
+            Attribute::scalars("mass", 1).with_data(mass),
+            Attribute::scalars("volume", 1).with_data(volume),
             Attribute::scalars("scheme", 1).with_data(scheme),
         ],
         cell: vec![],
@@ -141,4 +152,59 @@ pub fn write_grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         file_path: None,
     };
     save(vtk, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::prelude::*;
+    use vtkio::model::{DataSet, IOBuffer, Piece};
+
+    /// The point arrays of a written frame, by name.
+    fn arrays(path: &Path) -> Vec<(String, Vec<f64>)> {
+        let vtk = Vtk::import(path).unwrap();
+        let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else { panic!("an unstructured grid") };
+        let Piece::Inline(piece) = &pieces[0] else { panic!("an inline piece") };
+        piece
+            .data
+            .point
+            .iter()
+            .filter_map(|a| match a {
+                Attribute::DataArray(d) => match &d.data {
+                    IOBuffer::F64(v) => Some((d.name.clone(), v.clone())),
+                    _ => None,
+                },
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_plane_strain_frame_carries_mass_volume_and_the_out_of_plane_stress() {
+        let grid = Grid::<2>::covering(Vector::repeat(-0.2), Vector::repeat(1.2), 0.2).unwrap();
+        let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp);
+        let pts = lattice(Vector::repeat(0.0), Vector::repeat(1.0), 0.1);
+        let nu = 0.3;
+        b.body(&pts, 0.1, 2700.0, LinearElastic::plane_strain(7e10, nu).unwrap(), |_| Scheme::Mpm).unwrap();
+        let mut sim = b.build(IntegratorKind::PredictorCorrector, 0.2).unwrap();
+        for s in sim.state_mut().stress.iter_mut() {
+            *s = Matrix::<2>::new(-3e6, 1e6, 1e6, -5e6);
+        }
+        let dir = std::env::temp_dir().join(format!("mpmsph-vtk-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("frame.vtu");
+        write_particles(&path, &sim).unwrap();
+        let a = arrays(&path);
+        std::fs::remove_dir_all(&dir).ok();
+        let get = |name: &str| a.iter().find(|(n, _)| n == name).map(|(_, v)| v.clone()).expect(name);
+        let (mass, volume, stress) = (get("mass"), get("volume"), get("stress"));
+        assert_eq!(mass.len(), 100);
+        for p in 0..100 {
+            assert!((mass[p] - 2700.0 * 0.01).abs() < 1e-12 * mass[p], "mass {}", mass[p]);
+            assert!((volume[p] - 0.01).abs() < 1e-15, "volume {}", volume[p]);
+            // Plane strain: σzz = ν (σxx + σyy).
+            assert!((stress[9 * p + 8] - nu * (-8e6)).abs() < 1e-6, "σzz {}", stress[9 * p + 8]);
+            assert_eq!(stress[9 * p + 1], 1e6);
+        }
+    }
 }
