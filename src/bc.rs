@@ -94,6 +94,9 @@ pub struct ParticleVelocity<const D: usize> {
     pub velocity: Vector<D>,
     /// Time factor.
     pub ramp: Ramp,
+    /// The components prescribed (0-based axes); the others stay free (a
+    /// sliding grip holds one axis and lets the other slide).
+    pub axes: Vec<usize>,
 }
 
 /// All particle boundary conditions of a simulation.

@@ -255,6 +255,7 @@ pub fn reversibility_scene(
                 select: SelectSpec::Layers { layers: LayersSpec { axis: 0, side, count: 1 } },
                 velocity: vec![0.0],
                 ramp: RampSpec::default(),
+                axes: None,
             });
         }
     }

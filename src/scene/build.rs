@@ -263,7 +263,8 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let path = format!("particle_velocity[{i}]");
         let particles = select(&b, &v.select, &path)?;
         let velocity = geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?;
-        b.bcs().velocity.push(ParticleVelocity { particles, velocity, ramp: ramp(&v.ramp) });
+        let axes = v.axes.clone().unwrap_or_else(|| (0..D).collect());
+        b.bcs().velocity.push(ParticleVelocity { particles, velocity, ramp: ramp(&v.ramp), axes });
     }
     for (i, n) in scene.node_velocity.iter().enumerate() {
         let path = format!("node_velocity[{i}].where");

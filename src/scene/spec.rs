@@ -307,6 +307,10 @@ pub struct ParticleVelocitySpec {
     /// Time factor.
     #[serde(default)]
     pub ramp: RampSpec,
+    /// The components prescribed (0-based axes; all if absent): `[1]` holds
+    /// y and lets x slide.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axes: Option<Vec<usize>>,
 }
 
 /// An initial velocity: `velocity` on the particles in `select` (all if

@@ -223,3 +223,53 @@ fn a_run_to_an_end_time_ends_on_it_and_one_by_steps_on_its_last_step() {
     r.advance(11).unwrap();
     assert!((r.time() / (11.0 * dt) - 1.0).abs() < 1e-12, "a run by steps takes whole steps");
 }
+
+#[test]
+fn a_sliding_grip_holds_one_component_and_lets_the_body_slide() {
+    let text = |axes: &str| {
+        format!(
+            r#"
+dimension = 2
+default_scheme = "mpm"
+[grid]
+cell = 0.1
+pad_cells = 2.0
+[materials.steel]
+model = "linear_elastic"
+young = 2.0e11
+poisson = 0.3
+density = 7850.0
+[[bodies]]
+material = "steel"
+spacing = 0.05
+shape = {{ box = {{ lo = [0.0, 0.0], hi = [1.0, 0.5] }} }}
+[[particle_velocity]]
+where = {{ layers = {{ axis = 1, side = "min", count = 1 }} }}
+velocity = [0.0, 0.0]
+{axes}
+[[initial_velocity]]
+velocity = [1.0, 0.0]
+[run]
+steps = 60
+"#
+        )
+    };
+    let run = |axes: &str| {
+        let scene = Scene::from_toml(&text(axes), "grip.toml").unwrap();
+        let mut sim = super::simulation::<2, _, _>(&scene, crate::kernel::CubicSpline, crate::shape::Gimp).unwrap();
+        sim.run(60, |_| {}).unwrap();
+        let st = sim.state();
+        let dv = st.v.iter().map(|v| (v - crate::math::Vector::<2>::new(1.0, 0.0)).amax()).fold(0.0, f64::max);
+        let s = st.stress.iter().map(|s| s.amax()).fold(0.0, f64::max);
+        (dv, s)
+    };
+    // Holding y only: the body slides at 1 m/s along its grip, unstrained
+    // (ρ c v = 4e7 Pa).
+    let (dv, s) = run("axes = [1]");
+    assert!(dv < 1e-12 && s < 1e-3, "sliding grip: velocity error {dv:e}, stress {s:e} Pa");
+    // Holding both components stops the layer: the body shears.
+    let (dv, s) = run("");
+    assert!(dv > 0.1 && s > 1e5, "a full grip holds the layer: velocity change {dv:e}, stress {s:e} Pa");
+    let e = Scene::from_toml(&text("axes = [2]"), "grip.toml").unwrap_err().to_string();
+    assert!(e.contains("particle_velocity[0].axes") && e.contains("below 2"), "{e}");
+}

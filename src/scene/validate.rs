@@ -170,6 +170,18 @@ impl Scene {
             selection(format!("particle_velocity[{i}].where"), &v.select)?;
             coords(&format!("particle_velocity[{i}].velocity"), &v.velocity, d)?;
             ramp(&format!("particle_velocity[{i}].ramp"), &v.ramp)?;
+            if let Some(axes) = &v.axes {
+                let path = format!("particle_velocity[{i}].axes");
+                if axes.is_empty() {
+                    return Err(Error::invalid(path, "name at least one axis (or leave `axes` out for all)"));
+                }
+                if let Some(a) = axes.iter().find(|&&a| a >= d) {
+                    return Err(Error::invalid(path, format!("must be below {d}, got {a}")));
+                }
+                if (1..axes.len()).any(|k| axes[..k].contains(&axes[k])) {
+                    return Err(Error::invalid(path, "an axis is named twice"));
+                }
+            }
         }
         for (i, v) in self.initial_velocity.iter().enumerate() {
             if let Some(sel) = &v.select {

@@ -283,6 +283,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         }
         for v in &self.bcs.velocity {
             check(&v.particles, "particle_velocity.particles")?;
+            if v.axes.iter().any(|&a| a >= D) {
+                return Err(Error::invalid("particle_velocity.axes", format!("every axis must be below {D}")));
+            }
         }
         let nn = self.grid.num_nodes();
         for b in &self.node_bcs {

@@ -157,8 +157,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         for pv in &self.bcs.velocity {
             let a = pv.velocity * pv.ramp.rate(t);
             for &p in &pv.particles {
-                out.v[p] = a;
-                out.x[p] = state.v[p] + a * kick.unwrap_or(0.0);
+                for &d in &pv.axes {
+                    out.v[p][d] = a[d];
+                    out.x[p][d] = state.v[p][d] + a[d] * kick.unwrap_or(0.0);
+                }
             }
         }
     }
@@ -444,7 +446,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
         for pv in &self.bcs.velocity {
             let v = pv.velocity * pv.ramp.value(t);
             for &p in &pv.particles {
-                state.v[p] = v;
+                for &d in &pv.axes {
+                    state.v[p][d] = v[d];
+                }
             }
         }
     }
