@@ -12,7 +12,7 @@ use nalgebra::Const;
 
 /// Where the `custom` materials of a scene come from: a program that links
 /// mpmsph implements this for its own constitutive laws and passes it to
-/// [`Scene::build_with`]. The law is chosen at run time by name and then
+/// [`Scene::build_with`](super::Scene::build_with). The law is chosen at run time by name and then
 /// fixed in the types like a built-in one (no virtual call per particle).
 ///
 /// ```

@@ -129,8 +129,8 @@ pub enum MaterialSpec {
         hardening: f64,
     },
     /// A model the program running the scene provides (a downstream crate's
-    /// own law), looked up by `name` in the [`MaterialLibrary`] given to
-    /// [`Scene::build_with`]; `mpmsph` itself knows none.
+    /// own law), looked up by `name` in the [`MaterialLibrary`](super::MaterialLibrary) given to
+    /// [`Scene::build_with`](super::Scene::build_with); `mpmsph` itself knows none.
     Custom {
         /// The model's name in the library.
         name: String,
@@ -217,7 +217,7 @@ pub struct BodySpec {
     /// Particle spacing (m).
     pub spacing: f64,
     /// Cells cut by a curved surface keep their material part (see
-    /// [`geometry::fill`]); `false` keeps whole cells whose centres are inside.
+    /// [`geometry::fill`](super::geometry::fill)); `false` keeps whole cells whose centres are inside.
     #[serde(default = "yes")]
     pub conforming: bool,
 }
