@@ -6,6 +6,7 @@
 //!
 //! `cargo run --release --example step_loop`
 
+// ANCHOR: main
 use mpmsph::prelude::*;
 
 fn main() -> Result<(), Error> {
@@ -52,3 +53,4 @@ fn main() -> Result<(), Error> {
     }
     Ok(())
 }
+// ANCHOR_END: main
