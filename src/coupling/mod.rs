@@ -105,6 +105,26 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Context<'_, D, K, S> {
     pub fn h(&self) -> f64 {
         self.grid.dx
     }
+    /// What a nodal rule reads of a pass through this grid: the particles
+    /// at `x` with their `stencils` and `scatter` flags, at time `t`, under
+    /// this model's node conditions and cut-off.
+    pub fn transfer<'b>(
+        &'b self,
+        x: &'b [Vector<D>],
+        stencils: &'b [crate::shape::Stencil<D>],
+        scatter: &'b [bool],
+        t: f64,
+    ) -> crate::mpm::Transfer<'b, D> {
+        crate::mpm::Transfer {
+            grid: self.grid,
+            x,
+            stencils,
+            scatter,
+            mass_cutoff: self.mass_cutoff,
+            bcs: self.node_bcs,
+            t,
+        }
+    }
     /// Some particle is advanced by SPH.
     pub fn any_sph(&self) -> bool {
         self.sph.iter().any(|&s| s)

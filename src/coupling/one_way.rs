@@ -10,7 +10,7 @@ use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
-use crate::mpm::{self, G2pOutput, GridState, P2gInput, Transfer};
+use crate::mpm::{self, G2pOutput, GridState, P2gInput};
 use crate::particles::Scheme;
 use crate::shape::ShapeFn;
 use crate::sph::neighbors::NeighborList;
@@ -319,15 +319,7 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
     }
     clock.lap("P2G");
     // A kick is fused only by a rule that can (see `Coupling::fuses_kick`).
-    let tr = Transfer {
-        grid: cx.grid,
-        x: &state.x,
-        stencils: &gp.stencils,
-        scatter: &gp.scatter,
-        mass_cutoff: cx.mass_cutoff,
-        bcs: cx.node_bcs,
-        t,
-    };
+    let tr = cx.transfer(&state.x, &gp.stencils, &gp.scatter, t);
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
     rule.solve(&mut gp.grid, &tr, &state.v, &cx.particles.mass, kick);
     rule.g2p(&gp.grid, &tr, cx.mpm, G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut *vel_grad });

@@ -214,11 +214,6 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.coupling.name()
     }
 
-    /// Whether the coupling reads SPH particles near the grid through it.
-    pub fn coupling_reads_grid(&self) -> bool {
-        self.coupling.sph_reads_grid()
-    }
-
     /// Dilatational wave speed of every particle at the given densities, into
     /// the workspace.
     fn wave_speeds(&mut self, density: &[f64]) {

@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
 use crate::mpm;
-use crate::mpm::{NodalRule, Transfer};
+use crate::mpm::NodalRule;
 use crate::shape::{ShapeFn, Stencil};
 use crate::sim::StageClock;
 use crate::sph::neighbors::NeighborList;
@@ -60,15 +60,7 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     // Kᵢr is m_r times the rule's adjoint weight (the same weights the
     // routing uses), over Mᵢ for the mean.
     let rule = gp.nodal.get(cx.nodal_velocity);
-    let tr = Transfer {
-        grid,
-        x: &state.x,
-        stencils: &gp.stencils,
-        scatter: &gp.scatter,
-        mass_cutoff: cx.mass_cutoff,
-        bcs: cx.node_bcs,
-        t: 0.0,
-    };
+    let tr = cx.transfer(&state.x, &gp.stencils, &gp.scatter, 0.0);
     let node_weight = |i: usize, r: u32, s: f64, pre: f64| -> f64 {
         let r = r as usize;
         let per_mass = if rule.per_mass() { 1.0 / gp.grid.mass[i] } else { 1.0 };

@@ -19,7 +19,7 @@ use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
-use crate::mpm::{self, G2pOutput, GridState, P2gInput, RouteWork, Transfer};
+use crate::mpm::{self, G2pOutput, GridState, P2gInput, RouteWork};
 use crate::shape::ShapeFn;
 use crate::sim::StageClock;
 use crate::sph::TensionTensors;
@@ -329,15 +329,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     };
     mpm::p2g(&mut gp.grid, &inp);
     loads::through_grid(cx, f.x, f.t, &shares.grid_share, &mut gp.grid.force);
-    let tr = Transfer {
-        grid: cx.grid,
-        x: f.x,
-        stencils: &gp.stencils,
-        scatter: &gp.scatter,
-        mass_cutoff: cx.mass_cutoff,
-        bcs: cx.node_bcs,
-        t: f.t,
-    };
+    let tr = cx.transfer(f.x, &gp.stencils, &gp.scatter, f.t);
     let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
     rule.solve(&mut gp.grid, &tr, f.v, &cx.particles.mass, None);
@@ -507,15 +499,8 @@ fn route_and_gather<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             },
         );
         // The adjoint of the nodal rule the grid velocity was read with.
-        let tr = Transfer {
-            grid: cx.grid,
-            x: &state.x,
-            stencils: &gp.stencils,
-            scatter: &gp.scatter,
-            mass_cutoff: cx.mass_cutoff,
-            bcs: cx.node_bcs,
-            t: 0.0, // routing reads no prescribed value
-        };
+        // Routing reads no prescribed value, so the time is immaterial.
+        let tr = cx.transfer(&state.x, &gp.stencils, &gp.scatter, 0.0);
         gp.nodal.get(cx.nodal_velocity).route(&mut gp.grid, &tr, &ws.f_route, &mut ws.route, &mut ws.acc_route);
         clock.lap("forces routed through the grid");
     }
