@@ -1,6 +1,7 @@
 //! From a scene to a typed simulation: its bodies, conditions, effects and
 //! numerics passed to a [`SimulationBuilder`].
 
+use super::library::{Hooked, Hooks};
 use super::{BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody};
 use super::{Idealisation, MaterialSpec, RampSpec, Scene, geometry};
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
@@ -75,6 +76,19 @@ pub fn simulation_with<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     kernel: K,
     shape: S,
     lib: &impl MaterialLibrary,
+) -> Result<Simulation<D, K, S>, Error>
+where
+    Const<D>: Dim<D>,
+{
+    simulation_hooked(scene, kernel, shape, &Hooked(lib))
+}
+
+/// [`simulation_with`] through the library's [`Hooks`].
+pub(super) fn simulation_hooked<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    kernel: K,
+    shape: S,
+    lib: &dyn Hooks<D, K, S>,
 ) -> Result<Simulation<D, K, S>, Error>
 where
     Const<D>: Dim<D>,
@@ -162,7 +176,7 @@ fn add_bodies<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     b: &mut SimulationBuilder<D, K, S>,
     body_solids: Vec<geometry::Solid<D>>,
     regions: &[(Scheme, geometry::Solid<D>)],
-    lib: &impl MaterialLibrary,
+    lib: &dyn Hooks<D, K, S>,
 ) -> Result<Vec<std::ops::Range<usize>>, Error>
 where
     Const<D>: Dim<D>,

@@ -68,6 +68,37 @@ pub trait MaterialLibrary {
     }
 }
 
+/// A [`MaterialLibrary`] seen at one dimension, kernel and shape function:
+/// a trait object, so that the scene's path to a simulation is compiled
+/// once, in this crate, whatever library a program passes (a generic path
+/// would make every program that has a library compile the solver again).
+pub(super) trait Hooks<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
+    /// [`MaterialLibrary::add_body`].
+    fn add_body(&self, name: &str, body: NewBody<'_, D, K, S>) -> Result<(), Error>;
+    /// [`MaterialLibrary::coupling`].
+    fn coupling(&self, name: &str) -> Option<Box<dyn CouplingPass<D, K, S>>>;
+    /// [`MaterialLibrary::coupling_names`].
+    fn coupling_names(&self) -> &[&str];
+}
+
+/// A library behind [`Hooks`].
+pub(super) struct Hooked<'a, L>(pub(super) &'a L);
+
+impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>, L: MaterialLibrary> Hooks<D, K, S> for Hooked<'_, L>
+where
+    Const<D>: Dim<D>,
+{
+    fn add_body(&self, name: &str, body: NewBody<'_, D, K, S>) -> Result<(), Error> {
+        self.0.add_body(name, body)
+    }
+    fn coupling(&self, name: &str) -> Option<Box<dyn CouplingPass<D, K, S>>> {
+        self.0.coupling(name)
+    }
+    fn coupling_names(&self) -> &[&str] {
+        self.0.coupling_names()
+    }
+}
+
 /// The library of a program with no laws of its own: `custom` materials are refused.
 pub struct BuiltinMaterials;
 

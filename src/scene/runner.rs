@@ -2,7 +2,9 @@
 //! function are chosen at run time and fixed in the types from there on, so
 //! the time loop is the same monomorphised code a hand-written program gets.
 
-use super::{KernelName, MaterialLibrary, RunSpec, Scene, ShapeFnName, simulation_with};
+use super::build::simulation_hooked;
+use super::library::{Hooked, Hooks};
+use super::{KernelName, MaterialLibrary, RunSpec, Scene, ShapeFnName};
 use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::math::{Dim, Vector};
@@ -100,35 +102,52 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SceneSim<D, K, S> {
 }
 
 pub(super) fn build(scene: &Scene, lib: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error> {
-    match scene.dimension {
-        1 => with_dim::<1>(scene, lib),
-        2 => with_dim::<2>(scene, lib),
-        _ => with_dim::<3>(scene, lib),
+    let hooks = &Hooked(lib);
+    use KernelName::{CubicSpline as C, WendlandC2 as W};
+    use ShapeFnName::{Gimp as G, Linear as L};
+    match (scene.dimension, scene.numerics.kernel, scene.numerics.shape_function) {
+        (1, C, G) => runner_1_cubic_gimp(scene, hooks),
+        (1, C, L) => runner_1_cubic_linear(scene, hooks),
+        (1, W, G) => runner_1_wendland_gimp(scene, hooks),
+        (1, W, L) => runner_1_wendland_linear(scene, hooks),
+        (2, C, G) => runner_2_cubic_gimp(scene, hooks),
+        (2, C, L) => runner_2_cubic_linear(scene, hooks),
+        (2, W, G) => runner_2_wendland_gimp(scene, hooks),
+        (2, W, L) => runner_2_wendland_linear(scene, hooks),
+        (_, C, G) => runner_3_cubic_gimp(scene, hooks),
+        (_, C, L) => runner_3_cubic_linear(scene, hooks),
+        (_, W, G) => runner_3_wendland_gimp(scene, hooks),
+        (_, W, L) => runner_3_wendland_linear(scene, hooks),
     }
 }
 
-fn with_dim<const D: usize>(scene: &Scene, lib: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error>
-where
-    Const<D>: Dim<D>,
-{
-    match (scene.numerics.kernel, scene.numerics.shape_function) {
-        (KernelName::CubicSpline, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, CubicSpline, Gimp, lib),
-        (KernelName::CubicSpline, ShapeFnName::Linear) => boxed::<D, _, _>(scene, CubicSpline, Linear, lib),
-        (KernelName::WendlandC2, ShapeFnName::Gimp) => boxed::<D, _, _>(scene, WendlandC2, Gimp, lib),
-        (KernelName::WendlandC2, ShapeFnName::Linear) => boxed::<D, _, _>(scene, WendlandC2, Linear, lib),
-    }
+/// One entry per dimension, kernel and shape function. They are not
+/// generic, so the solver behind them is compiled here once: a program
+/// calling [`build`] with its own library compiles only the match above and
+/// the library's forwarding.
+macro_rules! entries {
+    ($($name:ident: $d:literal, $k:ident, $s:ident;)*) => {
+        $(
+            fn $name(scene: &Scene, lib: &dyn Hooks<$d, $k, $s>) -> Result<Box<dyn Runner>, Error> {
+                Ok(runner(scene, simulation_hooked(scene, $k, $s, lib)?))
+            }
+        )*
+    };
 }
 
-fn boxed<const D: usize, K: Kernel<D> + 'static, S: ShapeFn<D> + 'static>(
-    scene: &Scene,
-    kernel: K,
-    shape: S,
-    lib: &impl MaterialLibrary,
-) -> Result<Box<dyn Runner>, Error>
-where
-    Const<D>: Dim<D>,
-{
-    Ok(runner(scene, simulation_with::<D, K, S>(scene, kernel, shape, lib)?))
+entries! {
+    runner_1_cubic_gimp: 1, CubicSpline, Gimp;
+    runner_1_cubic_linear: 1, CubicSpline, Linear;
+    runner_1_wendland_gimp: 1, WendlandC2, Gimp;
+    runner_1_wendland_linear: 1, WendlandC2, Linear;
+    runner_2_cubic_gimp: 2, CubicSpline, Gimp;
+    runner_2_cubic_linear: 2, CubicSpline, Linear;
+    runner_2_wendland_gimp: 2, WendlandC2, Gimp;
+    runner_2_wendland_linear: 2, WendlandC2, Linear;
+    runner_3_cubic_gimp: 3, CubicSpline, Gimp;
+    runner_3_cubic_linear: 3, CubicSpline, Linear;
+    runner_3_wendland_gimp: 3, WendlandC2, Gimp;
+    runner_3_wendland_linear: 3, WendlandC2, Linear;
 }
 
 /// A [`Runner`] (for [`super::execute()`]: frames, checkpoints, summary) around

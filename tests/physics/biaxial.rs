@@ -12,11 +12,13 @@
 use super::assert_case;
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn plate_under_biaxial_traction_reaches_the_analytic_state() {
     assert_case("biaxial-2d");
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn cube_under_triaxial_traction_reaches_the_analytic_state() {
     assert_case("biaxial-3d");
 }

@@ -8,6 +8,7 @@
 use super::assert_case;
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn the_plastic_square_settles_at_the_closed_form_out_of_plane_stress_for_both_laws() {
     assert_case("biaxial-plastic-2d");
 }

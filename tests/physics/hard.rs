@@ -154,6 +154,7 @@ where
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn an_impact_on_a_rigid_wall_stays_bounded_loses_energy_and_lets_no_particle_through() {
     impact::<1>();
     impact::<2>();
@@ -205,6 +206,7 @@ where
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn a_block_of_two_materials_a_thousand_fold_apart_one_nearly_incompressible_stays_bounded() {
     stiff_contrast::<1>();
     stiff_contrast::<2>();
@@ -257,6 +259,7 @@ where
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn nodes_reached_by_the_tail_of_a_shape_function_and_a_lone_point_cause_no_blow_up() {
     small_mass::<1>();
     small_mass::<2>();
@@ -350,6 +353,7 @@ fn tension(d: usize, pure_sph: bool, cures: &[mpmsph::cases::tension::Cure], pai
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn sph_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_elastic_stress_with_one() {
     tension(2, false, &mpmsph::cases::tension::Cure::ALL, 0.5);
 }
@@ -366,16 +370,19 @@ fn a_bar_in_clear_tension_pairs_without_a_cure_and_keeps_its_spacing_and_the_ela
 // side. The other cures are in the book (`--example tension -- 3`): in 3-D
 // only hourglass control keeps the coupled interior within 2 %.
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn a_cube_of_pure_sph_in_clear_tension_pairs_without_a_cure() {
     tension(3, true, &[mpmsph::cases::tension::Cure::None], 0.5);
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn a_coupled_cube_in_clear_tension_keeps_its_spacing_and_the_elastic_stress_with_hourglass_control() {
     tension(3, false, &[mpmsph::cases::tension::Cure::Hourglass], 0.5);
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn points_crossing_cells_in_3d_keep_gimp_under_the_2d_bound_at_the_same_cell() {
     // `scenes/hard/cell_crossing_3d.toml`: the block of the 2-D case in 3-D,
     // at 20 cells along x (level 0) and 40 (level 1, the 2-D case's cell),
@@ -413,6 +420,7 @@ fn points_crossing_cells_in_3d_keep_gimp_under_the_2d_bound_at_the_same_cell() {
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn points_crossing_cells_make_linear_hats_noisy_at_every_resolution_and_gimp_quiet_and_converging() {
     // `scenes/hard/cell_crossing_{1d,2d}.toml`: the first mode of a free body
     // (strain 1e-3) translating four cells per period, against the same body

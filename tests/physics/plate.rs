@@ -17,6 +17,7 @@
 use super::assert_case;
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn plate_with_hole_concentrates_stress_without_a_step_at_the_band() {
     assert_case("plate-hole");
 }

@@ -251,6 +251,7 @@ fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velociti
 /// misfit 1.5e-3 to 2.2e-3, and the square strains to 13 ρv² over the
 /// same turn.)
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn a_square_turning_through_fixed_regions_switches_scheme_at_the_centripetal_stress() {
     use mpmsph::cases::rotation::{Spin, spin_with};
     let mut spin = Spin::new(12, Method::Coupled, mpmsph::mpm::NodalRule::LeastSquares, IntegratorKind::Leapfrog);
@@ -266,6 +267,7 @@ fn a_square_turning_through_fixed_regions_switches_scheme_at_the_centripetal_str
 }
 
 #[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
 fn rigid_rotation_keeps_the_centripetal_stress_with_least_squares_nodal_velocities_3d() {
     spin_stays_centripetal::<3>(&[2500]);
 }
