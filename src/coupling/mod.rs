@@ -69,6 +69,8 @@ pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub gravity: Option<Vector<D>>,
     /// Artificial viscosity of SPH pairs.
     pub viscosity: Option<ArtificialViscosity>,
+    /// Bulk viscosity of material points (through the grid, by grid share).
+    pub bulk_viscosity: Option<crate::mpm::BulkViscosity>,
     /// Artificial stress against the tensile instability (its per-particle
     /// scale is [`Context::inv_w_dp`]).
     pub artificial_stress: Option<ArtificialStress>,
@@ -90,9 +92,9 @@ pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// Volumes m/ρ of this evaluation.
     pub volume: &'a [f64],
     /// Dilatational wave speeds of this evaluation; when
-    /// [`Coupling::prepare`] said no SPH sum runs they are not recomputed and
-    /// hold an earlier evaluation's values (or zeros): read them only in SPH
-    /// sums.
+    /// [`Coupling::prepare`] said no SPH sum runs and there is no bulk
+    /// viscosity they are not recomputed and hold an earlier evaluation's
+    /// values (or zeros): read them only in SPH sums and the bulk viscosity.
     pub wave: &'a [f64],
     /// Particles advanced by SPH.
     pub sph: &'a [bool],

@@ -6,6 +6,7 @@
 //! two answers are compiled into the loops, so asking it costs nothing per
 //! particle. Any `ScatterRule` is a [`Coupling`].
 
+use super::grid_pass::ViscousInput;
 use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
@@ -330,6 +331,21 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
         }
     });
     clock.lap("grid nodes and G2P");
+    if let Some(bv) = &cx.bulk_viscosity {
+        // Under a fused kick the points have moved with the nodal velocities
+        // before this force: it reaches their kinematics a step later, as
+        // the effects' forces do.
+        let inp = ViscousInput {
+            x: &state.x,
+            density: &state.density,
+            vel_grad,
+            share: &shares.grid_share,
+            receive: Some(cx.mpm),
+            t,
+        };
+        gp.add_bulk_viscosity(bv, cx, &inp, &mut out.v);
+        clock.lap("bulk viscosity");
+    }
     Ok(())
 }
 

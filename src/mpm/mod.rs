@@ -23,10 +23,12 @@
 //! particles are formed in one fixed order (see [`scatter`]), so they
 //! do not depend on threads.
 
+pub mod bulk_viscosity;
 pub mod least_squares;
 pub mod nodal;
 pub mod scatter;
 
+pub use bulk_viscosity::BulkViscosity;
 pub use least_squares::LeastSquares;
 pub use nodal::{MassWeighted, NodalRule, NodalVelocities, Transfer};
 
@@ -360,27 +362,81 @@ pub fn route<const D: usize, R: NodalVelocities<D> + ?Sized>(
     work: &mut RouteWork<D>,
     accel: &mut [Vector<D>],
 ) {
-    let RouteWork { node_force, node_accel } = work;
-    node_force.clear();
-    node_force.resize(grid.mass.len(), Vector::zeros());
     let scatter = tr.scatter;
+    work.node_force.clear();
+    work.node_force.resize(grid.mass.len(), Vector::zeros());
     grid.bins.scatter(
         Vector::zeros(),
         tr.stencils,
         &mut grid.vector_patches,
-        node_force,
+        &mut work.node_force,
         |p| scatter[p].then(|| force[p]),
         |f, w, _| f * w,
     );
-    node_accel.resize(grid.mass.len(), Vector::zeros());
-    nodal::accelerations(&grid.mass, &grid.active, node_force, tr, rule.per_mass(), node_accel);
-    let a: &[Vector<D>] = node_accel;
+    nodal_accelerations(rule, grid, tr, work);
+    let a: &[Vector<D>] = &work.node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
-        *acc = Vector::zeros();
-        if scatter[p] {
-            tr.stencils[p].for_each_at(|n, w, _, k| *acc += a[n] * rule.weight(tr, p, n, w, k));
+        *acc = if scatter[p] { gather(rule, tr, p, a) } else { Vector::zeros() };
+    });
+}
+
+/// A pressure qₚ on each particle `tr` scatters, given as `pressure_volume`
+/// Vₚ qₚ, passed through the grid as the internal force passes the stress
+/// −qₚ I: nodal fᵢ = Σₚ Vₚ qₚ ∇Sᵢₚ, the node's acceleration by `rule` (as
+/// in [`route`]), and Σᵢ (the rule's weight) aᵢ added to `accel` of the
+/// particles in `receive`. For the mass-weighted rule this is P2G with σₚ −
+/// qₚ I in place of σₚ.
+pub fn route_pressure<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &R,
+    grid: &mut GridState<D>,
+    tr: &Transfer<'_, D>,
+    pressure_volume: &[f64],
+    receive: &[bool],
+    work: &mut RouteWork<D>,
+    accel: &mut [Vector<D>],
+) {
+    let scatter = tr.scatter;
+    work.node_force.clear();
+    work.node_force.resize(grid.mass.len(), Vector::zeros());
+    grid.bins.scatter(
+        Vector::zeros(),
+        tr.stencils,
+        &mut grid.vector_patches,
+        &mut work.node_force,
+        |p| (scatter[p] && pressure_volume[p] != 0.0).then(|| pressure_volume[p]),
+        |pv, _, g| g * *pv,
+    );
+    nodal_accelerations(rule, grid, tr, work);
+    let a: &[Vector<D>] = &work.node_accel;
+    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
+        if receive[p] {
+            *acc += gather(rule, tr, p, a);
         }
     });
+}
+
+/// The nodal accelerations of `work`'s nodal forces under `rule`.
+fn nodal_accelerations<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &R,
+    grid: &GridState<D>,
+    tr: &Transfer<'_, D>,
+    work: &mut RouteWork<D>,
+) {
+    work.node_accel.resize(grid.mass.len(), Vector::zeros());
+    nodal::accelerations(&grid.mass, &grid.active, &work.node_force, tr, rule.per_mass(), &mut work.node_accel);
+}
+
+/// Σᵢ (the rule's weight) aᵢ over the stencil of particle `p`.
+#[inline]
+fn gather<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &R,
+    tr: &Transfer<'_, D>,
+    p: usize,
+    a: &[Vector<D>],
+) -> Vector<D> {
+    let mut acc = Vector::zeros();
+    tr.stencils[p].for_each_at(|n, w, _, k| acc += a[n] * rule.weight(tr, p, n, w, k));
+    acc
 }
 
 #[cfg(test)]

@@ -110,6 +110,20 @@ pub trait NodalVelocities<const D: usize>: Sync {
     ) {
         super::route(self, state, tr, force, work, accel);
     }
+
+    /// Pressures on particles routed through the grid under this rule (see
+    /// [`super::route_pressure`]).
+    fn route_pressure(
+        &self,
+        state: &mut GridState<D>,
+        tr: &Transfer<'_, D>,
+        pressure_volume: &[f64],
+        receive: &[bool],
+        work: &mut RouteWork<D>,
+        accel: &mut [Vector<D>],
+    ) {
+        super::route_pressure(self, state, tr, pressure_volume, receive, work, accel);
+    }
 }
 
 /// The mass-weighted mean, MPM's usual rule (eqs 3.6–3.7): vᵢ = pᵢ/Mᵢ and

@@ -3,11 +3,11 @@
 
 use super::library::{Hooked, Hooks};
 use super::{BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody};
-use super::{Idealisation, MaterialSpec, RampSpec, Scene, geometry};
+use super::{Idealisation, MaterialSpec, RampSpec, Scene, StressRate, geometry};
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
 use crate::error::Error;
 use crate::kernel::Kernel;
-use crate::material::LinearElastic;
+use crate::material::{Constitutive, Jaumann, LinearElastic};
 use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
 use crate::particles::{Region, Scheme};
@@ -197,20 +197,25 @@ where
         }
         let (pts, frac): (Vec<Vector<D>>, Vec<f64>) = filled.into_iter().unzip();
         let scheme_at = |x: &Vector<D>| regions.iter().find(|(_, r)| r.contains(x)).map_or(default_scheme, |(s, _)| *s);
-        match &scene.materials[&body.material] {
-            MaterialSpec::LinearElastic { young, poisson, density, idealisation } => {
+        let spec = &scene.materials[&body.material];
+        let fill = Fill {
+            points: &pts,
+            fractions: &frac,
+            spacing: body.spacing,
+            density: spec.density(),
+            scheme_at: &scheme_at,
+        };
+        match spec {
+            MaterialSpec::LinearElastic { young, poisson, idealisation, stress_rate, .. } => {
                 let mat = elastic::<D>(*young, *poisson, *idealisation)?;
-                ranges.push(b.body_with_fractions(&pts, &frac, body.spacing, *density, mat, scheme_at)?);
+                ranges.push(fill.with(b, mat, *stress_rate)?);
             }
-            spec @ (MaterialSpec::J2Plastic { young, poisson, density, idealisation, .. }
-            | MaterialSpec::DruckerPrager { young, poisson, density, idealisation, .. }) => {
+            MaterialSpec::J2Plastic { young, poisson, idealisation, stress_rate, .. }
+            | MaterialSpec::DruckerPrager { young, poisson, idealisation, stress_rate, .. } => {
                 let el = elastic::<D>(*young, *poisson, *idealisation)?;
                 ranges.push(match spec.j2_plastic(el) {
-                    Some(j2) => b.body_with_fractions(&pts, &frac, body.spacing, *density, j2?, scheme_at)?,
-                    None => {
-                        let dp = spec.drucker_prager(el).expect("a Drucker–Prager material")?;
-                        b.body_with_fractions(&pts, &frac, body.spacing, *density, dp, scheme_at)?
-                    }
+                    Some(j2) => fill.with(b, j2?, *stress_rate)?,
+                    None => fill.with(b, spec.drucker_prager(el).expect("a Drucker–Prager material")?, *stress_rate)?,
                 });
             }
             MaterialSpec::Custom { name, density, params } => {
@@ -233,6 +238,34 @@ where
         solids.push(solid);
     }
     Ok(ranges)
+}
+
+/// A body's particles, waiting for their material.
+struct Fill<'a, const D: usize> {
+    points: &'a [Vector<D>],
+    fractions: &'a [f64],
+    spacing: f64,
+    density: f64,
+    scheme_at: &'a dyn Fn(&Vector<D>) -> Scheme,
+}
+
+impl<const D: usize> Fill<'_, D> {
+    /// The body added to `b` with `material` under the stress rate `rate`.
+    fn with<K: Kernel<D>, S: ShapeFn<D>, M: Constitutive<D> + 'static>(
+        &self,
+        b: &mut SimulationBuilder<D, K, S>,
+        material: M,
+        rate: StressRate,
+    ) -> Result<std::ops::Range<usize>, Error>
+    where
+        Const<D>: Dim<D>,
+    {
+        let (p, f, s, d, at) = (self.points, self.fractions, self.spacing, self.density, self.scheme_at);
+        match rate {
+            StressRate::SmallStrain => b.body_with_fractions(p, f, s, d, material, at),
+            StressRate::Jaumann => b.body_with_fractions(p, f, s, d, Jaumann(material), at),
+        }
+    }
 }
 
 /// The particles a condition's `where` selects (an error if none).
@@ -313,6 +346,9 @@ fn add_effects_and_numerics<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let fx = &scene.effects;
     if let Some(g) = &fx.gravity {
         b = b.gravity(geometry::vector::<D>(g, "effects.gravity")?);
+    }
+    if let Some(bv) = fx.bulk_viscosity {
+        b = b.bulk_viscosity(bv);
     }
     if let Some(av) = fx.artificial_viscosity {
         b = b.viscosity(av);

@@ -217,6 +217,9 @@ where
         if m.viscosity.is_some() {
             v.push("artificial viscosity".into());
         }
+        if let Some(bv) = &m.bulk_viscosity {
+            v.push(format!("bulk viscosity of material points (C₁ {}, C₂ {})", bv.linear, bv.quadratic));
+        }
         if m.artificial_stress.is_some() {
             v.push("artificial stress".into());
         }

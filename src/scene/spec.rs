@@ -83,6 +83,9 @@ pub enum MaterialSpec {
         /// by default the one of the scene's dimension (plane strain in 2-D).
         #[serde(default)]
         idealisation: Option<Idealisation>,
+        /// How the stress turns with the body (`small_strain` unless named).
+        #[serde(default, skip_serializing_if = "StressRate::is_small_strain")]
+        stress_rate: StressRate,
     },
     /// J2 (von Mises) plasticity with linear isotropic hardening on top of
     /// linear elasticity (bar, plane strain or solid; not plane stress).
@@ -97,6 +100,9 @@ pub enum MaterialSpec {
         /// `bar`, `plane_strain` or `solid`; by default the one of the dimension.
         #[serde(default)]
         idealisation: Option<Idealisation>,
+        /// How the stress turns with the body (`small_strain` unless named).
+        #[serde(default, skip_serializing_if = "StressRate::is_small_strain")]
+        stress_rate: StressRate,
         /// Initial yield stress in uniaxial terms (Pa).
         yield_stress: f64,
         /// Hardening modulus H = dσ_y/dē_p (Pa); 0 for perfect plasticity.
@@ -117,6 +123,9 @@ pub enum MaterialSpec {
         /// `bar`, `plane_strain` or `solid`; by default the one of the dimension.
         #[serde(default)]
         idealisation: Option<Idealisation>,
+        /// How the stress turns with the body (`small_strain` unless named).
+        #[serde(default, skip_serializing_if = "StressRate::is_small_strain")]
+        stress_rate: StressRate,
         /// Cohesion c₀ (Pa).
         cohesion: f64,
         /// Friction angle φ (degrees, in [0, 90)).
@@ -171,6 +180,17 @@ impl MaterialSpec {
         }
     }
 
+    /// The stress rate of an elastic or plastic material (`None` for a
+    /// custom one, whose law is its own).
+    pub fn stress_rate(&self) -> Option<StressRate> {
+        match self {
+            MaterialSpec::LinearElastic { stress_rate, .. }
+            | MaterialSpec::J2Plastic { stress_rate, .. }
+            | MaterialSpec::DruckerPrager { stress_rate, .. } => Some(*stress_rate),
+            MaterialSpec::Custom { .. } => None,
+        }
+    }
+
     /// Density (kg/m³).
     pub fn density(&self) -> f64 {
         match self {
@@ -190,6 +210,25 @@ pub(super) fn probe_elastic(idealisation: Option<Idealisation>) -> crate::materi
         _ => crate::material::LinearElastic::solid(1.0, 0.0),
     };
     probe.expect("unit constants are valid")
+}
+
+/// How a material's stress follows the body's rotation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StressRate {
+    /// σ̇ from the stretching alone: right while rotations stay small; a
+    /// stressed body that turns keeps its stress fixed in space.
+    #[default]
+    SmallStrain,
+    /// The Jaumann rate σ̇ = C : D + Wσ − σW ([`crate::material::Jaumann`]):
+    /// a stressed body that turns carries its stress with it.
+    Jaumann,
+}
+
+impl StressRate {
+    fn is_small_strain(&self) -> bool {
+        *self == StressRate::SmallStrain
+    }
 }
 
 /// How a linear-elastic material is idealised in D dimensions.
@@ -374,6 +413,10 @@ pub struct EffectsSpec {
     /// Monaghan–Gray artificial stress against the SPH tensile instability.
     #[serde(default)]
     pub artificial_stress: Option<crate::sph::ArtificialStress>,
+    /// Bulk viscosity of material points against the ringing of shock
+    /// fronts (`{}` for the default coefficients).
+    #[serde(default)]
+    pub bulk_viscosity: Option<crate::mpm::BulkViscosity>,
     /// Mass-proportional damping dv/dt −= c v, c in 1/s.
     #[serde(default)]
     pub damping: Option<f64>,

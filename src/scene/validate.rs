@@ -226,6 +226,9 @@ impl Scene {
             non_negative("effects.artificial_viscosity.beta", av.beta)?;
             positive("effects.artificial_viscosity.eps", av.eps)?;
         }
+        if let Some(bv) = &self.effects.bulk_viscosity {
+            bv.check("effects.bulk_viscosity")?;
+        }
         if let Some(a) = &self.effects.artificial_stress {
             non_negative("effects.artificial_stress.epsilon", a.epsilon)?;
             if !(1..=16).contains(&a.exponent) {

@@ -12,8 +12,8 @@ use crate::integrate::IntegratorKind;
 use crate::kernel::Kernel;
 use crate::material::{Body, Constitutive};
 use crate::math::{Dim, Vector};
-use crate::mpm::NodalRule;
 use crate::mpm::NodeVelocity;
+use crate::mpm::{BulkViscosity, NodalRule};
 use crate::particles::{Particles, Scheme};
 use crate::shape::{ShapeFn, Stencil};
 use crate::sph::{ArtificialStress, ArtificialViscosity};
@@ -32,6 +32,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     shape: S,
     coupling: Box<dyn CouplingPass<D, K, S>>,
     viscosity: Option<ArtificialViscosity>,
+    bulk_viscosity: Option<BulkViscosity>,
     damping: Option<f64>,
     hourglass: Option<Hourglass>,
     artificial_stress: Option<ArtificialStress>,
@@ -62,6 +63,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             shape,
             coupling: coupling::boxed(Consistent),
             viscosity: None,
+            bulk_viscosity: None,
             damping: None,
             hourglass: None,
             artificial_stress: None,
@@ -185,6 +187,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.viscosity = Some(av);
         self
     }
+    /// Bulk viscosity of material points against the ringing of shock
+    /// fronts (off unless asked for; see [`crate::mpm::bulk_viscosity`]).
+    pub fn bulk_viscosity(mut self, bv: BulkViscosity) -> Self {
+        self.bulk_viscosity = Some(bv);
+        self
+    }
     /// Mass-proportional damping dv/dt −= c v (off unless asked for).
     pub fn damping(mut self, c: f64) -> Self {
         self.damping = Some(c);
@@ -298,6 +306,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         {
             return Err(Error::invalid("effects.damping", format!("must be non-negative, got {c}")));
         }
+        if let Some(bv) = &self.bulk_viscosity {
+            bv.check("effects.bulk_viscosity")?;
+        }
         if self.hourglass.is_some() && !self.coupling.supports_hourglass() {
             return Err(Error::invalid(
                 "effects.hourglass",
@@ -366,6 +377,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             shape: self.shape,
             coupling: self.coupling,
             viscosity: self.viscosity,
+            bulk_viscosity: self.bulk_viscosity,
             hourglass: self.hourglass,
             artificial_stress: self.artificial_stress,
             positive_part: <Const<D> as Dim<D>>::positive_part,

@@ -12,7 +12,7 @@ use crate::integrate::System;
 use crate::kernel::Kernel;
 use crate::material::strain_rate;
 use crate::math::{Matrix, Vector, ddot};
-use crate::mpm::NodalRule;
+use crate::mpm::{BulkViscosity, NodalRule};
 use crate::mpm::{GridState, NodeVelocity};
 use crate::particles::{Particles, Scheme};
 use crate::shape::ShapeFn;
@@ -53,6 +53,8 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub(crate) coupling: Box<dyn CouplingPass<D, K, S>>,
     /// Artificial viscosity; `None` removes it from the SPH loop entirely.
     pub viscosity: Option<ArtificialViscosity>,
+    /// Bulk viscosity of material points; `None` runs no pass for it.
+    pub bulk_viscosity: Option<BulkViscosity>,
     /// Hourglass control of SPH pairs (adjoint couplings only); `None` for none.
     pub hourglass: Option<Hourglass>,
     /// Artificial stress against the SPH tensile instability; `None` for none.
@@ -99,6 +101,7 @@ macro_rules! context {
             spacing: $m.spacing,
             gravity: $m.effects.body_acceleration(),
             viscosity: $m.viscosity,
+            bulk_viscosity: $m.bulk_viscosity,
             artificial_stress: $m.artificial_stress,
             inv_w_dp: &$m.ws.inv_w_dp,
             positive_part: $m.positive_part,
@@ -123,8 +126,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.ws.clock.start_evaluation();
         self.resize(state.len());
         self.volumes(state);
-        if self.coupling.prepare(&context!(self), &state.x) {
-            // Only SPH's pair terms read the wave speeds: MPM alone skips them.
+        if self.coupling.prepare(&context!(self), &state.x) || self.bulk_viscosity.is_some() {
+            // Only SPH's pair terms and the bulk viscosity read the wave
+            // speeds: MPM alone skips them.
             self.wave_speeds(&state.density);
         }
         self.ws.clock.lap("wave speeds and volumes");

@@ -12,8 +12,10 @@ mod determinism;
 mod errors;
 mod hard;
 mod kick;
+mod objective;
 mod patch;
 mod plate;
+mod shock;
 mod translation;
 
 /// Run a validation case and assert every one of its measures.

@@ -14,6 +14,7 @@ pub mod operator;
 pub use band::{BandCorrection, CorrectionReport};
 pub use operator::Hourglass;
 
+use super::grid_pass::ViscousInput;
 use super::one_way::{self, OneWayWorkspace, Paper};
 use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
@@ -416,6 +417,21 @@ fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     clock.lap("band correction");
     forces(ws, cx, state, form, vel_grad, &mut out.v, clock);
     route_and_gather(ws, cx, state, form, &mut out.v, clock);
+    if let Some(bv) = &cx.bulk_viscosity
+        && ws.shares().any_grid_share
+    {
+        let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
+        let inp = ViscousInput {
+            x: &state.x,
+            density: &state.density,
+            vel_grad,
+            share: &shares.grid_share,
+            receive: None,
+            t,
+        };
+        gp.add_bulk_viscosity(bv, cx, &inp, &mut out.v);
+        clock.lap("bulk viscosity");
+    }
     out.x.copy_from_slice(&ws.w_kin);
     let vel_grad = &*vel_grad;
     out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
