@@ -24,6 +24,19 @@ pub enum Error {
         /// Length and wave speed the limit was computed from.
         why: String,
     },
+    /// The automatic time step fell to where a step no longer advances the
+    /// run (zero, non-finite, or lost against the time in round-off).
+    #[error(
+        "the time step fell to {dt:e} s at step {step}, where it no longer advances the run ({why}): the motion ran away"
+    )]
+    TimeStepCollapsed {
+        /// Step at which it was found.
+        step: u64,
+        /// The step it fell to (s).
+        dt: f64,
+        /// Length and wave speed the step came from.
+        why: String,
+    },
     /// A field became NaN or infinite.
     #[error("non-finite {field} at step {step}, particle {particle} (t = {time:.6e} s)")]
     NonFinite {

@@ -86,10 +86,20 @@ fn main() {
     }
 }
 
+/// More worker threads than this many per core only cost memory and time.
+const MAX_THREADS_PER_CORE: usize = 8;
+
 fn run(cli: Cli) -> Result<(), Error> {
     if let Some(n) = cli.threads {
-        if n == 0 {
-            return Err(Error::invalid("--threads", "must be at least 1"));
+        let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+        if n == 0 || n > MAX_THREADS_PER_CORE * cores {
+            return Err(Error::invalid(
+                "--threads",
+                format!(
+                    "must lie in 1..={} ({MAX_THREADS_PER_CORE} per core, {cores} cores), got {n}",
+                    MAX_THREADS_PER_CORE * cores
+                ),
+            ));
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -236,7 +246,7 @@ fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunO
     });
     bar.finish_and_clear();
     let summary = summary.inspect_err(|e| {
-        if matches!(e, Error::NonFinite { .. } | Error::ParticleOutsideGrid { .. }) {
+        if matches!(e, Error::NonFinite { .. } | Error::ParticleOutsideGrid { .. } | Error::TimeStepCollapsed { .. }) {
             eprintln!("the frames written so far and the last finite state are in {}", out.display())
         }
     })?;

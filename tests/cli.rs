@@ -155,3 +155,46 @@ fn the_accuracy_cost_study_writes_its_tables_and_refuses_what_it_cannot_do() {
     assert!(csv.lines().skip(1).all(|l| l.contains(&label)), "{csv}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Hostile input (issue 26): each is refused with the field that caused it,
+/// or stops the run with a non-zero exit and a summary that says why.
+#[test]
+fn hostile_scenes_are_refused_or_stopped_never_run_forever() {
+    let dir = std::env::temp_dir().join(format!("mpmsph-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/bar_compression.toml")).unwrap();
+    let check = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        mpmsph(&["check", path.to_str().unwrap()])
+    };
+    // A name that would put the output outside `out/`.
+    for bad in ["../../escape", "/etc", "", "."] {
+        let (ok, _, err) =
+            check("name.toml", &base.replace("name = \"bar-compression\"", &format!("name = \"{bad}\"")));
+        assert!(!ok && err.contains("`name`") && err.contains("output folder"), "{bad:?}: {err}");
+    }
+    // Time steps that would never end the run, named by what set them.
+    let (ok, _, err) = check("end.toml", &base.replace("end_time = ", "end_time = 1e308 # "));
+    assert!(!ok && err.contains("`run.end_time`") && err.contains("steps of"), "{err}");
+    let (ok, _, err) = check("courant.toml", &base.replace("courant = 0.1", "courant = 1e-300"));
+    assert!(!ok && err.contains("`run.end_time`") && err.contains("more than mpmsph allows"), "{err}");
+    let (ok, _, err) = check("dt.toml", &base.replace("courant = 0.1", "dt = 1e-300"));
+    assert!(!ok && err.contains("`run.end_time`"), "{err}");
+    // A file without bound is not read to its end.
+    if std::path::Path::new("/dev/zero").exists() {
+        let (ok, _, err) = mpmsph(&["check", "/dev/zero"]);
+        assert!(!ok && err.contains("larger than a scene may be"), "{err}");
+    }
+    let (ok, _, err) = mpmsph(&["--threads", "100000", "check", dir.join("end.toml").to_str().unwrap()]);
+    assert!(!ok && err.contains("--threads") && err.contains("per core"), "{err}");
+    // A load near the largest float: the run stops, says why, exits non-zero.
+    let scene = dir.join("huge.toml");
+    std::fs::write(&scene, base.replace("stress = -1.0e6", "stress = -1.0e305")).unwrap();
+    let out = dir.join("huge-out");
+    let (ok, _, err) = mpmsph(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(!ok, "a run to infinity reported success: {err}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap_or_default();
+    assert!(summary.contains("\"stopped\"") && !summary.contains("\"stopped\": null"), "{summary}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -122,7 +122,47 @@ where
         }
         e => e,
     })?;
+    check_time_step(scene, &sim)?;
     Ok(sim)
+}
+
+/// Most steps a scene may plan: a run that needs more has a time step far
+/// below anything meant (a tiny Courant number, density or a huge speed).
+pub const MAX_STEPS: f64 = 1e9;
+
+/// The first time step is positive and finite, and the run needs at most
+/// [`MAX_STEPS`] of it; the error names the input that set it.
+fn check_time_step<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    scene: &Scene,
+    sim: &Simulation<D, K, S>,
+) -> Result<(), Error>
+where
+    Const<D>: Dim<D>,
+{
+    let dt = sim.dt();
+    let why = || sim.model.stable_dt(sim.state()).1;
+    if !(dt > 0.0 && dt.is_finite()) {
+        let path = if scene.numerics.dt.is_some() { "numerics.dt" } else { "numerics.courant" };
+        return Err(Error::invalid(
+            path,
+            format!("gives a time step of {dt:e} s (the stability limit from {})", why()),
+        ));
+    }
+    let (path, steps) = match (scene.run.steps, scene.run.end_time) {
+        (Some(n), _) => ("run.steps", n as f64),
+        (None, Some(t)) => ("run.end_time", t / dt),
+        (None, None) => return Ok(()),
+    };
+    if !(steps <= MAX_STEPS) {
+        return Err(Error::invalid(
+            path,
+            format!(
+                "needs {steps:.3e} steps of {dt:.3e} s (the stability limit from {}), more than mpmsph allows ({MAX_STEPS:e})",
+                why()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The grid a scene names, or the one covering its bodies, and the bodies' solids.

@@ -27,7 +27,7 @@ mod runner;
 mod spec;
 mod validate;
 
-pub use build::{simulation, simulation_with};
+pub use build::{MAX_STEPS, simulation, simulation_with};
 pub use execute::{RunOptions, RunSummary, execute};
 pub use geometry::{ShapeSpec, Solid};
 pub use library::{BuiltinMaterials, MaterialLibrary, NewBody};
@@ -147,7 +147,7 @@ impl Scene {
     /// (a selection that selects nothing, overlapping bodies, a body off the
     /// grid, a time step above the limit) is located in the file too.
     pub fn build_file(path: &std::path::Path) -> Result<(Self, Box<dyn Runner>), Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let text = read_text(path)?;
         let file = path.display().to_string();
         // Validated once, by the build.
         let scene = Self::parse(&text, &file)?;
@@ -157,7 +157,7 @@ impl Scene {
 
     /// Read and parse a scene file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let text = read_text(path)?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
@@ -205,6 +205,32 @@ impl Scene {
     pub fn build_with(&self, library: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error> {
         runner::build(self, library)
     }
+}
+
+/// Largest scene file read (bytes): scenes are a few kilobytes, and a
+/// device or a mistaken path must not be read without bound.
+pub const MAX_SCENE_BYTES: u64 = 1 << 24;
+
+/// The text of a scene file, at most [`MAX_SCENE_BYTES`] of UTF-8.
+fn read_text(path: &std::path::Path) -> Result<String, Error> {
+    use std::io::Read;
+    let io = |source| Error::Io { path: path.to_path_buf(), source };
+    let mut bytes = Vec::new();
+    std::fs::File::open(path).map_err(io)?.take(MAX_SCENE_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+    let file = path.display().to_string();
+    if bytes.len() as u64 > MAX_SCENE_BYTES {
+        return Err(Error::Scene {
+            file,
+            line: 0,
+            column: 0,
+            message: format!("larger than a scene may be ({MAX_SCENE_BYTES} bytes)"),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let (line, column) = line_col(std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or(""), at);
+        Error::Scene { file, line, column, message: "not UTF-8 text".into() }
+    })
 }
 
 /// 1-based line and column of a byte offset.

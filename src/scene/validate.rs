@@ -10,6 +10,7 @@ impl Scene {
             return Err(Error::invalid("dimension", format!("must be 1, 2 or 3, got {}", self.dimension)));
         }
         let d = self.dimension;
+        validate_name(&self.name)?;
         self.validate_grid(d)?;
         self.validate_bodies(d)?;
         self.validate_numerics()?;
@@ -316,4 +317,27 @@ fn ramp(path: &str, r: &RampSpec) -> Result<(), Error> {
         return Err(Error::invalid(format!("{path}.hold"), format!("must be non-negative, got {h}")));
     }
     Ok(())
+}
+
+/// Longest scene name: it names the default output folder.
+const MAX_NAME_LEN: usize = 100;
+
+/// A scene's name becomes the folder `out/NAME`: one path component of
+/// letters, digits, `_`, `-` and `.`, not `.` or `..`.
+fn validate_name(name: &str) -> Result<(), Error> {
+    let ok = !name.is_empty()
+        && name.len() <= MAX_NAME_LEN
+        && name != "."
+        && name != ".."
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "name",
+            format!(
+                "`{name}` cannot name the output folder: 1 to {MAX_NAME_LEN} letters, digits, `_`, `-` or `.`, not `.` or `..`"
+            ),
+        ))
+    }
 }

@@ -189,6 +189,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             }
             None => {}
         }
+        if !(self.dt > 0.0) || !self.dt.is_finite() || self.time + self.dt == self.time {
+            return Err(Error::TimeStepCollapsed {
+                step: self.step + 1,
+                dt: self.dt,
+                why: format!("length {len} m, speed max(c + |v|) = {speed:.6e} m/s"),
+            });
+        }
         Ok(())
     }
     /// Impose the prescribed velocities and stresses on the current state at
