@@ -188,6 +188,15 @@ fn hostile_scenes_are_refused_or_stopped_never_run_forever() {
     }
     let (ok, _, err) = mpmsph(&["--threads", "100000", "check", dir.join("end.toml").to_str().unwrap()]);
     assert!(!ok && err.contains("--threads") && err.contains("per core"), "{err}");
+    let (ok, _, err) = check("probe.toml", &base.replace("points = 21", "points = 1000000000000"));
+    assert!(!ok && err.contains("`output.probe[0].points`"), "{err}");
+    // A prescribed node velocity near the largest float throws points off
+    // the grid: named, not a panic.
+    let impact = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/hard/impact_1d.toml")).unwrap();
+    let scene = dir.join("nodes.toml");
+    std::fs::write(&scene, impact.replace("value = 0.0", "value = 1e300")).unwrap();
+    let (ok, _, err) = mpmsph(&["run", scene.to_str().unwrap(), "--out", dir.join("nodes-out").to_str().unwrap()]);
+    assert!(!ok && err.contains("outside the grid") && !err.contains("panicked"), "{err}");
     // A load near the largest float: the run stops, says why, exits non-zero.
     let scene = dir.join("huge.toml");
     std::fs::write(&scene, base.replace("stress = -1.0e6", "stress = -1.0e305")).unwrap();

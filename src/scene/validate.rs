@@ -263,8 +263,11 @@ impl Scene {
             let path = format!("output.probe[{i}]");
             coords(&format!("{path}.from"), &p.from, d)?;
             coords(&format!("{path}.to"), &p.to, d)?;
-            if p.points < 2 {
-                return Err(Error::invalid(format!("{path}.points"), "needs at least 2 points"));
+            if !(2..=MAX_PROBE_POINTS).contains(&p.points) {
+                return Err(Error::invalid(
+                    format!("{path}.points"),
+                    format!("must lie in 2..={MAX_PROBE_POINTS}, got {}", p.points),
+                ));
             }
             if p.name.is_empty() || !p.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
                 return Err(Error::invalid(format!("{path}.name"), "letters, digits, `_` and `-` only"));
@@ -318,6 +321,9 @@ fn ramp(path: &str, r: &RampSpec) -> Result<(), Error> {
     }
     Ok(())
 }
+
+/// Most points of a probe line (each is a row of its CSV).
+const MAX_PROBE_POINTS: usize = 1_000_000;
 
 /// Longest scene name: it names the default output folder.
 const MAX_NAME_LEN: usize = 100;

@@ -33,7 +33,7 @@ impl<const D: usize> ShapeFn<D> for Gimp {
             let big_l = lp[d] * inv_dx;
             let s = (xp[d] - grid.origin[d]) * inv_dx;
             let c = floor_i64(s);
-            if !(big_l > 0.0 && big_l < 0.5) || c < 1 || c + 2 >= grid.dims[d] as i64 {
+            if !(big_l > 0.0 && big_l < 0.5) || c < 1 || c.saturating_add(2) >= grid.dims[d] as i64 {
                 return stencil_by_candidates(self, grid, xp, lp, out);
             }
             let f = s - c as f64;

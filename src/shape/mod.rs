@@ -42,6 +42,10 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     }
 }
 
+/// Nodes beyond the grid's edge that [`stencil_by_candidates`] tries,
+/// more than any support reaches.
+const SLACK: i64 = 2 * MAX_PER_AXIS as i64;
+
 /// [`ShapeFn::stencil`] from the 1-D profile: every node within
 /// [`ShapeFn::radius`] of the particle, with [`ShapeFn::weight_1d`]. The
 /// default of the trait, for a shape function that overrides `stencil` but
@@ -58,8 +62,16 @@ pub fn stencil_by_candidates<const D: usize, S: ShapeFn<D>>(
     for d in 0..D {
         let r = shape.radius(grid.dx, lp[d]);
         let (lo, hi) = node_range(grid, d, xp[d], r);
+        // Only the few nodes of the support are tried, however far off the
+        // grid a wild position puts it.
+        let (lo, hi) = (lo.max(-SLACK), hi.min(grid.dims[d] as i64 + SLACK));
         let inside = |i: i64| (xp[d] - (grid.origin[d] + i as f64 * grid.dx)).abs() < r;
         let (first, end) = (lo.max(0), hi.min(grid.dims[d] as i64));
+        if lo >= hi && !xp[d].is_nan() {
+            // No node near: the support lies off the grid along this axis
+            // (a NaN position is left to the check for non-finite fields).
+            complete = false;
+        }
         if (lo..first).chain(end..hi).any(inside) {
             complete = false;
         }
@@ -245,8 +257,10 @@ impl<const D: usize> Stencil<D> {
 /// has no rounding instruction, and the stencil is in the innermost loop).
 #[inline]
 pub(crate) fn floor_i64(t: f64) -> i64 {
+    // `as` saturates, so a huge or infinite t gives i64::MIN or MAX: the
+    // steps after it saturate too, and a wild position gets an empty range.
     let i = t as i64;
-    if i as f64 > t { i - 1 } else { i }
+    if i as f64 > t { i.saturating_sub(1) } else { i }
 }
 
 /// The nodes `lo..hi` along axis `d` that may lie strictly inside the
@@ -257,14 +271,14 @@ pub(crate) fn floor_i64(t: f64) -> i64 {
 pub(crate) fn node_range<const D: usize>(grid: &Grid<D>, d: usize, x: f64, r: f64) -> (i64, i64) {
     let inv_dx = 1.0 / grid.dx;
     let s = (x - grid.origin[d]) * inv_dx;
-    (floor_i64(s - r * inv_dx) + 1, ceil_i64(s + r * inv_dx))
+    (floor_i64(s - r * inv_dx).saturating_add(1), ceil_i64(s + r * inv_dx))
 }
 
 /// ⌈t⌉, as [`floor_i64`].
 #[inline]
 fn ceil_i64(t: f64) -> i64 {
     let i = t as i64;
-    if (i as f64) < t { i + 1 } else { i }
+    if (i as f64) < t { i.saturating_add(1) } else { i }
 }
 
 /// The linear hat N(ξ) = 1 − |ξ|/dx, shared by [`Linear`] and the GIMP limit lp → 0.
