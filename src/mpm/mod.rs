@@ -363,17 +363,7 @@ pub fn route<const D: usize, R: NodalVelocities<D> + ?Sized>(
     accel: &mut [Vector<D>],
 ) {
     let scatter = tr.scatter;
-    work.node_force.clear();
-    work.node_force.resize(grid.mass.len(), Vector::zeros());
-    grid.bins.scatter(
-        Vector::zeros(),
-        tr.stencils,
-        &mut grid.vector_patches,
-        &mut work.node_force,
-        |p| scatter[p].then(|| force[p]),
-        |f, w, _| f * w,
-    );
-    nodal_accelerations(rule, grid, tr, work);
+    routed_accelerations(rule, grid, tr, work, |p| scatter[p].then(|| force[p]), |f, w, _| f * w);
     let a: &[Vector<D>] = &work.node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         *acc = if scatter[p] { gather(rule, tr, p, a) } else { Vector::zeros() };
@@ -396,17 +386,8 @@ pub fn route_pressure<const D: usize, R: NodalVelocities<D> + ?Sized>(
     accel: &mut [Vector<D>],
 ) {
     let scatter = tr.scatter;
-    work.node_force.clear();
-    work.node_force.resize(grid.mass.len(), Vector::zeros());
-    grid.bins.scatter(
-        Vector::zeros(),
-        tr.stencils,
-        &mut grid.vector_patches,
-        &mut work.node_force,
-        |p| (scatter[p] && pressure_volume[p] != 0.0).then(|| pressure_volume[p]),
-        |pv, _, g| g * *pv,
-    );
-    nodal_accelerations(rule, grid, tr, work);
+    let pv = pressure_volume;
+    routed_accelerations(rule, grid, tr, work, |p| (scatter[p] && pv[p] != 0.0).then(|| pv[p]), |q, _, g| g * *q);
     let a: &[Vector<D>] = &work.node_accel;
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, acc)| {
         if receive[p] {
@@ -415,13 +396,20 @@ pub fn route_pressure<const D: usize, R: NodalVelocities<D> + ?Sized>(
     });
 }
 
-/// The nodal accelerations of `work`'s nodal forces under `rule`.
-fn nodal_accelerations<const D: usize, R: NodalVelocities<D> + ?Sized>(
+/// The nodal forces Σₚ `node`(`particle`(p), Sᵢₚ, ∇Sᵢₚ) into `work`, in the
+/// fixed order of [`scatter`], and their nodal accelerations under `rule`.
+fn routed_accelerations<const D: usize, R: NodalVelocities<D> + ?Sized, Q>(
     rule: &R,
-    grid: &GridState<D>,
+    grid: &mut GridState<D>,
     tr: &Transfer<'_, D>,
     work: &mut RouteWork<D>,
+    particle: impl Fn(usize) -> Option<Q> + Sync,
+    node: impl Fn(&Q, f64, &Vector<D>) -> Vector<D> + Sync,
 ) {
+    work.node_force.clear();
+    work.node_force.resize(grid.mass.len(), Vector::zeros());
+    let GridState { bins, vector_patches, .. } = grid;
+    bins.scatter(Vector::zeros(), tr.stencils, vector_patches, &mut work.node_force, particle, node);
     work.node_accel.resize(grid.mass.len(), Vector::zeros());
     nodal::accelerations(&grid.mass, &grid.active, &work.node_force, tr, rule.per_mass(), &mut work.node_accel);
 }
