@@ -4,7 +4,8 @@
 //! σ = −ρ c V. Without a dissipation of its own a grid scheme rings behind the
 //! front; the bulk viscosity of material points must leave the plateau flat
 //! to 2 % and the front within 2 cells of c t, at every resolution, for MPM
-//! and for a bar half SPH (with its artificial viscosity) and half MPM.
+//! and for a bar half SPH (with its artificial viscosity) and half MPM; and
+//! in plane strain, for a strip held laterally.
 
 use mpmsph::prelude::*;
 use mpmsph::scene::Scene;
@@ -138,4 +139,71 @@ fn a_bad_bulk_viscosity_is_refused_naming_its_field() {
     // Named, it is listed among the active effects.
     let runner = scene(0.02, false, true).build().unwrap();
     assert!(runner.active_effects().iter().any(|e| e.starts_with("bulk viscosity")), "{:?}", runner.active_effects());
+}
+
+/// The same bar in 2-D, a strip held laterally (uniaxial strain, so the
+/// front runs at the dilatational speed c_p and the plateau is −ρ c_p V):
+/// the plateau's worst stress error over the inner half of the shocked part.
+fn riemann_2d(bulk_viscosity: bool) -> f64 {
+    let text = String::from(
+        r#"
+name = "riemann-2d"
+dimension = 2
+default_scheme = "mpm"
+[grid]
+cell = 0.01
+lo = [-0.7, -0.05]
+hi = [0.7, 0.15]
+[materials.copper]
+model = "linear_elastic"
+young = 1.28e11
+poisson = 0.3
+density = 8960.0
+[[bodies]]
+material = "copper"
+spacing = 0.005
+shape = { box = { lo = [-0.5, 0.0], hi = [0.5, 0.1] } }
+[[initial_velocity]]
+where = { box = { lo = [-1.0, -1.0], hi = [0.0, 1.0] } }
+velocity = [10.0, 0.0]
+[[initial_velocity]]
+where = { box = { lo = [0.0, -1.0], hi = [1.0, 1.0] } }
+velocity = [-10.0, 0.0]
+[[particle_velocity]]
+where = { box = { lo = [-1.0, -1.0], hi = [1.0, 1.0] } }
+velocity = [0.0, 0.0]
+axes = [1]
+[effects]
+"#,
+    ) + if bulk_viscosity { "bulk_viscosity = {}\n" } else { "" }
+        + r#"
+[numerics]
+shape_function = "gimp"
+courant = 0.2
+[run]
+steps = 1
+"#;
+    let s = Scene::from_toml(&text, "riemann-2d.toml").unwrap();
+    let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, Gimp).unwrap();
+    let cp = (E * 0.7 / (1.3 * 0.4) / RHO).sqrt();
+    let end = 0.27 / cp;
+    while sim.time + sim.dt() < end {
+        sim.advance().unwrap();
+    }
+    sim.advance_to(end).unwrap();
+    let (st, sigma) = (sim.state(), RHO * cp * V);
+    let worst = (0..st.len())
+        .filter(|&p| st.x[p][0].abs() < 0.5 * cp * sim.time)
+        .map(|p| (st.stress[p][(0, 0)] / -sigma - 1.0).abs())
+        .fold(0.0, f64::max);
+    eprintln!("riemann 2-D MPM cell 0.01 bulk viscosity {bulk_viscosity}: plateau stress {worst:.2e}");
+    worst
+}
+
+#[test]
+fn a_riemann_plateau_in_plane_strain_is_flat_with_the_bulk_viscosity() {
+    let with = riemann_2d(true);
+    assert!(with < 0.02, "2-D plateau stress off by {with:.3}");
+    let without = riemann_2d(false);
+    assert!(without > 0.1, "2-D MPM without the bulk viscosity rings only {without:.3}");
 }
