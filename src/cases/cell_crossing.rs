@@ -16,7 +16,7 @@ use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::{Dim, Matrix};
 use crate::scene::{Scene, ShapeFnName, simulation};
-use crate::shape::{Gimp, Linear, ShapeFn};
+use crate::shape::ShapeFn;
 use nalgebra::Const;
 
 /// The 1-D case as a scene file.
@@ -67,14 +67,12 @@ fn translation(scene: &Scene) -> Result<usize, Error> {
 
 /// Run the scene and its copy at rest, sampling every `every` steps.
 pub fn run(scene: &Scene, every: u64) -> Result<CrossingResult, Error> {
-    match (scene.dimension, scene.numerics.shape_function) {
-        (1, ShapeFnName::Gimp) => run_with::<1, _>(scene, Gimp, every),
-        (1, ShapeFnName::Linear) => run_with::<1, _>(scene, Linear, every),
-        (2, ShapeFnName::Gimp) => run_with::<2, _>(scene, Gimp, every),
-        (2, ShapeFnName::Linear) => run_with::<2, _>(scene, Linear, every),
-        (3, ShapeFnName::Gimp) => run_with::<3, _>(scene, Gimp, every),
-        (3, ShapeFnName::Linear) => run_with::<3, _>(scene, Linear, every),
-        (d, _) => Err(Error::invalid("dimension", format!("the cell-crossing case is 1-, 2- or 3-D, got {d}"))),
+    let shape = scene.numerics.shape_function;
+    match scene.dimension {
+        1 => run_with::<1, _>(scene, shape, every),
+        2 => run_with::<2, _>(scene, shape, every),
+        3 => run_with::<3, _>(scene, shape, every),
+        d => Err(Error::invalid("dimension", format!("the cell-crossing case is 1-, 2- or 3-D, got {d}"))),
     }
 }
 

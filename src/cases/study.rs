@@ -21,7 +21,7 @@ use crate::integrate::IntegratorKind;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::math::Dim;
 use crate::scene::{InitialVelocitySpec, KernelName, Scene, ShapeFnName, SineSpec, simulation};
-use crate::shape::{Gimp, Linear, ShapeFn};
+use crate::shape::ShapeFn;
 use crate::sim::Simulation;
 use crate::state::State;
 use nalgebra::Const;
@@ -210,19 +210,10 @@ fn run_dim<const D: usize>(case: &str, scene: &Scene) -> Result<(usize, u64, f64
 where
     Const<D>: Dim<D>,
 {
-    match (scene.numerics.kernel, scene.numerics.shape_function) {
-        (KernelName::CubicSpline, ShapeFnName::Gimp) => {
-            measure(case, scene, simulation::<D, _, _>(scene, CubicSpline, Gimp)?)
-        }
-        (KernelName::CubicSpline, ShapeFnName::Linear) => {
-            measure(case, scene, simulation::<D, _, _>(scene, CubicSpline, Linear)?)
-        }
-        (KernelName::WendlandC2, ShapeFnName::Gimp) => {
-            measure(case, scene, simulation::<D, _, _>(scene, WendlandC2, Gimp)?)
-        }
-        (KernelName::WendlandC2, ShapeFnName::Linear) => {
-            measure(case, scene, simulation::<D, _, _>(scene, WendlandC2, Linear)?)
-        }
+    let shape = scene.numerics.shape_function;
+    match scene.numerics.kernel {
+        KernelName::CubicSpline => measure(case, scene, simulation::<D, _, _>(scene, CubicSpline, shape)?),
+        KernelName::WendlandC2 => measure(case, scene, simulation::<D, _, _>(scene, WendlandC2, shape)?),
     }
 }
 

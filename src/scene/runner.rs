@@ -1,6 +1,7 @@
-//! From a [`Scene`] to a running simulation: the dimension, kernel and shape
-//! function are chosen at run time and fixed in the types from there on, so
-//! the time loop is the same monomorphised code a hand-written program gets.
+//! From a [`Scene`] to a running simulation: the dimension and kernel are
+//! chosen at run time and fixed in the types from there on, so the time loop
+//! is the same monomorphised code a hand-written program gets; the shape
+//! function is a [`ShapeFnName`], one branch per stencil.
 
 use super::build::simulation_hooked;
 use super::library::{Hooked, Hooks};
@@ -9,7 +10,7 @@ use crate::error::Error;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::math::{Dim, Vector};
 use crate::particles::Scheme;
-use crate::shape::{Gimp, Linear, ShapeFn};
+use crate::shape::ShapeFn;
 use crate::sim::Simulation;
 use nalgebra::Const;
 use std::path::Path;
@@ -104,50 +105,38 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SceneSim<D, K, S> {
 pub(super) fn build(scene: &Scene, lib: &impl MaterialLibrary) -> Result<Box<dyn Runner>, Error> {
     let hooks = &Hooked(lib);
     use KernelName::{CubicSpline as C, WendlandC2 as W};
-    use ShapeFnName::{Gimp as G, Linear as L};
-    match (scene.dimension, scene.numerics.kernel, scene.numerics.shape_function) {
-        (1, C, G) => runner_1_cubic_gimp(scene, hooks),
-        (1, C, L) => runner_1_cubic_linear(scene, hooks),
-        (1, W, G) => runner_1_wendland_gimp(scene, hooks),
-        (1, W, L) => runner_1_wendland_linear(scene, hooks),
-        (2, C, G) => runner_2_cubic_gimp(scene, hooks),
-        (2, C, L) => runner_2_cubic_linear(scene, hooks),
-        (2, W, G) => runner_2_wendland_gimp(scene, hooks),
-        (2, W, L) => runner_2_wendland_linear(scene, hooks),
-        (_, C, G) => runner_3_cubic_gimp(scene, hooks),
-        (_, C, L) => runner_3_cubic_linear(scene, hooks),
-        (_, W, G) => runner_3_wendland_gimp(scene, hooks),
-        (_, W, L) => runner_3_wendland_linear(scene, hooks),
+    match (scene.dimension, scene.numerics.kernel) {
+        (1, C) => runner_1_cubic(scene, hooks),
+        (1, W) => runner_1_wendland(scene, hooks),
+        (2, C) => runner_2_cubic(scene, hooks),
+        (2, W) => runner_2_wendland(scene, hooks),
+        (_, C) => runner_3_cubic(scene, hooks),
+        (_, W) => runner_3_wendland(scene, hooks),
     }
 }
 
-/// One entry per dimension, kernel and shape function. They are not
-/// generic, so the solver behind them is compiled here once: a program
-/// calling [`build`] with its own library compiles only the match above and
-/// the library's forwarding.
+/// One entry per dimension and kernel, the shape function chosen at run
+/// time ([`ShapeFnName`] is one). They are not generic, so the solver
+/// behind them is compiled here once: a program calling [`build`] with its
+/// own library compiles only the match above and the library's forwarding.
 macro_rules! entries {
-    ($($name:ident: $d:literal, $k:ident, $s:ident;)*) => {
+    ($($name:ident: $d:literal, $k:ident;)*) => {
         $(
-            fn $name(scene: &Scene, lib: &dyn Hooks<$d, $k, $s>) -> Result<Box<dyn Runner>, Error> {
-                Ok(runner(scene, simulation_hooked(scene, $k, $s, lib)?))
+            fn $name(scene: &Scene, lib: &dyn Hooks<$d, $k, ShapeFnName>) -> Result<Box<dyn Runner>, Error> {
+                let shape = scene.numerics.shape_function;
+                Ok(runner(scene, simulation_hooked(scene, $k, shape, lib)?))
             }
         )*
     };
 }
 
 entries! {
-    runner_1_cubic_gimp: 1, CubicSpline, Gimp;
-    runner_1_cubic_linear: 1, CubicSpline, Linear;
-    runner_1_wendland_gimp: 1, WendlandC2, Gimp;
-    runner_1_wendland_linear: 1, WendlandC2, Linear;
-    runner_2_cubic_gimp: 2, CubicSpline, Gimp;
-    runner_2_cubic_linear: 2, CubicSpline, Linear;
-    runner_2_wendland_gimp: 2, WendlandC2, Gimp;
-    runner_2_wendland_linear: 2, WendlandC2, Linear;
-    runner_3_cubic_gimp: 3, CubicSpline, Gimp;
-    runner_3_cubic_linear: 3, CubicSpline, Linear;
-    runner_3_wendland_gimp: 3, WendlandC2, Gimp;
-    runner_3_wendland_linear: 3, WendlandC2, Linear;
+    runner_1_cubic: 1, CubicSpline;
+    runner_1_wendland: 1, WendlandC2;
+    runner_2_cubic: 2, CubicSpline;
+    runner_2_wendland: 2, WendlandC2;
+    runner_3_cubic: 3, CubicSpline;
+    runner_3_wendland: 3, WendlandC2;
 }
 
 /// A [`Runner`] (for [`super::execute()`]: frames, checkpoints, summary) around
@@ -328,15 +317,5 @@ where
     #[cfg(not(feature = "cli"))]
     fn draw_von_mises(&self, _path: &Path) -> Result<bool, Error> {
         Ok(false)
-    }
-}
-
-impl ShapeFnName {
-    /// Name as written in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            ShapeFnName::Linear => "linear",
-            ShapeFnName::Gimp => "gimp",
-        }
     }
 }

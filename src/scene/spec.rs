@@ -436,16 +436,7 @@ pub enum KernelName {
     WendlandC2,
 }
 
-/// MPM shape functions by name.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ShapeFnName {
-    /// Linear hats.
-    Linear,
-    /// uGIMP.
-    #[default]
-    Gimp,
-}
+pub use crate::shape::ShapeFnName;
 
 /// Numerics.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -58,8 +58,8 @@ impl<const D: usize> ShapeFn<D> for Gimp {
                 len = 2;
             }
             out.start[d] = start as u32;
-            out.w[d] = w;
-            out.dw[d] = dw;
+            out.w[d][..3].copy_from_slice(&w);
+            out.dw[d][..3].copy_from_slice(&dw);
             out.len[d] = len;
             out.stride[d] = stride as u32;
             stride *= grid.dims[d];

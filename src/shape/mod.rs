@@ -8,17 +8,21 @@
 //! stencil in closed form from the point's place in its cell instead, and
 //! falls back to the search where its support nears the edge of the grid.
 
+mod bspline;
 mod gimp;
 mod linear;
+mod named;
 
+pub use bspline::{CubicBSpline, QuadraticBSpline};
 pub use gimp::Gimp;
 pub use linear::Linear;
+pub use named::ShapeFnName;
 
 use crate::grid::Grid;
 use crate::math::Vector;
 
-/// Most nodes per axis a shape function may touch (support below 1.5 cells).
-pub const MAX_PER_AXIS: usize = 3;
+/// Most nodes per axis a shape function may touch (support up to 2 cells).
+pub const MAX_PER_AXIS: usize = 4;
 
 /// A 1-D node function profile, extended to `D` dimensions by tensor product.
 ///
@@ -28,7 +32,7 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     /// Name used in logs and result files.
     fn name(&self) -> &'static str;
     /// Half-width of the 1-D support of a node function seen by a particle of
-    /// half-size `lp` (must stay below 1.5·dx).
+    /// half-size `lp` (at most 2·dx).
     fn radius(&self, dx: f64, lp: f64) -> f64;
     /// Weight and its derivative with respect to the particle position, for the
     /// offset `xi = x_p − x_i` of a particle of half-size `lp` from a node.
@@ -82,7 +86,7 @@ pub fn stencil_by_candidates<const D: usize, S: ShapeFn<D>>(
                 continue;
             }
             let (w, dw) = shape.weight_1d(xi, grid.dx, lp[d]);
-            debug_assert!(len < MAX_PER_AXIS, "shape function support exceeds 1.5 cells");
+            debug_assert!(len < MAX_PER_AXIS, "shape function support exceeds 2 cells");
             // Nodes inside the support are consecutive, so the first one fixes the rest.
             if len == 0 {
                 out.start[d] = i as u32;
@@ -304,16 +308,18 @@ mod tests {
         let lp = Vector::<D>::repeat(0.025);
         let mut st = Stencil::default();
         let mut seed = 12345u64;
+        // As near the edge as the support lets the stencil be complete.
+        let edge = (shape.radius(g.dx, lp[0]) - g.dx).max(0.025);
         for k in 0..400 {
             let mut xp = Vector::<D>::zeros();
             for d in 0..D {
                 seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
                 let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
-                // The first points sit in the first and last cells.
+                // The first points sit in the first and last cells they may.
                 xp[d] = match k % 4 {
-                    0 => 0.025 + 0.075 * u,
-                    1 => 0.9 + 0.075 * u,
-                    _ => 0.025 + 0.95 * u,
+                    0 => edge + 0.075 * u,
+                    1 => 1.0 - edge - 0.075 * u,
+                    _ => edge + (1.0 - 2.0 * edge) * u,
                 };
             }
             assert!(shape.stencil(&g, &xp, &lp, &mut st));
@@ -349,12 +355,48 @@ mod tests {
         invariants::<3, _>(Gimp);
     }
 
-    /// GIMP's closed-form stencil against the search over candidates, on a
-    /// grid whose cell is not a power of two (so the two round differently):
-    /// the same nodes and weights to round-off, and the search near the edge.
     #[test]
-    fn gimp_cases_match_the_search_over_candidates() {
-        fn check<const D: usize>() {
+    fn bspline_invariants_1d_2d_3d() {
+        invariants::<1, _>(QuadraticBSpline);
+        invariants::<2, _>(QuadraticBSpline);
+        invariants::<3, _>(QuadraticBSpline);
+        invariants::<1, _>(CubicBSpline);
+        invariants::<2, _>(CubicBSpline);
+        invariants::<3, _>(CubicBSpline);
+        invariants::<2, _>(ShapeFnName::CubicBspline);
+    }
+
+    /// The B-splines' inertia Σ S (xᵢ − xₚ)(xᵢ − xₚ)ᵀ is dx²/4·I (quadratic)
+    /// and dx²/3·I (cubic) wherever the stencil is complete.
+    #[test]
+    fn bspline_inertia_is_constant() {
+        fn check<S: ShapeFn<2>>(shape: S, inertia: f64) {
+            let g = Grid::<2>::covering(Vector::repeat(0.0), Vector::repeat(1.0), 0.07).unwrap();
+            let mut st = Stencil::default();
+            for k in 0..500 {
+                let xp = Vector::<2>::new(0.2 + 0.6 * ((k * 37 % 101) as f64 / 101.0), 0.2 + 0.0013 * k as f64);
+                assert!(shape.stencil(&g, &xp, &Vector::repeat(0.0), &mut st));
+                let d: crate::math::Matrix<2> = st
+                    .iter()
+                    .map(|(n, w, _)| {
+                        let r = g.node_position(n) - xp;
+                        r * r.transpose() * w
+                    })
+                    .sum();
+                assert_relative_eq!(d, crate::math::Matrix::identity() * inertia * 0.07 * 0.07, epsilon = 1e-15);
+            }
+        }
+        check(QuadraticBSpline, 0.25);
+        check(CubicBSpline, 1.0 / 3.0);
+    }
+
+    /// The closed-form stencils (GIMP, B-splines) against the search over
+    /// candidates, on a grid whose cell is not a power of two (so the two
+    /// round differently): the same nodes and weights to round-off, and the
+    /// search near the edge.
+    #[test]
+    fn closed_forms_match_the_search_over_candidates() {
+        fn check<const D: usize, S: ShapeFn<D>>(shape: S) {
             let g = Grid::<D>::covering(Vector::repeat(0.0), Vector::repeat(1.0), 0.07).unwrap();
             let (mut a, mut b) = (Stencil::<D>::default(), Stencil::<D>::default());
             let mut seed = 777u64;
@@ -366,8 +408,10 @@ mod tests {
                 }
                 // Half-sizes from a point per cell to four per axis.
                 let lp = Vector::<D>::repeat(0.07 * [0.5, 0.25, 0.125, 0.3][k % 4] * 0.999);
-                assert_eq!(Gimp.stencil(&g, &xp, &lp, &mut a), stencil_by_candidates(&Gimp, &g, &xp, &lp, &mut b));
-                let (ia, ib): (Vec<_>, Vec<_>) = (a.iter().collect(), b.iter().collect());
+                assert_eq!(shape.stencil(&g, &xp, &lp, &mut a), stencil_by_candidates(&shape, &g, &xp, &lp, &mut b));
+                // A node on the edge of the support may be listed with zero weight.
+                let (ia, ib): (Vec<_>, Vec<_>) =
+                    (a.iter().filter(|e| e.1 > 0.0).collect(), b.iter().filter(|e| e.1 > 0.0).collect());
                 assert_eq!(ia.len(), ib.len(), "at {xp:?}");
                 for ((na, wa, ga), (nb, wb, gb)) in ia.into_iter().zip(ib) {
                     assert_eq!(na, nb);
@@ -376,22 +420,26 @@ mod tests {
                 }
             }
         }
-        check::<1>();
-        check::<2>();
-        check::<3>();
+        for s in [ShapeFnName::Gimp, ShapeFnName::QuadraticBspline, ShapeFnName::CubicBspline] {
+            check::<1, _>(s);
+            check::<2, _>(s);
+            check::<3, _>(s);
+        }
     }
 
     #[test]
-    fn gimp_derivative_matches_finite_difference() {
+    fn profiles_derivatives_match_finite_differences() {
         let (dx, lp) = (0.1, 0.025);
-        for k in 0..250 {
-            let xi = -0.13 + k as f64 * 0.00104;
-            let (_, dw) = <Gimp as ShapeFn<1>>::weight_1d(&Gimp, xi, dx, lp);
-            let e = 1e-7;
-            let fd = (<Gimp as ShapeFn<1>>::weight_1d(&Gimp, xi + e, dx, lp).0
-                - <Gimp as ShapeFn<1>>::weight_1d(&Gimp, xi - e, dx, lp).0)
-                / (2.0 * e);
-            assert_relative_eq!(dw, fd, epsilon = 1e-5);
+        for shape in ShapeFnName::ALL {
+            for k in 0..400 {
+                let xi = -0.21 + k as f64 * 0.00104;
+                let (_, dw) = <ShapeFnName as ShapeFn<1>>::weight_1d(&shape, xi, dx, lp);
+                let e = 1e-7;
+                let fd = (<ShapeFnName as ShapeFn<1>>::weight_1d(&shape, xi + e, dx, lp).0
+                    - <ShapeFnName as ShapeFn<1>>::weight_1d(&shape, xi - e, dx, lp).0)
+                    / (2.0 * e);
+                assert_relative_eq!(dw, fd, epsilon = 1e-5);
+            }
         }
     }
 
