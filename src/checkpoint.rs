@@ -46,6 +46,9 @@ pub struct Checkpoint {
     /// and band correction were last rebuilt from, when re-typing rebuilt
     /// them; `None` when they are still those of the initial state.
     pub coupling_reference: Option<[Vec<f64>; 6]>,
+    /// The affine moments Bₚ (D×D each) under the affine transfer; empty
+    /// without it.
+    pub affine: Vec<f64>,
 }
 
 impl Checkpoint {
@@ -64,7 +67,16 @@ impl Checkpoint {
     /// Rebuild a state from the fields; refused if the lengths do not fit `D`
     /// and the particle count.
     pub fn state<const D: usize>(&self) -> Result<State<D>, Error> {
-        self.state_of(&self.fields)
+        let mut state = self.state_of(&self.fields)?;
+        let n = self.affine.len();
+        if n != 0 && n != self.particles * D * D {
+            return Err(Error::invalid(
+                "checkpoint field `affine`",
+                format!("{n} numbers for {} particles, 0 or {} expected", self.particles, self.particles * D * D),
+            ));
+        }
+        state.affine = unflatten(&self.affine);
+        Ok(state)
     }
 
     /// The state the adjoint coupling was last rebuilt from, if it was
@@ -98,6 +110,7 @@ impl Checkpoint {
             stress: unflatten(&fields[3]),
             strain: unflatten(&fields[4]),
             work: fields[5].clone(),
+            affine: Vec::new(),
         })
     }
 }

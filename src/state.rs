@@ -23,6 +23,10 @@ pub struct State<const D: usize> {
     /// Stress work done on the particle, ∫ V σ : ε̇ dt (J): the internal energy
     /// that matches the constitutive update exactly, whatever the material.
     pub work: Vec<f64>,
+    /// The affine velocity moment Bₚ = Σᵢ Sᵢₚ vᵢ (xᵢ − xₚ)ᵀ of each particle
+    /// under the affine transfer ([`crate::mpm::affine`]), zero for the
+    /// particles it does not move; empty without that transfer.
+    pub affine: Vec<Matrix<D>>,
 }
 
 // By hand, for `clone_from`: the derived one would allocate a whole new
@@ -36,6 +40,7 @@ impl<const D: usize> Clone for State<D> {
             stress: self.stress.clone(),
             strain: self.strain.clone(),
             work: self.work.clone(),
+            affine: self.affine.clone(),
         }
     }
     fn clone_from(&mut self, o: &Self) {
@@ -45,6 +50,7 @@ impl<const D: usize> Clone for State<D> {
         copy(&mut self.stress, &o.stress);
         copy(&mut self.strain, &o.strain);
         copy(&mut self.work, &o.work);
+        copy(&mut self.affine, &o.affine);
     }
 }
 
@@ -63,10 +69,12 @@ pub struct Rates<const D: usize> {
     pub strain: Vec<Matrix<D>>,
     /// d(work)/dt = V σ : ε̇.
     pub work: Vec<f64>,
+    /// dB/dt, as long as [`State::affine`] (empty without the affine transfer).
+    pub affine: Vec<Matrix<D>>,
 }
 
 impl<const D: usize> State<D> {
-    /// A state of `n` particles at rest at the origin.
+    /// A state of `n` particles at rest at the origin (no affine moments).
     pub fn zeros(n: usize) -> Self {
         Self {
             x: vec![Vector::zeros(); n],
@@ -75,6 +83,7 @@ impl<const D: usize> State<D> {
             stress: vec![Matrix::zeros(); n],
             strain: vec![Matrix::zeros(); n],
             work: vec![0.0; n],
+            affine: Vec::new(),
         }
     }
 
@@ -97,17 +106,22 @@ impl<const D: usize> State<D> {
     /// `self = base + a·r` for every field except the velocity (the drift of a
     /// kick–drift–kick step).
     pub fn set_drift(&mut self, base: &State<D>, a: f64, r: &Rates<D>) {
-        self.fit(base.len());
+        self.fit(base.len(), base.affine.len());
         lincomb(&mut self.x, &base.x, a, &r.x);
         lincomb(&mut self.density, &base.density, a, &r.density);
         lincomb(&mut self.stress, &base.stress, a, &r.stress);
         lincomb(&mut self.strain, &base.strain, a, &r.strain);
         lincomb(&mut self.work, &base.work, a, &r.work);
+        lincomb(&mut self.affine, &base.affine, a, &r.affine);
     }
 
-    /// Give every field `n` entries (kept if it has them already), so that
-    /// the element-wise writes reach every particle.
-    fn fit(&mut self, n: usize) {
+    /// Give every field `n` entries (kept if it has them already) and the
+    /// affine moments `affine`, so that the element-wise writes reach every
+    /// particle.
+    fn fit(&mut self, n: usize, affine: usize) {
+        if self.affine.len() != affine {
+            self.affine.resize(affine, Matrix::zeros());
+        }
         if self.len() == n && self.v.len() == n && self.density.len() == n && self.work.len() == n {
             return;
         }
@@ -131,6 +145,7 @@ impl<const D: usize> State<D> {
         axpy(&mut self.stress, a, &r.stress);
         axpy(&mut self.strain, a, &r.strain);
         axpy(&mut self.work, a, &r.work);
+        axpy(&mut self.affine, a, &r.affine);
     }
 
     /// `self = (a + b) / 2` for every field except the velocity, which is taken from `v`.
@@ -149,6 +164,9 @@ impl<const D: usize> State<D> {
         }
         for (o, (p, q)) in self.work.iter_mut().zip(a.work.iter().zip(&b.work)) {
             *o = 0.5 * (p + q);
+        }
+        for (o, (p, q)) in self.affine.iter_mut().zip(a.affine.iter().zip(&b.affine)) {
+            *o = (p + q) * 0.5;
         }
         self.v.copy_from_slice(v);
     }
@@ -170,7 +188,8 @@ impl<const D: usize> State<D> {
                         + zeros(self.v[p].as_slice())
                         + zeros(self.stress[p].as_slice())
                         + zeros(self.strain[p].as_slice())
-                        + (self.density[p] + self.work[p]) * 0.0;
+                        + (self.density[p] + self.work[p]) * 0.0
+                        + self.affine.get(p).map_or(0.0, |b| zeros(b.as_slice()));
                     (sum + s, rho.min(self.density[p]))
                 },
             )
@@ -196,6 +215,8 @@ impl<const D: usize> State<D> {
                 Some("strain")
             } else if !self.work[p].is_finite() {
                 Some("work")
+            } else if !self.affine.get(p).is_none_or(|b| b.iter().all(|c| c.is_finite())) {
+                Some("affine velocity moment")
             } else {
                 None
             }
@@ -215,6 +236,7 @@ impl<const D: usize> Rates<D> {
             stress: vec![Matrix::zeros(); n],
             strain: vec![Matrix::zeros(); n],
             work: vec![0.0; n],
+            affine: Vec::new(),
         }
     }
 
@@ -227,6 +249,7 @@ impl<const D: usize> Rates<D> {
         axpy(&mut self.stress, a, &other.stress);
         axpy(&mut self.strain, a, &other.strain);
         axpy(&mut self.work, a, &other.work);
+        axpy(&mut self.affine, a, &other.affine);
     }
 }
 

@@ -8,6 +8,8 @@ pub mod cell_crossing;
 pub mod coupling;
 pub mod plate_hole;
 pub mod rotation;
+pub mod shock;
+pub mod spin;
 pub mod stability;
 pub mod study;
 pub mod tension;

@@ -90,6 +90,18 @@ pub const CASES: &[Case] = &[
         run: biaxial_3d,
     },
     Case {
+        name: "spin-disc",
+        about: "free disc (3-D ball) spinning a full turn, MPM with APIC (quadratic, cubic B-splines) and SPH: angular momentum, stress against the centripetal scale ρv², kinetic energy",
+        figures: "cargo test --release --test physics spin -- --nocapture",
+        run: spin_disc,
+    },
+    Case {
+        name: "shock-1d",
+        about: "two halves of a bar driven into each other (Riemann problem), MPM (FLIP, APIC) and coupled, bulk viscosity: plateau stress against ρcV, front against ct",
+        figures: "cargo test --release --test physics shock -- --nocapture",
+        run: shock_1d,
+    },
+    Case {
         name: "plate-hole",
         about: "plate with a hole in tension, 10 particles per radius: SCF against Howland's 3.14, no step at the band",
         figures: "cargo run --release --example plate_with_hole_2d",
@@ -271,4 +283,47 @@ fn plate_hole_coarse() -> Result<Vec<Measure>, Error> {
         Measure::at_most("SCF: |SCF / 3.14 − 1|", (r.scf / SCF_HOWLAND - 1.0).abs(), 0.05),
         Measure::at_most("band jump ratio (both sides of the hole)", r.band_jump_ratio, 2.0),
     ])
+}
+
+fn spin_disc() -> Result<Vec<Measure>, Error> {
+    use crate::cases::spin::{self, STRESS_BOUND, Sph};
+    let mut out = Vec::new();
+    let runs: [(&str, usize, f64, &str, Sph, &str); 4] = [
+        ("2-D MPM quadratic B-spline APIC", 2, 0.1, "quadratic_bspline", Sph::Nowhere, "apic"),
+        ("2-D MPM cubic B-spline APIC", 2, 0.1, "cubic_bspline", Sph::Nowhere, "apic"),
+        ("3-D MPM quadratic B-spline APIC", 3, 0.2, "quadratic_bspline", Sph::Nowhere, "apic"),
+        ("2-D SPH", 2, 0.1, "gimp", Sph::Everywhere, "flip"),
+    ];
+    for (label, d, cell, shape, sph, transfer) in runs {
+        let scene = spin::scene(d, cell, shape, sph, transfer)?;
+        let t = if d == 3 { spin::spin::<3>(&scene, 1.0)? } else { spin::spin::<2>(&scene, 1.0)? };
+        out.push(Measure::at_most(format!("{label}: |ΔJ|/J over a turn"), t.angular, 1e-6));
+        out.push(Measure::at_most(format!("{label}: largest |σ| / ρv²"), t.stress, STRESS_BOUND));
+        // The transfers keep a rigid spin exactly; the symplectic Euler
+        // step's own energy error is what remains.
+        out.push(Measure::at_most(format!("{label}: kinetic energy change"), (t.kinetic - 1.0).abs(), 1e-2));
+    }
+    Ok(out)
+}
+
+fn shock_1d() -> Result<Vec<Measure>, Error> {
+    use crate::cases::shock::{self, Bar, Numerics};
+    let mut out = Vec::new();
+    for (coupled, numerics) in [(false, Numerics::Gimp), (true, Numerics::Gimp), (false, Numerics::Apic)] {
+        let bar = Bar { cell: 0.005, coupled, bulk_viscosity: true, numerics };
+        let r = shock::riemann(&bar)?;
+        let label = match (coupled, numerics) {
+            (true, _) => "coupled",
+            (false, Numerics::Apic) => "MPM APIC",
+            _ => "MPM",
+        };
+        out.push(Measure::at_most(format!("{label}: plateau stress error (of ρcV)"), r.stress, 0.02));
+        out.push(Measure::at_most(format!("{label}: front position error (cells)"), r.front_cells, 2.0));
+        // FLIP keeps, at the two points beside the plane of impact, the
+        // part of the initial jump its grid cannot see.
+        if coupled || numerics == Numerics::Apic {
+            out.push(Measure::at_most(format!("{label}: plateau velocity (of V)"), r.velocity, 0.02));
+        }
+    }
+    Ok(out)
 }

@@ -23,6 +23,8 @@ pub struct GridPass<const D: usize> {
     pub all: Vec<bool>,
     /// Vₚ qₚ of the bulk viscosity (sized only when it is on).
     pressure_volume: Vec<f64>,
+    /// The new affine moments of an affine transfer (sized only when it runs).
+    pub moments: Vec<Matrix<D>>,
     viscous_route: RouteWork<D>,
 }
 

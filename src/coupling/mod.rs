@@ -89,6 +89,8 @@ pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     pub mass_cutoff: f64,
     /// How the grid forms nodal velocities.
     pub nodal_velocity: NodalRule,
+    /// How material points take their velocity from the grid.
+    pub transfer: crate::mpm::VelocityTransfer,
     /// Volumes m/ρ of this evaluation.
     pub volume: &'a [f64],
     /// Dilatational wave speeds of this evaluation; when

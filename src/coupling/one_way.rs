@@ -11,7 +11,8 @@ use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
-use crate::mpm::{self, G2pOutput, GridState, P2gInput};
+use crate::mpm::affine::{self, AffineInput};
+use crate::mpm::{self, G2pOutput, GridState, P2gInput, VelocityTransfer};
 use crate::particles::Scheme;
 use crate::shape::ShapeFn;
 use crate::sph::neighbors::NeighborList;
@@ -311,6 +312,7 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
             stencils: &gp.stencils,
             body_accel: cx.gravity,
             grid_share: None,
+            affine: affine_input(cx, state)?,
         },
     );
     loads::through_grid(cx, &state.x, t, &shares.grid_share, &mut gp.grid.force);
@@ -324,6 +326,13 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
     rule.solve(&mut gp.grid, &tr, &state.v, &cx.particles.mass, kick);
     rule.g2p(&gp.grid, &tr, cx.mpm, G2pOutput { accel: &mut out.v, dx: &mut out.x, vel_grad: &mut *vel_grad });
+    // Without a kick (rates asked for outside a step) the points get the
+    // grid's acceleration, as under FLIP.
+    if let (VelocityTransfer::Apic, Some(dt)) = (cx.transfer, kick) {
+        gp.moments.resize(state.len(), Matrix::zeros());
+        affine::moments(cx.grid, &gp.grid, &state.x, &gp.stencils, cx.mpm, &mut gp.moments);
+        affine::rates(state, &gp.moments, cx.mpm, dt, &mut *out);
+    }
     let (mpm, vel_grad) = (cx.mpm, &*vel_grad);
     out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
         if mpm[p] {
@@ -347,6 +356,42 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
         clock.lap("bulk viscosity");
     }
     Ok(())
+}
+
+/// The affine part of P2G under the affine transfer (`None` for FLIP).
+fn affine_input<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    cx: &Context<'_, D, K, S>,
+    state: &'a State<D>,
+) -> Result<Option<AffineInput<'a, D>>, Error> {
+    if cx.transfer != VelocityTransfer::Apic {
+        return Ok(None);
+    }
+    let inertia = cx.shape.inertia().ok_or_else(|| apic_needs_constant_inertia(cx.shape.name()))?;
+    Ok(Some(AffineInput {
+        x: &state.x,
+        moments: &state.affine,
+        inv_inertia: 1.0 / (inertia * cx.grid.dx * cx.grid.dx),
+        origin: cx.grid.origin,
+        dx: cx.grid.dx,
+    }))
+}
+
+/// The error of an affine transfer on a shape function of varying inertia.
+pub(crate) fn apic_needs_constant_inertia(shape: &str) -> Error {
+    Error::invalid(
+        "numerics.transfer",
+        format!(
+            "`apic` needs a shape function of constant inertia (`quadratic_bspline`, `cubic_bspline`), not `{shape}`"
+        ),
+    )
+}
+
+/// The error of an affine transfer in a step that does not fuse its kick.
+pub(crate) fn apic_needs_a_fused_kick() -> Error {
+    Error::invalid(
+        "numerics.transfer",
+        "`apic` runs in the kick-first step (`integrator = \"symplectic-euler\"`) with mass-weighted nodal velocities and no SPH share under an adjoint coupling (use `paper` to couple SPH)",
+    )
 }
 
 /// SPH's velocity sums again, with the kicked velocities v + Δt·a of every

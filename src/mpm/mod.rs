@@ -23,11 +23,13 @@
 //! particles are formed in one fixed order (see [`scatter`]), so they
 //! do not depend on threads.
 
+pub mod affine;
 pub mod bulk_viscosity;
 pub mod least_squares;
 pub mod nodal;
 pub mod scatter;
 
+pub use affine::VelocityTransfer;
 pub use bulk_viscosity::BulkViscosity;
 pub use least_squares::LeastSquares;
 pub use nodal::{MassWeighted, NodalRule, NodalVelocities, Transfer};
@@ -264,26 +266,57 @@ pub struct P2gInput<'a, const D: usize> {
     /// Share of each particle's stress and body force carried by the grid
     /// (1 − α in a blended coupling); `None` means all of it.
     pub grid_share: Option<&'a [f64]>,
+    /// The affine part of the momentum (APIC, see [`affine`]); `None` for
+    /// FLIP.
+    pub affine: Option<affine::AffineInput<'a, D>>,
 }
 
 /// Particle-to-grid (eqs 3.2–3.5, internal and body forces), added to the
 /// nodal sums (in parallel, in an order independent of threads).
 pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
+    let sums = |p: usize| {
+        if !inp.scatter[p] {
+            return None;
+        }
+        let m = inp.mass[p];
+        let share = inp.grid_share.map_or(1.0, |s| s[p]);
+        let body = inp.body_accel.map_or(Vector::zeros(), |b| b * (m * share));
+        Some((m, inp.v[p] * m, inp.stress[p] * (inp.volume[p] * share), body))
+    };
+    match inp.affine {
+        None => p2g_with(grid, inp, sums, |&(m, mv, vs, body), w, g, _| NodeSums {
+            mass: m * w,
+            momentum: mv * w,
+            force: body * w - vs * g,
+        }),
+        Some(af) => p2g_with(
+            grid,
+            inp,
+            |p| sums(p).map(|s| (s, af.moments[p] * (s.0 * af.inv_inertia), af.x[p])),
+            // mₚ (vₚ + Cₚ (xᵢ − xₚ)) with Cₚ = Bₚ Dₚ⁻¹.
+            |&((m, mv, vs, body), mc, xp), w, g, k| NodeSums {
+                mass: m * w,
+                momentum: (mv + mc * (af.node(k) - xp)) * w,
+                force: body * w - vs * g,
+            },
+        ),
+    }
+}
+
+/// [`p2g`] with its per-particle data and per-node sums.
+fn p2g_with<const D: usize, Q>(
+    grid: &mut GridState<D>,
+    inp: &P2gInput<'_, D>,
+    particle: impl Fn(usize) -> Option<Q> + Sync,
+    node: impl Fn(&Q, f64, &Vector<D>, [usize; D]) -> NodeSums<D> + Sync,
+) {
     let GridState { bins, sum_patches, mass, momentum, force, .. } = grid;
     bins.scatter_with(
         NodeSums::default(),
         inp.stencils,
         sum_patches,
-        |p| {
-            if !inp.scatter[p] {
-                return None;
-            }
-            let m = inp.mass[p];
-            let share = inp.grid_share.map_or(1.0, |s| s[p]);
-            let body = inp.body_accel.map_or(Vector::zeros(), |b| b * (m * share));
-            Some((m, inp.v[p] * m, inp.stress[p] * (inp.volume[p] * share), body))
-        },
-        |&(m, mv, vs, body), w, g, _| NodeSums { mass: m * w, momentum: mv * w, force: body * w - vs * g },
+        particle,
+        node,
         // Straight into the nodal arrays: no array of sums in between.
         |g, row| {
             let n = row.len();
@@ -486,6 +519,7 @@ mod tests {
             stencils: &st,
             body_accel: None,
             grid_share: None,
+            affine: None,
         };
         p2g(&mut gs, &inp);
         let total_mass: f64 = mass.iter().sum();

@@ -402,7 +402,7 @@ fn add_effects_and_numerics<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     if let Some(h) = fx.hourglass {
         b = b.hourglass(h);
     }
-    b = b.nodal_velocity(scene.numerics.nodal_velocity);
+    b = b.nodal_velocity(scene.numerics.nodal_velocity).transfer(scene.numerics.transfer);
     if scene.retype {
         let map = regions;
         b = b.retype(Box::new(move |x: &Vector<D>| {

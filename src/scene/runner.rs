@@ -198,7 +198,8 @@ where
             v.push(format!("sph ({} kernel)", m.kernel.name()));
         }
         if mpm > 0 {
-            v.push(format!("mpm ({} shape, {} nodal velocities)", m.shape.name(), m.nodal_rule().name()));
+            let apic = if m.transfer() == crate::mpm::VelocityTransfer::Apic { ", apic transfer" } else { "" };
+            v.push(format!("mpm ({} shape, {} nodal velocities{apic})", m.shape.name(), m.nodal_rule().name()));
         }
         if sph > 0 && mpm > 0 {
             v.push(format!("coupling `{}`", m.coupling_name()));

@@ -4,7 +4,7 @@ use super::geometry::ShapeSpec;
 use super::yes;
 use crate::error::Error;
 use crate::integrate::IntegratorKind;
-use crate::mpm::NodalRule;
+use crate::mpm::{NodalRule, VelocityTransfer};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -475,6 +475,16 @@ pub struct NumericsSpec {
     /// [`crate::mpm::least_squares`]).
     #[serde(default)]
     pub nodal_velocity: NodalRule,
+    /// How material points take their velocity from the grid: `flip`
+    /// (default) or `apic`, the affine transfer that keeps angular momentum
+    /// (B-spline shape functions, the symplectic Euler step; see
+    /// [`crate::mpm::affine`]).
+    #[serde(default, skip_serializing_if = "is_flip")]
+    pub transfer: VelocityTransfer,
+}
+
+fn is_flip(t: &VelocityTransfer) -> bool {
+    *t == VelocityTransfer::Flip
 }
 
 fn default_integrator() -> IntegratorKind {
@@ -498,6 +508,7 @@ impl Default for NumericsSpec {
             dt: None,
             node_mass_cutoff: 0.0,
             nodal_velocity: NodalRule::MassWeighted,
+            transfer: VelocityTransfer::Flip,
         }
     }
 }

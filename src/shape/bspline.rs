@@ -91,6 +91,9 @@ impl<const D: usize> ShapeFn<D> for QuadraticBSpline {
     fn radius(&self, dx: f64, _lp: f64) -> f64 {
         1.5 * dx
     }
+    fn inertia(&self) -> Option<f64> {
+        Some(0.25)
+    }
     #[inline]
     fn weight_1d(&self, xi: f64, dx: f64, _lp: f64) -> (f64, f64) {
         let (w, dw) = quadratic(xi / dx);
@@ -121,6 +124,9 @@ impl<const D: usize> ShapeFn<D> for CubicBSpline {
     #[inline]
     fn radius(&self, dx: f64, _lp: f64) -> f64 {
         2.0 * dx
+    }
+    fn inertia(&self) -> Option<f64> {
+        Some(1.0 / 3.0)
     }
     #[inline]
     fn weight_1d(&self, xi: f64, dx: f64, _lp: f64) -> (f64, f64) {

@@ -38,6 +38,14 @@ pub trait ShapeFn<const D: usize>: Copy + Send + Sync + 'static {
     /// offset `xi = x_p − x_i` of a particle of half-size `lp` from a node.
     fn weight_1d(&self, xi: f64, dx: f64, lp: f64) -> (f64, f64);
 
+    /// The inertia Σᵢ Sᵢₚ (xᵢ − xₚ)(xᵢ − xₚ)ᵀ over dx²·I, if it is the same
+    /// at every point whose support lies on the grid (the B-splines: ¼ and
+    /// ⅓); `None` if it varies (the default). The affine transfer
+    /// ([`crate::mpm::affine`]) needs it constant.
+    fn inertia(&self) -> Option<f64> {
+        None
+    }
+
     /// The nodes a particle at `xp` with half-sizes `lp` touches, with weights and
     /// gradients. Returns `false` if part of the support falls outside the grid
     /// (the nodes inside are still listed).
@@ -386,8 +394,9 @@ mod tests {
                 assert_relative_eq!(d, crate::math::Matrix::identity() * inertia * 0.07 * 0.07, epsilon = 1e-15);
             }
         }
-        check(QuadraticBSpline, 0.25);
-        check(CubicBSpline, 1.0 / 3.0);
+        check(QuadraticBSpline, ShapeFn::<2>::inertia(&QuadraticBSpline).unwrap());
+        check(CubicBSpline, ShapeFn::<2>::inertia(&CubicBSpline).unwrap());
+        assert_eq!(ShapeFn::<2>::inertia(&ShapeFnName::QuadraticBspline), Some(0.25));
     }
 
     /// The closed-form stencils (GIMP, B-splines) against the search over

@@ -75,6 +75,9 @@ impl<const D: usize> ShapeFn<D> for ShapeFnName {
     fn weight_1d(&self, xi: f64, dx: f64, lp: f64) -> (f64, f64) {
         dispatch!(self, s => ShapeFn::<D>::weight_1d(&s, xi, dx, lp))
     }
+    fn inertia(&self) -> Option<f64> {
+        dispatch!(self, s => ShapeFn::<D>::inertia(&s))
+    }
     #[inline]
     fn stencil(&self, grid: &Grid<D>, xp: &Vector<D>, lp: &Vector<D>, out: &mut Stencil<D>) -> bool {
         dispatch!(self, s => s.stencil(grid, xp, lp, out))

@@ -11,9 +11,9 @@ use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
 use crate::kernel::Kernel;
 use crate::material::{Body, Constitutive};
-use crate::math::{Dim, Vector};
+use crate::math::{Dim, Matrix, Vector};
 use crate::mpm::NodeVelocity;
-use crate::mpm::{BulkViscosity, NodalRule};
+use crate::mpm::{BulkViscosity, NodalRule, VelocityTransfer};
 use crate::particles::{Particles, Scheme};
 use crate::shape::{ShapeFn, Stencil};
 use crate::sph::{ArtificialStress, ArtificialViscosity};
@@ -42,9 +42,13 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     bcs: ParticleBcs<D>,
     spacing: f64,
     nodal_velocity: NodalRule,
+    transfer: VelocityTransfer,
     retype: Option<SchemeMap<D>>,
     /// Initial velocities, sized to the particles when one is given.
     v: Vec<Vector<D>>,
+    /// Their affine moments over the shape function's inertia, ∇v (sized
+    /// with `v`), for the affine transfer.
+    v_grad: Vec<Matrix<D>>,
     dt: Option<f64>,
     node_mass_cutoff: f64,
 }
@@ -73,8 +77,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             bcs: ParticleBcs::default(),
             spacing: f64::INFINITY,
             nodal_velocity: NodalRule::MassWeighted,
+            transfer: VelocityTransfer::Flip,
             retype: None,
             v: Vec::new(),
+            v_grad: Vec::new(),
             dt: None,
             node_mass_cutoff: 0.0,
         }
@@ -223,14 +229,25 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.nodal_velocity = nv;
         self
     }
+    /// How material points take their velocity from the grid (see
+    /// [`crate::mpm::affine`]); the affine transfer needs a B-spline shape
+    /// function, mass-weighted nodal velocities and the symplectic Euler
+    /// step.
+    pub fn transfer(mut self, transfer: VelocityTransfer) -> Self {
+        self.transfer = transfer;
+        self
+    }
     /// Add `velocity(x)` to the initial velocity of each of `particles`, x
     /// being its initial position (calls add up). Prescribed particle
     /// velocities then overwrite theirs, and the time step of a Courant
     /// number is set for the moving state.
     pub fn initial_velocity(mut self, particles: &[usize], velocity: impl Fn(&Vector<D>) -> Vector<D>) -> Self {
         self.v.resize(self.x.len(), Vector::zeros());
+        self.v_grad.resize(self.x.len(), Matrix::zeros());
+        let step = 1e-3 * self.grid.dx;
         for &p in particles {
             self.v[p] += velocity(&self.x[p]);
+            self.v_grad[p] += crate::mpm::affine::moment_of(&velocity, &self.x[p], step, 1.0);
         }
         self
     }
@@ -330,6 +347,28 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 ));
             }
         }
+        if self.transfer == VelocityTransfer::Apic {
+            if self.shape.inertia().is_none() {
+                return Err(crate::coupling::one_way::apic_needs_constant_inertia(self.shape.name()));
+            }
+            // An adjoint coupling with an SPH share does not fuse its kick.
+            if self.coupling.supports_hourglass() && self.particles.scheme.contains(&Scheme::Sph) {
+                return Err(crate::coupling::one_way::apic_needs_a_fused_kick());
+            }
+            let scheme = &self.particles.scheme;
+            if self.bcs.velocity.iter().any(|pv| pv.particles.iter().any(|&p| scheme[p] == Scheme::Mpm)) {
+                return Err(Error::invalid(
+                    "numerics.transfer",
+                    "`apic` cannot hold material points by `particle_velocity`: its step is fused, so a held component would move and strain with the grid's kicked velocity; hold them by `node_velocity`",
+                ));
+            }
+            if self.nodal_velocity != NodalRule::MassWeighted {
+                return Err(Error::invalid(
+                    "numerics.transfer",
+                    "`apic` forms nodal velocities as mass-weighted means of the affine momenta: it needs `nodal_velocity = \"mass_weighted\"`",
+                ));
+            }
+        }
         if !(self.node_mass_cutoff >= 0.0 && self.node_mass_cutoff.is_finite()) {
             return Err(Error::invalid(
                 "numerics.node_mass_cutoff",
@@ -347,6 +386,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         Const<D>: Dim<D>,
     {
         self.check()?;
+        if self.transfer == VelocityTransfer::Apic && integrator != IntegratorKind::SymplecticEuler {
+            return Err(crate::coupling::one_way::apic_needs_a_fused_kick());
+        }
         let n = self.x.len();
         // Damping first, then gravity, then the program's effects, as added.
         let mut effects = Effects::default();
@@ -369,6 +411,19 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             state.v = self.v;
         }
         state.density = self.particles.rest_density.clone();
+        if self.transfer == VelocityTransfer::Apic {
+            // The initial velocity's own affine part, so that the first P2G
+            // already carries its linear part to the grid (with none, the
+            // nodes at a free surface see their points' centroid velocity).
+            let inertia = self.shape.inertia().unwrap_or(0.0) * self.grid.dx * self.grid.dx;
+            state.affine = vec![Matrix::zeros(); n];
+            if moving {
+                self.v_grad.resize(n, Matrix::zeros());
+                for (b, g) in state.affine.iter_mut().zip(&self.v_grad) {
+                    *b = g * inertia;
+                }
+            }
+        }
         let model = Model {
             particles: self.particles,
             bodies: self.bodies,
@@ -388,6 +443,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             spacing: self.spacing,
             mass_cutoff,
             nodal_velocity: self.nodal_velocity,
+            transfer: self.transfer,
             retype: self.retype,
             coupling_reference: None,
             ws: Default::default(),

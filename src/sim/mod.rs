@@ -24,7 +24,7 @@ use crate::error::Error;
 use crate::integrate::{Integrator, System};
 use crate::kernel::Kernel;
 use crate::material::MaterialBatch;
-use crate::math::Vector;
+use crate::math::{Matrix, Vector};
 use crate::particles::Scheme;
 use crate::shape::ShapeFn;
 use crate::state::{Rates, State};
@@ -57,6 +57,13 @@ pub struct Diagnostics<const D: usize> {
     /// Σ m v (kg m/s).
     #[serde(skip)]
     pub momentum: Vector<D>,
+    /// Angular momentum about the origin as a skew matrix,
+    /// Σ m (x vᵀ − v xᵀ) (kg m²/s), in every dimension: entry (i, j) is the
+    /// component about eᵢ × eⱼ (in 2-D, (0, 1) is J_z = Σ m (x v_y − y v_x)).
+    /// Under the affine transfer it includes each point's affine part
+    /// m (Bᵀ − B), which the grid carries too.
+    #[serde(skip)]
+    pub angular_momentum: Matrix<D>,
 }
 
 impl<const D: usize> Diagnostics<D> {
@@ -100,6 +107,23 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     pub fn state_mut(&mut self) -> &mut State<D> {
         self.integrator.invalidate();
         &mut self.state
+    }
+    /// Set every particle's velocity to `velocity` at its position, and
+    /// under the affine transfer its affine moment to that field's (see
+    /// [`crate::mpm::affine::moment_of`]): what
+    /// [`SimulationBuilder::initial_velocity`] does at build, for a state
+    /// edited later (prescribed particle velocities are not applied).
+    pub fn set_velocity_field(&mut self, velocity: impl Fn(&Vector<D>) -> Vector<D>) {
+        self.integrator.invalidate();
+        let inertia = self.model.shape.inertia().unwrap_or(0.0) * self.model.grid.dx * self.model.grid.dx;
+        let step = 1e-3 * self.model.grid.dx;
+        let State { x, v, affine, .. } = &mut self.state;
+        for (p, x) in x.iter().enumerate() {
+            v[p] = velocity(x);
+            if let Some(b) = affine.get_mut(p) {
+                *b = crate::mpm::affine::moment_of(&velocity, x, step, inertia);
+            }
+        }
     }
     /// Replace the coupling strategy (before or between steps); scratch data that
     /// depends on it (blend weights, band correction) is rebuilt at the next step,
@@ -322,6 +346,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             integrator_cache: self.integrator.save(),
             histories: self.model.bodies.iter().map(|b| b.material.save_history()).collect(),
             coupling_reference: self.model.coupling_reference.as_ref().map(crate::checkpoint::Checkpoint::fields_of),
+            affine: crate::checkpoint::flatten(&self.state.affine),
         }
     }
     /// Continue from a checkpoint. `self` must be freshly built from the same
@@ -359,6 +384,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             ));
         }
         let state = cp.state::<D>()?;
+        if state.affine.len() != self.state.affine.len() {
+            return Err(Error::invalid(
+                "restore",
+                format!(
+                    "the checkpoint has affine moments for {} particles, this simulation's transfer ({}) for {}",
+                    state.affine.len(),
+                    self.model.transfer.name(),
+                    self.state.affine.len()
+                ),
+            ));
+        }
         match cp.coupling_reference::<D>()? {
             Some(reference) => {
                 // Re-typing rebuilt the coupling from this state, with the

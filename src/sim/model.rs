@@ -12,7 +12,7 @@ use crate::integrate::System;
 use crate::kernel::Kernel;
 use crate::material::strain_rate;
 use crate::math::{Matrix, Vector, ddot};
-use crate::mpm::{BulkViscosity, NodalRule};
+use crate::mpm::{BulkViscosity, NodalRule, VelocityTransfer};
 use crate::mpm::{GridState, NodeVelocity};
 use crate::particles::{Particles, Scheme};
 use crate::shape::ShapeFn;
@@ -78,6 +78,10 @@ pub struct Model<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// (mass-weighted by default); set by the builder, which checks it
     /// against the shape function.
     pub(crate) nodal_velocity: NodalRule,
+    /// How material points take their velocity from the grid (FLIP by
+    /// default); set by the builder, which checks it against the shape
+    /// function and the integrator.
+    pub(crate) transfer: VelocityTransfer,
     /// Re-typing: after every step each particle takes the scheme this map
     /// gives at its position (`None`: schemes stay as built).
     pub(crate) retype: Option<SchemeMap<D>>,
@@ -110,6 +114,7 @@ macro_rules! context {
             node_bcs: &$m.node_bcs,
             mass_cutoff: $m.mass_cutoff,
             nodal_velocity: $m.nodal_velocity,
+            transfer: $m.transfer,
             volume: &$m.ws.volume,
             wave: &$m.ws.wave,
             sph: &$m.ws.sph,
@@ -125,6 +130,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     fn evaluate(&mut self, state: &State<D>, t: f64, out: &mut Rates<D>, kick: Option<f64>) -> Result<(), Error> {
         self.ws.clock.start_evaluation();
         self.resize(state.len());
+        out.affine.resize(state.affine.len(), Matrix::zeros());
         self.volumes(state);
         if self.coupling.prepare(&context!(self), &state.x) || self.bulk_viscosity.is_some() {
             // Only SPH's pair terms and the bulk viscosity read the wave
@@ -213,6 +219,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         self.nodal_velocity
     }
 
+    /// How material points take their velocity from the grid.
+    pub fn transfer(&self) -> VelocityTransfer {
+        self.transfer
+    }
+
+    /// Whether a particle-velocity condition holds a material point.
+    pub(crate) fn holds_points(&self) -> bool {
+        let scheme = &self.particles.scheme;
+        self.bcs.velocity.iter().any(|pv| pv.particles.iter().any(|&p| scheme[p] == Scheme::Mpm))
+    }
+
     /// Name of the coupling.
     pub fn coupling_name(&self) -> &'static str {
         self.coupling.name()
@@ -268,14 +285,32 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         state.stress.iter().zip(&szz).map(|(s, z)| crate::math::von_mises(s, *z)).collect()
     }
 
-    /// Energy and momentum of a state.
+    /// Energy, momentum and angular momentum of a state; under the affine
+    /// transfer with the affine part of each point's motion (see
+    /// [`crate::mpm::affine`]).
     pub fn diagnostics(&self, state: &State<D>) -> super::Diagnostics<D> {
-        let mut d = super::Diagnostics { kinetic: 0.0, internal: 0.0, momentum: Vector::zeros() };
+        let mut d = super::Diagnostics {
+            kinetic: 0.0,
+            internal: 0.0,
+            momentum: Vector::zeros(),
+            angular_momentum: Matrix::zeros(),
+        };
         for p in 0..state.len() {
             let m = self.particles.mass[p];
-            d.kinetic += 0.5 * m * state.v[p].norm_squared();
+            let (x, v) = (&state.x[p], &state.v[p]);
+            d.kinetic += 0.5 * m * v.norm_squared();
             d.internal += state.work[p];
-            d.momentum += state.v[p] * m;
+            d.momentum += v * m;
+            d.angular_momentum += (x * v.transpose() - v * x.transpose()) * m;
+        }
+        if let (Some(k), false) = (self.shape.inertia(), state.affine.is_empty()) {
+            // ½ m tr(C D Cᵀ) with C = B D⁻¹ and D = k dx² I.
+            let inv = 1.0 / (k * self.grid.dx * self.grid.dx);
+            for (p, b) in state.affine.iter().enumerate() {
+                let m = self.particles.mass[p];
+                d.kinetic += 0.5 * m * b.norm_squared() * inv;
+                d.angular_momentum += (b.transpose() - b) * m;
+            }
         }
         d
     }
@@ -407,14 +442,20 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
     fn kicked_rates(&mut self, state: &State<D>, t: f64, dt: f64, out: &mut Rates<D>) -> Result<Option<usize>, Error> {
         self.resize(state.len());
         self.coupling.prepare(&context!(self), &state.x);
-        if self.coupling.fuses_kick(&context!(self)) {
+        // A point held by a particle-velocity condition must not move or
+        // strain with the kicked grid velocity of its held component: only
+        // the kicked state, constrained, tells the grid what it is.
+        if self.coupling.fuses_kick(&context!(self)) && !self.holds_points() {
             self.evaluate(state, t, out, Some(dt))?;
             return Ok(Some(1));
         }
         // An adjoint pass couples every velocity to every other through the
         // band, and a least-squares nodal velocity is not linear in the
         // nodal momentum alone, so neither fuses its kick: accelerations at
-        // yⁿ, then the rest at (xⁿ, vⁿ⁺¹).
+        // yⁿ, then the rest at (xⁿ, vⁿ⁺¹). The affine transfer needs it fused.
+        if self.transfer == VelocityTransfer::Apic {
+            return Err(crate::coupling::one_way::apic_needs_a_fused_kick());
+        }
         let mut kicked = std::mem::take(&mut self.ws.kick_state);
         let mut accel = std::mem::take(&mut self.ws.kick_accel);
         let res = (|| {
@@ -447,6 +488,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> System<D> for Model<D, K, S> {
             for &p in &pv.particles {
                 for &d in &pv.axes {
                     state.v[p][d] = v[d];
+                    // A prescribed component is uniform over the point: no
+                    // affine part of it reaches the grid.
+                    if let Some(b) = state.affine.get_mut(p) {
+                        b.row_mut(d).fill(0.0);
+                    }
                 }
             }
         }

@@ -16,6 +16,7 @@ mod objective;
 mod patch;
 mod plate;
 mod shock;
+mod spin;
 mod translation;
 
 /// Run a validation case and assert every one of its measures.

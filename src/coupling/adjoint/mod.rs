@@ -327,6 +327,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         stencils: &gp.stencils,
         body_accel: cx.gravity,
         grid_share: Some(&shares.grid_share),
+        affine: None,
     };
     mpm::p2g(&mut gp.grid, &inp);
     loads::through_grid(cx, f.x, f.t, &shares.grid_share, &mut gp.grid.force);
@@ -395,6 +396,9 @@ fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     // the neighbour search and the SPH passes.
     if !ws.shares().any_sph_share {
         return one_way::rates(Paper, &mut ws.base, cx, state, t, out, kick);
+    }
+    if cx.transfer == crate::mpm::VelocityTransfer::Apic {
+        return Err(one_way::apic_needs_a_fused_kick());
     }
     let Output { rates: out, vel_grad, clock } = out;
     if form.band_correction && ws.band.is_none() {

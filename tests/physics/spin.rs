@@ -1,0 +1,59 @@
+//! A free disc (a ball in 3-D) spinning about its centre for a full turn
+//! (`mpmsph::cases::spin`): angular momentum is kept, and the stress stays at
+//! the centripetal scale ρv², by MPM with the affine transfer and by SPH.
+
+use super::assert_case;
+use mpmsph::cases::spin::{STRESS_BOUND, Sph, Turn, scene, spin};
+use mpmsph::math::Vector;
+use mpmsph::prelude::*;
+use mpmsph::scene::Scene;
+
+fn assert_turn(label: &str, t: &Turn) {
+    eprintln!(
+        "{label}: |ΔJ|/J {:.2e}, stress {:.3} ρv², kinetic energy {:.4} of the start",
+        t.angular, t.stress, t.kinetic
+    );
+    assert!(t.angular < 1e-6, "{label}: angular momentum changed by {:.2e} of itself", t.angular);
+    assert!(t.stress < STRESS_BOUND, "{label}: stress {:.3} ρv² above the centripetal bound", t.stress);
+    assert!((t.kinetic - 1.0).abs() < 1e-2, "{label}: kinetic energy {:.4} of the start", t.kinetic);
+}
+
+/// The validation case (quadratic and cubic B-splines, 2-D and 3-D, and
+/// SPH), and the quadratic B-spline at half the cell.
+#[test]
+fn a_spinning_disc_keeps_its_angular_momentum_for_a_turn() {
+    assert_case("spin-disc");
+    let t = spin::<2>(&scene(2, 0.05, "quadratic_bspline", Sph::Nowhere, "apic").unwrap(), 1.0).unwrap();
+    assert_turn("2-D MPM, quadratic_bspline, cell 0.05", &t);
+}
+
+/// The affine transfer's conditions are named by their scene path, and a
+/// run under it continues bit for bit from a checkpoint.
+#[test]
+fn apic_is_refused_where_it_cannot_run_and_resumes_from_a_checkpoint_exactly() {
+    let err = |s: Scene| s.build().err().map(|e| e.to_string()).unwrap_or_default();
+    let e = err(scene(2, 0.1, "gimp", Sph::Nowhere, "apic").unwrap());
+    assert!(e.contains("numerics.transfer") && e.contains("gimp"), "{e}");
+    let mut s = scene(2, 0.1, "quadratic_bspline", Sph::Nowhere, "apic").unwrap();
+    s.numerics.integrator = IntegratorKind::Leapfrog;
+    let e = err(s);
+    assert!(e.contains("numerics.transfer") && e.contains("symplectic-euler"), "{e}");
+    let e = err(scene(2, 0.1, "quadratic_bspline", Sph::LeftHalf("consistent"), "apic").unwrap());
+    assert!(e.contains("numerics.transfer") && e.contains("SPH share"), "{e}");
+
+    let s = scene(2, 0.1, "cubic_bspline", Sph::Nowhere, "apic").unwrap();
+    let build = || {
+        let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, s.numerics.shape_function).unwrap();
+        sim.set_velocity_field(|x| Vector::<2>::new(-2.0 * x[1], 2.0 * x[0] + 0.3));
+        sim
+    };
+    let mut a = build();
+    a.run(30, |_| {}).unwrap();
+    let cp = a.checkpoint();
+    let mut b = build();
+    b.restore(&cp).unwrap();
+    a.run(30, |_| {}).unwrap();
+    b.run(30, |_| {}).unwrap();
+    assert!(a.state().affine.iter().any(|m| m.amax() > 0.0), "the moments are carried");
+    assert_eq!(a.state(), b.state(), "the resumed run differs");
+}
