@@ -250,6 +250,8 @@ pub fn reversibility_scene(
         }
     }
     if method == Method::Sph {
+        // SPH reads no node: its ends are held by their particles instead.
+        s.node_velocity.clear();
         for side in [Side::Min, Side::Max] {
             s.particle_velocity.push(ParticleVelocitySpec {
                 select: SelectSpec::Layers { layers: LayersSpec { axis: 0, side, count: 1 } },

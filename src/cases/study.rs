@@ -20,6 +20,7 @@ use crate::error::Error;
 use crate::integrate::IntegratorKind;
 use crate::kernel::{CubicSpline, Kernel, WendlandC2};
 use crate::math::Dim;
+use crate::mpm::VelocityTransfer;
 use crate::scene::{InitialVelocitySpec, KernelName, Scene, ShapeFnName, SineSpec, simulation};
 use crate::shape::ShapeFn;
 use crate::sim::Simulation;
@@ -45,6 +46,8 @@ pub struct Config {
     pub integrator: IntegratorKind,
     /// Hourglass control of SPH pairs (coefficient 0.1), an effect the scene names.
     pub hourglass: bool,
+    /// How material points take their velocity from the grid.
+    pub transfer: VelocityTransfer,
 }
 
 impl Config {
@@ -55,6 +58,7 @@ impl Config {
         kernel: KernelName::CubicSpline,
         integrator: IntegratorKind::PredictorCorrector,
         hourglass: false,
+        transfer: VelocityTransfer::Flip,
     };
 
     /// The baseline and each choice changed from it, one at a time.
@@ -71,6 +75,26 @@ impl Config {
             // The one-transfer MPM step (update stress last), the fast choice.
             Config { method: Method::Mpm, integrator: IntegratorKind::SymplecticEuler, ..b },
             Config { hourglass: true, ..b },
+            // B-splines: with FLIP in the default step, and with the affine
+            // transfer in the one it needs.
+            Config { shape: ShapeFnName::QuadraticBspline, ..b },
+            Config { shape: ShapeFnName::CubicBspline, ..b },
+            Config { method: Method::Mpm, shape: ShapeFnName::QuadraticBspline, ..b },
+            Config { method: Method::Mpm, shape: ShapeFnName::CubicBspline, ..b },
+            Config {
+                method: Method::Mpm,
+                shape: ShapeFnName::QuadraticBspline,
+                integrator: IntegratorKind::SymplecticEuler,
+                transfer: VelocityTransfer::Apic,
+                ..b
+            },
+            Config {
+                method: Method::Mpm,
+                shape: ShapeFnName::CubicBspline,
+                integrator: IntegratorKind::SymplecticEuler,
+                transfer: VelocityTransfer::Apic,
+                ..b
+            },
         ]
     }
 
@@ -81,7 +105,8 @@ impl Config {
             KernelName::WendlandC2 => "wendland-c2",
         };
         let hg = if self.hourglass { "+hourglass" } else { "" };
-        format!("{}/{}/{kernel}/{}{hg}", self.method.name(), self.shape.name(), self.integrator.name())
+        let apic = if self.transfer == VelocityTransfer::Apic { "+apic" } else { "" };
+        format!("{}/{}/{kernel}/{}{hg}{apic}", self.method.name(), self.shape.name(), self.integrator.name())
     }
 }
 
@@ -139,6 +164,7 @@ fn scene(case: &str, c: &Config) -> Result<Scene, Error> {
     };
     s.numerics.shape_function = c.shape;
     s.numerics.kernel = c.kernel;
+    s.numerics.transfer = c.transfer;
     if c.hourglass {
         s.effects.hourglass = Some(crate::coupling::adjoint::Hourglass { coefficient: 0.1, stiffness: 0.0 });
     }

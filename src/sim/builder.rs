@@ -449,15 +449,41 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             ws: Default::default(),
         };
         // Material points must start with their whole support on the grid.
+        // The nodes they touch are what a node condition can hold; those
+        // only SPH particles are near (as if they were points) it cannot.
+        let nodes = if model.node_bcs.is_empty() { 0 } else { model.grid.num_nodes() };
+        let (mut by_points, mut by_sph) = (vec![false; nodes], vec![false; nodes]);
         for p in 0..n {
-            if model.particles.scheme[p] == Scheme::Mpm {
+            let mpm = model.particles.scheme[p] == Scheme::Mpm;
+            if mpm || nodes > 0 {
                 let mut st = Stencil::default();
-                if !model.shape.stencil(&model.grid, &state.x[p], &model.particles.half_size[p], &mut st) {
+                if !model.shape.stencil(&model.grid, &state.x[p], &model.particles.half_size[p], &mut st) && mpm {
                     return Err(Error::ParticleOutsideGrid {
                         step: 0,
                         particle: p,
                         position: state.x[p].iter().copied().collect(),
                     });
+                }
+                if nodes > 0 {
+                    let near = if mpm { &mut by_points } else { &mut by_sph };
+                    st.for_each(|i, w, _| near[i] |= w > 0.0);
+                }
+            }
+        }
+        // SPH reads no node: a condition among SPH particles with no
+        // material point on its nodes would silently hold nothing (one no
+        // particle reaches yet is a wall the body may meet; under re-typing
+        // points may reach it later).
+        if model.retype.is_none() {
+            for (i, bc) in model.node_bcs.iter().enumerate() {
+                if !bc.nodes.iter().any(|&k| by_points[k]) && bc.nodes.iter().any(|&k| by_sph[k]) {
+                    return Err(Error::invalid(
+                        format!("node_velocity[{i}]"),
+                        format!(
+                            "holds no particle: its {} nodes lie among SPH particles, which read no node, and no material point reaches them (make the body there MPM, or move the condition onto material points' nodes)",
+                            bc.nodes.len()
+                        ),
+                    ));
                 }
             }
         }

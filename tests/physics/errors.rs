@@ -60,3 +60,53 @@ fn bad_parameters_and_material_points_off_the_grid_are_refused() {
     assert!(b.body(&[], 0.05, 8960.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Sph).is_err());
     assert!(b.body(&[Vector::repeat(0.5)], 0.05, -1.0, LinearElastic::bar(1.28e11).unwrap(), |_| Scheme::Sph).is_err());
 }
+
+/// A node condition among SPH particles holds no particle: an error naming
+/// it, not a condition that silently does nothing. One no particle reaches
+/// yet is a wall the body may meet, and is accepted.
+#[test]
+fn a_node_condition_that_holds_no_particle_is_refused_naming_it() {
+    let scene = |lo: f64, hi: f64, sph_below: f64| {
+        let text = format!(
+            r#"
+name = "held"
+dimension = 2
+default_scheme = "mpm"
+[grid]
+cell = 0.1
+lo = [-0.3, -0.3]
+hi = [1.3, 0.6]
+[materials.steel]
+model = "linear_elastic"
+young = 2.0e11
+poisson = 0.3
+density = 7800.0
+[[bodies]]
+material = "steel"
+spacing = 0.05
+shape = {{ box = {{ lo = [0.0, 0.0], hi = [1.0, 0.3] }} }}
+[[regions]]
+scheme = "sph"
+shape = {{ box = {{ lo = [-1.0, -1.0], hi = [{sph_below}, 1.0] }} }}
+[[node_velocity]]
+where = {{ box = {{ lo = [-1.0, -1.0], hi = [0.05, 1.0] }} }}
+axis = 0
+value = 0.0
+[[node_velocity]]
+where = {{ box = {{ lo = [{lo}, -1.0], hi = [{hi}, 1.0] }} }}
+axis = 1
+value = 0.0
+[run]
+steps = 1
+"#
+        );
+        mpmsph::scene::Scene::from_toml(&text, "held.toml").unwrap().build().err().map(|e| e.to_string())
+    };
+    // Both conditions on the material points' nodes: accepted.
+    assert_eq!(scene(0.9, 1.1, -0.5), None);
+    // The second one beyond the body's end: a wall, accepted.
+    assert_eq!(scene(1.15, 1.3, -0.5), None);
+    // The first one beside an SPH region.
+    let e = scene(0.9, 1.1, 0.4).expect("refused");
+    assert!(e.contains("node_velocity[0]") && e.contains("holds no particle"), "{e}");
+}
