@@ -68,10 +68,16 @@ impl<const D: usize> Grid<D> {
     /// Position of a node.
     #[inline]
     pub fn node_position(&self, n: usize) -> Vector<D> {
-        let m = self.multi(n);
+        self.node_at(self.multi(n))
+    }
+
+    /// Position of the node of multi-index `k` (what the transfer loops
+    /// have at hand, without a division).
+    #[inline]
+    pub fn node_at(&self, k: [usize; D]) -> Vector<D> {
         let mut x = self.origin;
         for d in 0..D {
-            x[d] += m[d] as f64 * self.dx;
+            x[d] += k[d] as f64 * self.dx;
         }
         x
     }

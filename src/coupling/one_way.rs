@@ -360,7 +360,7 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
 
 /// The affine part of P2G under the affine transfer (`None` for FLIP).
 fn affine_input<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
-    cx: &Context<'_, D, K, S>,
+    cx: &Context<'a, D, K, S>,
     state: &'a State<D>,
 ) -> Result<Option<AffineInput<'a, D>>, Error> {
     if cx.transfer != VelocityTransfer::Apic {
@@ -371,8 +371,7 @@ fn affine_input<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         x: &state.x,
         moments: &state.affine,
         inv_inertia: 1.0 / (inertia * cx.grid.dx * cx.grid.dx),
-        origin: cx.grid.origin,
-        dx: cx.grid.dx,
+        grid: cx.grid,
     }))
 }
 

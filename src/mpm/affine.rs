@@ -66,18 +66,8 @@ pub struct AffineInput<'a, const D: usize> {
     pub moments: &'a [Matrix<D>],
     /// 1/D, the inverse of the shape function's inertia (1/m²).
     pub inv_inertia: f64,
-    /// The grid's first node.
-    pub origin: Vector<D>,
-    /// The grid's cell (m).
-    pub dx: f64,
-}
-
-impl<const D: usize> AffineInput<'_, D> {
-    /// Position of the node of multi-index `k`.
-    #[inline]
-    pub fn node(&self, k: [usize; D]) -> Vector<D> {
-        Vector::from_fn(|d, _| self.origin[d] + k[d] as f64 * self.dx)
-    }
+    /// The grid, for the nodes' positions.
+    pub grid: &'a Grid<D>,
 }
 
 /// The affine moment B = ∇v D of a point at `x` in the velocity field
@@ -100,12 +90,6 @@ pub fn moment_of<const D: usize>(
     grad * inertia
 }
 
-/// Position of the node of multi-index `k`.
-#[inline]
-fn node_position<const D: usize>(grid: &Grid<D>, k: [usize; D]) -> Vector<D> {
-    Vector::from_fn(|d, _| grid.origin[d] + k[d] as f64 * grid.dx)
-}
-
 /// The moments Σᵢ Sᵢₚ vᵢ (xᵢ − xₚ)ᵀ of the nodal velocities in `state`
 /// about the particles in `receive`, into `out` (others left as they are).
 pub fn moments<const D: usize>(
@@ -122,7 +106,7 @@ pub fn moments<const D: usize>(
         }
         let mut m = Matrix::<D>::zeros();
         stencils[p].for_each_at(|n, w, _, k| {
-            m += state.velocity[n] * ((node_position(grid, k) - x[p]) * w).transpose();
+            m += state.velocity[n] * ((grid.node_at(k) - x[p]) * w).transpose();
         });
         *b = m;
     });

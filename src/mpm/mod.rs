@@ -296,7 +296,7 @@ pub fn p2g<const D: usize>(grid: &mut GridState<D>, inp: &P2gInput<'_, D>) {
             // mₚ (vₚ + Cₚ (xᵢ − xₚ)) with Cₚ = Bₚ Dₚ⁻¹.
             |&((m, mv, vs, body), mc, xp), w, g, k| NodeSums {
                 mass: m * w,
-                momentum: (mv + mc * (af.node(k) - xp)) * w,
+                momentum: (mv + mc * (af.grid.node_at(k) - xp)) * w,
                 force: body * w - vs * g,
             },
         ),
