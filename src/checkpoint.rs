@@ -12,7 +12,9 @@
 //! from, which the checkpoint then holds.
 //!
 //! The encoding is postcard: f64 values as their 8 bytes, so nothing is
-//! rounded on the way.
+//! rounded on the way. The file frames it with a mark, a format version,
+//! its length and a CRC-32, so a truncated, extended or corrupted file is
+//! refused instead of resuming a different run.
 
 use crate::error::Error;
 use crate::state::State;
@@ -125,18 +127,110 @@ pub fn unflatten<const R: usize, const C: usize>(f: &[f64]) -> Vec<SMatrix<f64, 
     f.chunks_exact(R * C).map(SMatrix::<f64, R, C>::from_column_slice).collect()
 }
 
-/// Encode any serde value exactly (postcard) and write it atomically.
+/// The first bytes of every checkpoint file.
+pub const MAGIC: &[u8; 8] = b"MPMSPHCP";
+/// The checkpoint format this build writes and reads.
+pub const FORMAT_VERSION: u32 = 1;
+/// Magic, version and payload length.
+const HEADER: usize = 8 + 4 + 8;
+
+/// Encode any serde value exactly (postcard) and write it atomically, framed
+/// as magic, format version, payload length, payload and the CRC-32 of all
+/// that precedes it: [`read`] then refuses a file that is another format,
+/// truncated, extended or has any byte changed.
 pub fn write<T: Serialize>(path: &Path, value: &T) -> Result<(), Error> {
-    let bytes = postcard::to_stdvec(value)
-        .map_err(|e| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) })?;
-    crate::output::write_atomic(path, &bytes)
+    let payload = postcard::to_stdvec(value).map_err(|e| bad(path, format!("cannot be encoded: {e}")))?;
+    crate::output::write_atomic(path, &frame(&payload))
 }
 
-/// Read what [`fn@write`] wrote.
+/// The payload framed as [`fn@write`] stores it.
+fn frame(payload: &[u8]) -> Vec<u8> {
+    let mut bytes = Vec::with_capacity(HEADER + payload.len() + 4);
+    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    bytes.extend_from_slice(payload);
+    let crc = crc32fast::hash(&bytes);
+    bytes.extend_from_slice(&crc.to_le_bytes());
+    bytes
+}
+
+/// The payload of a framed file, or what is wrong with it.
+fn unframe(bytes: &[u8]) -> Result<&[u8], String> {
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err("not an mpmsph checkpoint (its first bytes are not the checkpoint mark)".into());
+    }
+    if bytes.len() < HEADER + 4 {
+        return Err(format!("truncated: {} bytes, shorter than a checkpoint's header", bytes.len()));
+    }
+    let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(format!(
+            "format version {version}; this mpmsph reads version {FORMAT_VERSION} (resume with the build that wrote it)"
+        ));
+    }
+    let len = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    let want = (HEADER as u64 + 4).saturating_add(len);
+    let have = bytes.len() as u64;
+    if have < want {
+        return Err(format!("truncated: {have} bytes of {want}"));
+    }
+    if have > want {
+        return Err(format!("{} bytes after its end ({want} bytes): appended to or overwritten", have - want));
+    }
+    let (body, tail) = bytes.split_at(bytes.len() - 4);
+    let stored = u32::from_le_bytes(tail.try_into().expect("4 bytes"));
+    let crc = crc32fast::hash(body);
+    if crc != stored {
+        return Err(format!("corrupted: CRC-32 {crc:08x} of its contents, {stored:08x} stored"));
+    }
+    Ok(&body[HEADER..])
+}
+
+fn bad(path: &Path, reason: String) -> Error {
+    Error::Checkpoint { path: path.to_path_buf(), reason }
+}
+
+/// Read what [`fn@write`] wrote, refusing a file of another format, a
+/// truncated, extended or corrupted one, each with what is wrong.
 pub fn read<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, Error> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
-    postcard::from_bytes(&bytes).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(format!("not a valid checkpoint: {e}")),
-    })
+    let payload = unframe(&bytes).map_err(|r| bad(path, r))?;
+    match postcard::take_from_bytes(payload) {
+        Ok((value, [])) => Ok(value),
+        Ok((_, rest)) => Err(bad(path, format!("{} bytes left over after its contents", rest.len()))),
+        Err(e) => Err(bad(path, format!("its contents do not decode: {e}"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_single_byte_change_truncation_and_extension_is_refused() {
+        let dir = std::env::temp_dir().join(format!("mpmsph-cp-{}", std::process::id()));
+        let path = dir.join("cp.bin");
+        let value: (Vec<f64>, String) = ((0..40).map(|i| i as f64 * 0.37).collect(), "scene".into());
+        write(&path, &value).unwrap();
+        assert_eq!(read::<(Vec<f64>, String)>(&path).unwrap(), value);
+        let good = std::fs::read(&path).unwrap();
+        for i in 0..good.len() {
+            for flip in [0x01u8, 0x80, 0xff] {
+                let mut b = good.clone();
+                b[i] ^= flip;
+                assert!(unframe(&b).is_err(), "byte {i} xor {flip:#x} accepted");
+            }
+        }
+        for cut in 0..good.len() {
+            assert!(unframe(&good[..cut]).is_err(), "cut at {cut} accepted");
+        }
+        let mut longer = good.clone();
+        longer.push(0);
+        assert!(unframe(&longer).unwrap_err().contains("after its end"));
+        let mut other = good.clone();
+        other[8] = 9;
+        assert!(unframe(&other).unwrap_err().contains("format version 9"));
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

@@ -68,6 +68,24 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// A checkpoint file is not one this build can resume from: another
+    /// format, truncated, extended or corrupted.
+    #[error("checkpoint {path}: {reason}")]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The run was interrupted (SIGINT or SIGTERM) and stopped after a
+    /// whole step, with its checkpoint written.
+    #[error("interrupted after step {step}; resume with --resume {}", out.display())]
+    Interrupted {
+        /// The last completed step.
+        step: u64,
+        /// The output folder holding the checkpoint.
+        out: PathBuf,
+    },
     /// A scene file is malformed or names something impossible.
     #[error("{file}:{line}:{column}: {message}")]
     Scene {

@@ -6,6 +6,25 @@ use mpmsph::cases::validate;
 use mpmsph::error::Error;
 use mpmsph::scene::{self, Runner, Scene};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+/// `println!` that ignores a closed standard output (`mpmsph check s | head`):
+/// the run goes on and writes its files, instead of panicking.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+/// `print!` as [`say!`] is `println!`.
+macro_rules! say_part {
+    ($($t:tt)*) => {{
+        use std::io::Write;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
 
 #[derive(Parser)]
 #[command(
@@ -82,8 +101,24 @@ fn main() {
     let cli = Cli::parse();
     if let Err(e) = run(cli) {
         eprintln!("mpmsph: {e}");
-        std::process::exit(1);
+        // An interrupted run exits as a program stopped by SIGINT does.
+        std::process::exit(if matches!(e, Error::Interrupted { .. }) { 130 } else { 1 });
     }
+}
+
+/// A flag the first SIGINT or SIGTERM sets, so that a run stops after the
+/// step under way with its checkpoint, last frame and summary; a second
+/// signal ends the process at once (exit 128 + signal).
+fn interrupt_flag() -> Result<Arc<AtomicBool>, Error> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        let fail = |e: std::io::Error| Error::invalid("signals", format!("cannot handle signal {sig}: {e}"));
+        // Registered first, so it sees the flag as the previous signal left it.
+        signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&flag)).map_err(fail)?;
+        signal_hook::flag::register(sig, Arc::clone(&flag)).map_err(fail)?;
+    }
+    Ok(flag)
 }
 
 /// More worker threads than this many per core only cost memory and time.
@@ -114,7 +149,10 @@ fn run(cli: Cli) -> Result<(), Error> {
 
 fn command(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        None => run_scene(scene::default_scene().build()?, cli.out, &scene::RunOptions::default()),
+        None => {
+            let options = scene::RunOptions { interrupt: Some(interrupt_flag()?), ..Default::default() };
+            run_scene(scene::default_scene().build()?, cli.out, &options)
+        }
         Some(Command::Run { scene, checkpoint_every, until_step, resume }) => {
             let out = match (&resume, cli.out) {
                 (Some(r), Some(o)) if *r != o => {
@@ -126,23 +164,28 @@ fn command(cli: Cli) -> Result<(), Error> {
                 (Some(r), _) => Some(r.clone()),
                 (None, o) => o,
             };
-            let options = scene::RunOptions { checkpoint_every, until_step, resume: resume.is_some() };
+            let options = scene::RunOptions {
+                checkpoint_every,
+                until_step,
+                resume: resume.is_some(),
+                interrupt: Some(interrupt_flag()?),
+            };
             let (_, runner) = Scene::build_file(&scene)?;
             run_scene(runner, out, &options)
         }
         Some(Command::Check { scene }) => {
             let (_, r) = Scene::build_file(&scene)?;
             describe(&*r);
-            println!("{}: ok", scene.display());
+            say!("{}: ok", scene.display());
             Ok(())
         }
         Some(Command::DefaultScene) => {
-            print!("{}", scene::default_scene().to_toml());
+            say_part!("{}", scene::default_scene().to_toml());
             Ok(())
         }
         Some(Command::Cases) => {
             for c in validate::CASES {
-                println!("{:<18} {}\n{:<18} full figures: {}", c.name, c.about, "", c.figures);
+                say!("{:<18} {}\n{:<18} full figures: {}", c.name, c.about, "", c.figures);
             }
             Ok(())
         }
@@ -182,11 +225,11 @@ fn run_validation(names: &[String]) -> Result<(), Error> {
     let mut failures = 0;
     for case in cases {
         let t0 = std::time::Instant::now();
-        println!("{} — {}", case.name, case.about);
+        say!("{} — {}", case.name, case.about);
         match (case.run)() {
             Ok(measures) => {
                 for m in measures {
-                    println!(
+                    say!(
                         "  {:<4} {:<70} {:>11.3e}  {}",
                         if m.pass { "pass" } else { "FAIL" },
                         m.quantity,
@@ -197,16 +240,16 @@ fn run_validation(names: &[String]) -> Result<(), Error> {
                 }
             }
             Err(e) => {
-                println!("  FAIL {e}");
+                say!("  FAIL {e}");
                 failures += 1;
             }
         }
-        println!("  ({:.1} s)", t0.elapsed().as_secs_f64());
+        say!("  ({:.1} s)", t0.elapsed().as_secs_f64());
     }
     if failures > 0 {
         return Err(Error::invalid("validate", format!("{failures} check(s) failed")));
     }
-    println!("all checks passed");
+    say!("all checks passed");
     Ok(())
 }
 
@@ -214,21 +257,24 @@ fn describe(r: &dyn Runner) {
     let s = r.scene();
     let (sph, mpm) = r.scheme_counts();
     let (limit, why) = r.stable_dt();
-    println!("scene `{}`, {}-D", s.name, s.dimension);
-    println!("  particles: {} ({sph} SPH, {mpm} MPM)", r.particle_count());
+    say!("scene `{}`, {}-D", s.name, s.dimension);
+    say!("  particles: {} ({sph} SPH, {mpm} MPM)", r.particle_count());
     let (origin, dims) = r.grid_layout();
     let list = |v: Vec<String>| v.join(", ");
-    println!(
+    say!(
         "  grid: {} nodes ({}), cell {} m, nodes at ({}) + k·cell",
         r.grid_nodes(),
         list(dims.iter().map(|n| n.to_string()).collect()),
         s.grid.cell,
         list(origin.iter().map(|x| format!("{x}")).collect())
     );
-    println!("  time step {:.4e} s (stability limit {limit:.4e} s: {why})", r.dt());
+    say!("  time step {:.4e} s (stability limit {limit:.4e} s: {why})", r.dt());
     let end = s.run.end_time.unwrap_or(r.total_steps() as f64 * r.dt());
-    println!("  steps: {} to t = {end:.4e} s", r.total_steps());
-    println!("  active: {}", r.active_effects().join(", "));
+    say!("  steps: {} to t = {end:.4e} s", r.total_steps());
+    say!("  active: {}", r.active_effects().join(", "));
+    if let Ok(m) = s.memory_estimate() {
+        say!("  memory: at most about {:.0} MiB ({})", m.bytes / (1u64 << 20) as f64, m.detail);
+    }
 }
 
 fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunOptions) -> Result<(), Error> {
@@ -249,11 +295,14 @@ fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunO
         if matches!(e, Error::NonFinite { .. } | Error::ParticleOutsideGrid { .. } | Error::TimeStepCollapsed { .. }) {
             eprintln!("the frames written so far and the last finite state are in {}", out.display())
         }
+        if matches!(e, Error::Interrupted { .. }) {
+            eprintln!("the frames written so far, the summary and the checkpoint are in {}", out.display())
+        }
     })?;
     if let Some(why) = &summary.stopped {
-        println!("stopped: {why}");
+        say!("stopped: {why}");
     }
-    println!(
+    say!(
         "done: {} steps in {:.1} s ({:.0} ns per particle-step); kinetic energy {:.3e} J, stress work {:.3e} J",
         r.step(),
         summary.wall_s,
@@ -261,18 +310,18 @@ fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunO
         summary.end.kinetic,
         summary.end.internal
     );
-    println!("time by stage:");
+    say!("time by stage:");
     for (stage, t) in &summary.stages {
-        println!("  {stage:<36} {:>8.2} s  {:>5.1} %", t, 100.0 * t / summary.wall_s.max(1e-30));
+        say!("  {stage:<36} {:>8.2} s  {:>5.1} %", t, 100.0 * t / summary.wall_s.max(1e-30));
     }
     let rest = summary.wall_s - summary.stages.iter().map(|s| s.1).sum::<f64>();
-    println!("  {:<36} {:>8.2} s  {:>5.1} %", "output and set-up", rest, 100.0 * rest / summary.wall_s.max(1e-30));
+    say!("  {:<36} {:>8.2} s  {:>5.1} %", "output and set-up", rest, 100.0 * rest / summary.wall_s.max(1e-30));
     print_files(&out, &summary.files);
     Ok(())
 }
 
 fn print_files(out: &Path, files: &[String]) {
-    println!("results in {}:", out.display());
+    say!("results in {}:", out.display());
     let frames = files.iter().filter(|f| f.ends_with(".vtu")).count();
     for f in files.iter().filter(|f| !f.ends_with(".vtu")) {
         let what = match f.as_str() {
@@ -282,6 +331,6 @@ fn print_files(out: &Path, files: &[String]) {
             f if f.starts_with("probe_") => "  (values along a probe line)".into(),
             _ => String::new(),
         };
-        println!("  {}{what}", out.join(f).display());
+        say!("  {}{what}", out.join(f).display());
     }
 }

@@ -207,3 +207,106 @@ fn hostile_scenes_are_refused_or_stopped_never_run_forever() {
     assert!(summary.contains("\"stopped\"") && !summary.contains("\"stopped\": null"), "{summary}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Faults (issue 26): a signal stops a run cleanly and it resumes exactly; a
+/// corrupted or extended checkpoint is refused; a full disk leaves no
+/// partial or temporary file; a scene too large for the machine's memory
+/// is refused before anything is allocated; a bad selection names its field.
+#[test]
+fn signals_corruption_full_disks_and_memory_are_reported_not_suffered() {
+    let dir = std::env::temp_dir().join(format!("mpmsph-faults-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/bar_compression.toml")).unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let summary = |out: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+    };
+
+    // SIGINT mid-run: the step under way finishes, then checkpoint, summary
+    // and exit 130; resumed, it ends where a run never interrupted does.
+    let long = write("long.toml", &base.replace("end_time = 1.0583005244258363e-2", "end_time = 10.0"));
+    let out = dir.join("interrupted");
+    let child = Command::new(env!("CARGO_BIN_EXE_mpmsph"))
+        .args(["run", &long, "--out", out.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let killed = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(killed.success());
+    let ended = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&ended.stderr);
+    assert_eq!(ended.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted after step") && err.contains("--resume"), "{err}");
+    let s = summary(&out);
+    assert!(s["stopped"].as_str().is_some_and(|w| w.contains("interrupted")), "{s}");
+    let step = s["end"]["step"].as_u64().unwrap();
+    assert!(step > 0);
+    let until = (step + 200).to_string();
+    let (ok, _, err) = mpmsph(&["run", &long, "--resume", out.to_str().unwrap(), "--until-step", &until]);
+    assert!(ok, "{err}");
+    let whole = dir.join("whole");
+    let (ok, _, err) = mpmsph(&["run", &long, "--out", whole.to_str().unwrap(), "--until-step", &until]);
+    assert!(ok, "{err}");
+    assert_eq!(summary(&out)["end"]["kinetic"], summary(&whole)["end"]["kinetic"]);
+    assert_eq!(summary(&out)["end"]["momentum"], summary(&whole)["end"]["momentum"]);
+
+    // A checkpoint with one byte changed, or one byte more, is refused.
+    let cp = whole.join("checkpoint.bin");
+    let good = std::fs::read(&cp).unwrap();
+    let mut flipped = good.clone();
+    flipped[good.len() / 2] ^= 0x10;
+    std::fs::write(&cp, &flipped).unwrap();
+    let (ok, _, err) = mpmsph(&["run", &long, "--resume", whole.to_str().unwrap()]);
+    assert!(!ok && err.contains("checkpoint") && err.contains("corrupted"), "{err}");
+    let mut longer = good.clone();
+    longer.push(0);
+    std::fs::write(&cp, &longer).unwrap();
+    let (ok, _, err) = mpmsph(&["run", &long, "--resume", whole.to_str().unwrap()]);
+    assert!(!ok && err.contains("after its end"), "{err}");
+
+    // A disk that fills (a file-size limit of 8 KiB, its signal ignored so
+    // writes fail with EFBIG): the error names the file, and no partial or
+    // temporary file is left.
+    let fine = write(
+        "fine.toml",
+        &format!(
+            "{}\n[output]\nvtk_every = 1000\n",
+            base.replace("cell = 0.1", "cell = 0.01")
+                .replace("spacing = 0.05", "spacing = 0.005")
+                .replace("end_time = ", "steps = 2000 # ")
+        ),
+    );
+    let full = dir.join("full");
+    let script =
+        format!("trap '' XFSZ; ulimit -f 8; exec {} run {fine} --out {}", env!("CARGO_BIN_EXE_mpmsph"), full.display());
+    let ended = Command::new("bash").args(["-c", &script]).output().unwrap();
+    let err = String::from_utf8_lossy(&ended.stderr);
+    assert!(!ended.status.success(), "a run on a full disk reported success: {err}");
+    assert!(err.contains("particles_000000.vtu") && !err.contains("panicked"), "{err}");
+    for f in std::fs::read_dir(&full).unwrap() {
+        let name = f.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.starts_with(".tmp-"), "a temporary file was left: {name}");
+    }
+
+    // More memory than any machine has: refused by `check`, before filling.
+    let plate = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/plate_hole.toml")).unwrap();
+    let huge = write(
+        "huge.toml",
+        &plate.replace("cell = 0.001", "cell = 0.00002").replace("spacing = 0.0005", "spacing = 0.00001"),
+    );
+    let (ok, _, err) = mpmsph(&["check", &huge]);
+    assert!(!ok && err.contains("`bodies[0].spacing`") && err.contains("available"), "{err}");
+
+    // A bad value inside a selection names the selection and the key.
+    let side = write("side.toml", &base.replacen("side = \"min\"", "side = \"top\"", 1));
+    let (ok, _, err) = mpmsph(&["check", &side]);
+    assert!(!ok && err.contains("side.toml:37:") && err.contains("`traction[0].where`"), "{err}");
+    assert!(err.contains("layers.side") && err.contains("`min` or `max`"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -39,7 +39,7 @@ fn a_resumed_run_is_bit_for_bit_the_uninterrupted_one() {
         let (a, b) = (dir(&format!("whole-{}", integrator.name())), dir(&format!("parts-{}", integrator.name())));
         let whole = run(&scene, &a, &RunOptions::default()).unwrap();
         // Stopped at step 30 (checkpoints at 20 and 30), then resumed.
-        let first = RunOptions { checkpoint_every: Some(20), until_step: Some(30), resume: false };
+        let first = RunOptions { checkpoint_every: Some(20), until_step: Some(30), ..Default::default() };
         let part = run(&scene, &b, &first).unwrap();
         assert_eq!(part.end.step, 30);
         assert!(part.stopped.as_deref().is_some_and(|s| s.contains("step 30")), "{:?}", part.stopped);
@@ -53,19 +53,64 @@ fn a_resumed_run_is_bit_for_bit_the_uninterrupted_one() {
             let (x, y) = (std::fs::read(a.join(frame)).unwrap(), std::fs::read(b.join(frame)).unwrap());
             assert!(x == y, "{name}: {frame} differs between the whole and the resumed run");
         }
-        // The resumed run's collection lists the frames of both parts.
+        // The resumed run's collection lists the frames of both parts, and
+        // the frame of the step the first part was asked to stop at.
         let pvd = std::fs::read_to_string(b.join("particles.pvd")).unwrap();
-        for f in 0..=3 {
-            assert!(pvd.contains(&format!("particles_{:06}.vtu", 20 * f)), "{pvd}");
+        for f in [0, 20, 30, 40, 60] {
+            assert!(pvd.contains(&format!("particles_{f:06}.vtu")), "{pvd}");
         }
-        // A checkpoint is refused by another scene.
+        // A checkpoint is refused by a scene with other physics...
         let mut other = scene.clone();
         other.effects.damping = Some(1.0);
         let e = run(&other, &b, &RunOptions { resume: true, ..Default::default() }).unwrap_err();
-        assert!(e.to_string().contains("different scene"), "{e}");
+        assert!(e.to_string().contains("other bodies, materials"), "{e}");
+        // ... and taken by one that differs in its name, length or output only.
+        if integrator == IntegratorKind::Leapfrog {
+            let mut renamed = scene.clone();
+            renamed.name = "another-name".into();
+            renamed.output.vtk_every = Some(7);
+            renamed.run.steps = Some(70);
+            run(&scene, &b, &first).unwrap();
+            let longer = run(&renamed, &b, &RunOptions { resume: true, ..Default::default() }).unwrap();
+            assert_eq!((longer.resumed_from, longer.end.step), (30, 70));
+        }
         std::fs::remove_dir_all(&a).ok();
         std::fs::remove_dir_all(&b).ok();
     }
+}
+
+/// An interrupt (the flag a SIGINT handler sets) stops the run after the
+/// step under way with a checkpoint, that step's frame and a summary that
+/// says so; resumed, it ends bit for bit where the uninterrupted run does.
+#[test]
+fn an_interrupted_run_stops_after_a_whole_step_and_resumes_exactly() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let scene = short_scene(60, IntegratorKind::PredictorCorrector);
+    let (a, b) = (dir("interrupt-whole"), dir("interrupt-parts"));
+    let whole = run(&scene, &a, &RunOptions::default()).unwrap();
+    let flag = Arc::new(AtomicBool::new(false));
+    let options = RunOptions { interrupt: Some(Arc::clone(&flag)), ..Default::default() };
+    let mut r = scene.build().unwrap();
+    let e = scene::execute(&mut *r, &b, &options, |step, _| {
+        if step == 27 {
+            flag.store(true, Ordering::Relaxed);
+        }
+    })
+    .unwrap_err();
+    assert!(matches!(e, mpmsph::error::Error::Interrupted { step: 27, .. }), "{e}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(b.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["stopped"].as_str().is_some_and(|s| s.contains("interrupted")), "{summary}");
+    assert_eq!(summary["end"]["step"].as_u64(), Some(27));
+    assert!(b.join("particles_000027.vtu").exists() && b.join("checkpoint.bin").exists());
+    let rest = run(&scene, &b, &RunOptions { resume: true, ..Default::default() }).unwrap();
+    assert_eq!((rest.resumed_from, rest.end.step), (27, 60));
+    assert_eq!(whole.end.kinetic.to_bits(), rest.end.kinetic.to_bits());
+    let frame = "particles_000060.vtu";
+    assert!(std::fs::read(a.join(frame)).unwrap() == std::fs::read(b.join(frame)).unwrap(), "{frame} differs");
+    std::fs::remove_dir_all(&a).ok();
+    std::fs::remove_dir_all(&b).ok();
 }
 
 #[test]
@@ -127,7 +172,8 @@ fn a_resumed_plastic_run_carries_the_material_history() {
     scene.output.probe.clear();
     let (a, b) = (dir("plastic-whole"), dir("plastic-parts"));
     run(&scene, &a, &RunOptions::default()).unwrap();
-    run(&scene, &b, &RunOptions { checkpoint_every: Some(1500), until_step: Some(1500), resume: false }).unwrap();
+    run(&scene, &b, &RunOptions { checkpoint_every: Some(1500), until_step: Some(1500), ..Default::default() })
+        .unwrap();
     run(&scene, &b, &RunOptions { resume: true, ..Default::default() }).unwrap();
     let frame = "particles_004000.vtu";
     assert!(std::fs::read(a.join(frame)).unwrap() == std::fs::read(b.join(frame)).unwrap(), "{frame} differs");

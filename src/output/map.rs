@@ -55,12 +55,8 @@ pub fn colour(t: f64) -> RGBColor {
 /// Draw particles `(x, y, value, is_sph)` coloured by `value` with a colour bar.
 pub fn draw_particles(path: &Path, title: &str, label: &str, pts: &[(f64, f64, f64, bool)]) -> Result<(), Error> {
     register_font();
-    if let Some(dir) = path.parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.to_path_buf(), source })?;
-    }
-    let tmp = super::temp_name(path);
+    let file = super::TempFile::new(path)?;
+    let tmp = file.path();
     let err = |e: String| Error::Plot { path: path.to_path_buf(), reason: e };
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     let (mut v0, mut v1) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -82,7 +78,7 @@ pub fn draw_particles(path: &Path, title: &str, label: &str, pts: &[(f64, f64, f
     }
     let span = (x1 - x0).max(y1 - y0);
     {
-        let root = BitMapBackend::new(&tmp, (920, 780)).into_drawing_area();
+        let root = BitMapBackend::new(tmp, (920, 780)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
         let (main, bar) = root.split_horizontally(760);
         let mut chart = ChartBuilder::on(&main)
@@ -133,5 +129,5 @@ pub fn draw_particles(path: &Path, title: &str, label: &str, pts: &[(f64, f64, f
         .map_err(|e| err(e.to_string()))?;
         root.present().map_err(|e| err(e.to_string()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+    file.commit(path)
 }

@@ -27,6 +27,47 @@ pub(crate) fn temp_name(path: &Path) -> PathBuf {
     path.with_file_name(format!(".tmp-{}-{name}", std::process::id()))
 }
 
+/// A file being written under its temporary name: renamed into place by
+/// [`TempFile::commit`], removed if dropped before (an error on the way, a
+/// full disk), so a failed write leaves neither a partial file nor its
+/// temporary.
+pub(crate) struct TempFile {
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl TempFile {
+    /// The temporary for `path`, its folder created.
+    pub(crate) fn new(path: &Path) -> Result<Self, Error> {
+        if let Some(dir) = path.parent()
+            && !dir.as_os_str().is_empty()
+        {
+            std::fs::create_dir_all(dir).map_err(io(dir))?;
+        }
+        Ok(TempFile { tmp: temp_name(path), done: false })
+    }
+
+    /// Where to write.
+    pub(crate) fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Rename the written temporary to `path`.
+    pub(crate) fn commit(mut self, path: &Path) -> Result<(), Error> {
+        std::fs::rename(&self.tmp, path).map_err(io(path))?;
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 /// The output folder of an example: the argument after `--out`, or `default`.
 pub fn out_dir(default: &str) -> PathBuf {
     let args: Vec<String> = std::env::args().collect();
@@ -36,16 +77,12 @@ pub fn out_dir(default: &str) -> PathBuf {
     }
 }
 
-/// Write `bytes` to `path` atomically (temporary file, then rename).
+/// Write `bytes` to `path` atomically (temporary file, then rename); on
+/// failure neither the file nor its temporary is left.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    if let Some(dir) = path.parent()
-        && !dir.as_os_str().is_empty()
-    {
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
-    }
-    let tmp = temp_name(path);
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+    let tmp = TempFile::new(path)?;
+    std::fs::write(tmp.path(), bytes).map_err(io(path))?;
+    tmp.commit(path)
 }
 
 /// Write a value as pretty JSON, atomically.

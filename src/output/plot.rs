@@ -1,6 +1,6 @@
 //! PNG line and scatter plots (plotters, with an embedded font).
 
-use super::{Error, io, temp_name};
+use super::Error;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -121,15 +121,11 @@ impl Plot {
     /// Draw to a PNG file (written atomically).
     pub fn draw(&self, path: &Path) -> Result<(), Error> {
         register_font();
-        if let Some(dir) = path.parent()
-            && !dir.as_os_str().is_empty()
-        {
-            std::fs::create_dir_all(dir).map_err(io(dir))?;
-        }
-        let tmp = temp_name(path);
+        let file = super::TempFile::new(path)?;
+        let tmp = file.path();
         let err = |e: String| Error::Plot { path: path.to_path_buf(), reason: e };
         {
-            let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+            let root = BitMapBackend::new(tmp, (900, 600)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
             let ((x0, x1), (y0, y1)) = self.range();
             let mut b = ChartBuilder::on(&root);
@@ -181,6 +177,6 @@ impl Plot {
             }
             root.present().map_err(|e| err(e.to_string()))?;
         }
-        std::fs::rename(&tmp, path).map_err(io(path))
+        file.commit(path)
     }
 }

@@ -166,7 +166,7 @@ where
 }
 
 /// The grid a scene names, or the one covering its bodies, and the bodies' solids.
-fn grid_of<const D: usize>(scene: &Scene) -> Result<(crate::grid::Grid<D>, Vec<geometry::Solid<D>>), Error> {
+pub(super) fn grid_of<const D: usize>(scene: &Scene) -> Result<(crate::grid::Grid<D>, Vec<geometry::Solid<D>>), Error> {
     let body_solids: Vec<geometry::Solid<D>> = scene
         .bodies
         .iter()
@@ -194,6 +194,7 @@ fn grid_of<const D: usize>(scene: &Scene) -> Result<(crate::grid::Grid<D>, Vec<g
             ),
         ));
     }
+    let mut counts = Vec::new();
     for (i, (b, solid)) in scene.bodies.iter().zip(&body_solids).enumerate() {
         let count = particle_bound(solid, b.spacing);
         if !(count <= MAX_PARTICLES) {
@@ -205,8 +206,96 @@ fn grid_of<const D: usize>(scene: &Scene) -> Result<(crate::grid::Grid<D>, Vec<g
                 ),
             ));
         }
+        counts.push(count);
+    }
+    let memory = memory_of::<D>(scene, &counts, nodes);
+    if let Some(free) = available_memory()
+        && memory.bytes > free
+    {
+        let (i, _) = counts.iter().enumerate().fold((0, 0.0), |m, (i, &c)| if c > m.1 { (i, c) } else { m });
+        return Err(Error::invalid(
+            format!("bodies[{i}].spacing"),
+            format!(
+                "the scene needs about {} ({}), more than the {} this machine has available; coarsen the spacing",
+                gib(memory.bytes),
+                memory.detail,
+                gib(free)
+            ),
+        ));
     }
     Ok((crate::grid::Grid::covering(lo, hi, scene.grid.cell)?, body_solids))
+}
+
+/// What a scene's run needs in memory, estimated before anything is
+/// allocated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MemoryEstimate {
+    /// Bytes, at most (the bodies' bounding boxes filled).
+    pub bytes: f64,
+    /// How it was counted.
+    pub detail: String,
+}
+
+/// Bytes a particle costs per scheme at two particle spacings per cell, in
+/// 1, 2 and 3 dimensions: the peak resident memory per particle that
+/// `scripts/memory.sh` measures (the book's performance chapter), rounded
+/// up. An SPH particle's share beyond the MPM one is its neighbour list,
+/// which grows as (cell / spacing)^D.
+const MPM_BYTES: [f64; 3] = [400.0, 700.0, 1100.0];
+const SPH_EXTRA_BYTES: [f64; 3] = [400.0, 1700.0, 8200.0];
+/// What the adjoint couplings' band operator and correction add per
+/// particle of a body with both schemes (its set-up's peak, measured on the
+/// coupled plate in 2-D and a coupled block in 3-D).
+const ADJOINT_EXTRA_BYTES: [f64; 3] = [1000.0, 3000.0, 55_000.0];
+/// Bytes a grid node costs (its mass, momentum, force and velocity, and
+/// the scatter's block patches).
+const NODE_BYTES: f64 = 200.0;
+
+pub(super) fn memory_of<const D: usize>(scene: &Scene, counts: &[f64], nodes: f64) -> MemoryEstimate {
+    use super::SchemeName::{Mpm, Sph};
+    let has = |s| scene.default_scheme == s || scene.regions.iter().any(|r| r.scheme == s);
+    let sph = has(Sph);
+    let adjoint = sph && has(Mpm) && matches!(scene.numerics.coupling.as_str(), "consistent" | "blended");
+    let mut bytes = nodes * NODE_BYTES;
+    let mut particles = 0.0;
+    for (b, &n) in scene.bodies.iter().zip(counts) {
+        let neighbours = (scene.grid.cell / b.spacing / 2.0).powi(D as i32);
+        let extra = f64::from(u8::from(sph)) * SPH_EXTRA_BYTES[D - 1]
+            + f64::from(u8::from(adjoint)) * ADJOINT_EXTRA_BYTES[D - 1];
+        bytes += n * (MPM_BYTES[D - 1] + extra * neighbours);
+        particles += n;
+    }
+    let scheme = match (sph, adjoint) {
+        (_, true) => "coupled",
+        (true, _) => "SPH",
+        _ => "MPM",
+    };
+    MemoryEstimate { bytes, detail: format!("up to {particles:.3e} particles as {scheme}, {nodes:.3e} grid nodes") }
+}
+
+/// The memory this machine can give a new run now (bytes), where the
+/// system says (`MemAvailable` of Linux's `/proc/meminfo`).
+fn available_memory() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Bytes in GiB (or MiB, below one GiB), for messages.
+pub(super) fn gib(bytes: f64) -> String {
+    if bytes >= (1u64 << 30) as f64 {
+        format!("{:.1} GiB", bytes / (1u64 << 30) as f64)
+    } else {
+        format!("{:.1} MiB", bytes / (1u64 << 20) as f64)
+    }
+}
+
+/// [`Scene::memory_estimate`] in `D` dimensions.
+pub(super) fn memory_estimate<const D: usize>(scene: &Scene) -> Result<MemoryEstimate, Error> {
+    let counts = particle_bounds::<D>(scene)?;
+    let (grid, _) = grid_of::<D>(scene)?;
+    Ok(memory_of::<D>(scene, &counts, grid.num_nodes() as f64))
 }
 
 /// The scene's bodies filled with particles of their materials and schemes;

@@ -9,7 +9,8 @@ use super::{Runner, StepReport};
 use crate::error::Error;
 use crate::output::{vtk, write_csv, write_json};
 use std::path::{Path, PathBuf};
-
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// What a run wrote and measured.
@@ -60,15 +61,30 @@ pub struct RunOptions {
     /// Continue from the `checkpoint.bin` in the output folder; the frames
     /// written before it stay in the `.pvd` collection.
     pub resume: bool,
+    /// Set (by a signal handler) to stop the run after the step under way:
+    /// it then writes a checkpoint, the frame of that step and the summary,
+    /// and returns [`Error::Interrupted`].
+    pub interrupt: Option<Arc<AtomicBool>>,
 }
 
 /// The checkpoint file of a scene run: the simulation's state plus what the
-/// run had written, and the scene it belongs to.
+/// run had written, and the physics of the scene it belongs to.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct RunCheckpoint {
-    scene: String,
+    /// [`physics_of`] the scene.
+    physics: String,
     frames: Vec<(f64, String)>,
     sim: crate::checkpoint::Checkpoint,
+}
+
+/// What a checkpoint must agree on with the scene that resumes it: all
+/// but the name, the run's length and the output, which change no step.
+fn physics_of(scene: &super::Scene) -> String {
+    let mut s = scene.clone();
+    s.name = String::new();
+    s.run = super::RunSpec { end_time: None, steps: None };
+    s.output = Default::default();
+    s.to_toml()
 }
 
 /// Name of the checkpoint file in an output folder.
@@ -93,7 +109,7 @@ pub fn execute(
     std::fs::create_dir_all(out).map_err(|source| Error::Io { path: out.to_path_buf(), source })?;
     let total = runner.total_steps();
     let every = runner.scene().output.vtk_every;
-    let scene_text = runner.scene().to_toml();
+    let physics = physics_of(runner.scene());
     let mut frames: Vec<(f64, String)> = Vec::new();
     if !options.resume {
         // A checkpoint left by an earlier run in this folder is not this run's.
@@ -102,10 +118,13 @@ pub fn execute(
     if options.resume {
         let path = out.join(CHECKPOINT);
         let cp: RunCheckpoint = crate::checkpoint::read(&path)?;
-        if cp.scene != scene_text {
+        if cp.physics != physics {
             return Err(Error::invalid(
                 "--resume",
-                format!("{} was written by a different scene than the one given", path.display()),
+                format!(
+                    "{} was written by a scene with other bodies, materials, conditions, effects or numerics than the one given",
+                    path.display()
+                ),
             ));
         }
         runner.restore(&cp.sim)?;
@@ -113,19 +132,30 @@ pub fn execute(
     }
     let start = runner.report();
     progress(runner.step(), total);
-    let write_frame = |r: &dyn Runner, frames: &mut Vec<(f64, String)>, suffix: &str| -> Result<(), Error> {
+    let mut last_frame = None;
+    let mut write_frame = |r: &dyn Runner, frames: &mut Vec<(f64, String)>, suffix: &str| -> Result<(), Error> {
+        if suffix.is_empty() && last_frame == Some(r.step()) {
+            return Ok(());
+        }
         let name = format!("particles_{:06}{suffix}.vtu", r.step());
         r.write_vtk(&out.join(&name))?;
         frames.push((r.time(), name));
+        last_frame = Some(r.step());
         vtk::write_collection(&out.join("particles.pvd"), frames)
     };
     if every.is_some() && !options.resume {
         write_frame(runner, &mut frames, "")?;
     }
+    let save = |r: &dyn Runner, frames: &[(f64, String)]| {
+        let cp = RunCheckpoint { physics: physics.clone(), frames: frames.to_vec(), sim: r.checkpoint() };
+        crate::checkpoint::write(&out.join(CHECKPOINT), &cp)
+    };
+    let interrupted = || options.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed));
     let t0 = Instant::now();
     // Steps between progress calls: often enough to watch, rarely enough to
-    // cost nothing; a chunk never passes the next frame or checkpoint.
-    let chunk = (total / 200).max(1);
+    // cost nothing; a chunk never passes the next frame or checkpoint, and
+    // is one step when a signal may ask to stop after the step under way.
+    let chunk = if options.interrupt.is_some() { 1 } else { (total / 200).max(1) };
     let next = |step: u64, k: Option<u64>| k.map_or(u64::MAX, |k| k - step % k);
     let mut stopped = None;
     // The total is counted again each time: a step that follows the
@@ -147,15 +177,20 @@ pub fn execute(
         }
         progress(runner.step(), total);
         let step = runner.step();
-        if let Some(k) = every
-            && (step.is_multiple_of(k) || step == total)
-        {
+        let interrupt = step < total && interrupted();
+        // Frames at every k-th step, the last one, the one a run is asked
+        // to stop at and the one it is interrupted at.
+        if every.is_some_and(|k| step.is_multiple_of(k) || step == total || step == stop || interrupt) {
             write_frame(runner, &mut frames, "")?;
         }
         let at_checkpoint = options.checkpoint_every.is_some_and(|k| step.is_multiple_of(k));
-        if step < total && (at_checkpoint || step == stop) {
-            let cp = RunCheckpoint { scene: scene_text.clone(), frames: frames.clone(), sim: runner.checkpoint() };
-            crate::checkpoint::write(&out.join(CHECKPOINT), &cp)?;
+        if step < total && (at_checkpoint || step == stop || interrupt) {
+            save(runner, &frames)?;
+        }
+        if interrupt {
+            let e = Error::Interrupted { step, out: out.to_path_buf() };
+            finish(runner, out, start, &frames, t0, Some(format!("interrupted: {e}")))?;
+            return Err(e);
         }
     }
     if runner.step() < total {

@@ -27,7 +27,7 @@ mod runner;
 mod spec;
 mod validate;
 
-pub use build::{MAX_STEPS, simulation, simulation_with};
+pub use build::{MAX_STEPS, MemoryEstimate, simulation, simulation_with};
 pub use execute::{RunOptions, RunSummary, execute};
 pub use geometry::{ShapeSpec, Solid};
 pub use library::{BuiltinMaterials, MaterialLibrary, NewBody};
@@ -137,8 +137,12 @@ impl Scene {
     /// Parse without validating (building validates).
     fn parse(text: &str, file: &str) -> Result<Self, Error> {
         toml::from_str(text).map_err(|e| {
-            let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((0, 0));
-            let message = number_expected(e.message(), text, line).unwrap_or_else(|| e.message().to_string());
+            let at = e.span().map_or(0, |s| s.start);
+            let (line, col) = line_col(text, at);
+            let message = number_expected(e.message(), text, line).unwrap_or_else(|| {
+                let field = field_at(text, line);
+                format!("`{}`: {}", if field.is_empty() { "(top level)" } else { &field }, e.message().trim())
+            });
             Error::Scene { file: file.into(), line, column: col, message }
         })
     }
@@ -195,6 +199,19 @@ impl Scene {
         }
     }
 
+    /// The memory a run of the scene needs, estimated from its bodies'
+    /// bounding boxes and its grid before anything is allocated; building
+    /// refuses a scene whose estimate is above the memory the machine has
+    /// available.
+    pub fn memory_estimate(&self) -> Result<MemoryEstimate, Error> {
+        self.validate()?;
+        match self.dimension {
+            1 => build::memory_estimate::<1>(self),
+            2 => build::memory_estimate::<2>(self),
+            _ => build::memory_estimate::<3>(self),
+        }
+    }
+
     /// Build the simulation the scene describes (validating it first).
     pub fn build(&self) -> Result<Box<dyn Runner>, Error> {
         runner::build(self, &BuiltinMaterials)
@@ -239,6 +256,52 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
+}
+
+/// The field at `line`: the table header above it (with the index of each
+/// array of tables it is in: `bodies[1].shape`) and the key on the line.
+fn field_at(text: &str, line: usize) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    let upto = &lines[..line.min(lines.len())];
+    let header = |l: &str| -> Option<(bool, String)> {
+        let l = l.trim();
+        let array = l.starts_with("[[");
+        let name = l.strip_prefix('[')?.trim_start_matches('[').split(']').next()?.trim();
+        Some((array, name.split('.').map(str::trim).collect::<Vec<_>>().join(".")))
+    };
+    let Some(at) = upto.iter().rposition(|l| header(l).is_some()) else {
+        return key_of(lines.get(line.wrapping_sub(1)).copied()).unwrap_or_default();
+    };
+    let (_, name) = header(upto[at]).expect("a header");
+    // Each prefix that is an array of tables gets the index of its element:
+    // the `[[prefix]]` headers since the last header of the array it is in.
+    let parts: Vec<&str> = name.split('.').collect();
+    let mut path = String::new();
+    let mut since = 0;
+    for k in 1..=parts.len() {
+        let prefix = parts[..k].join(".");
+        if !path.is_empty() {
+            path.push('.');
+        }
+        path.push_str(parts[k - 1]);
+        let elements: Vec<usize> =
+            (since..=at).filter(|&i| header(upto[i]).is_some_and(|(arr, n)| arr && n == prefix)).collect();
+        if let Some(&last) = elements.last() {
+            path.push_str(&format!("[{}]", elements.len() - 1));
+            since = last;
+        }
+    }
+    match key_of(lines.get(line.wrapping_sub(1)).copied()) {
+        Some(k) if line - 1 != at => format!("{path}.{k}"),
+        _ => path,
+    }
+}
+
+/// The key of a `key = value` line.
+fn key_of(line: Option<&str>) -> Option<String> {
+    let (k, _) = line?.split_once('=')?;
+    let k = k.trim();
+    (!k.is_empty() && !k.starts_with('[')).then(|| k.to_string())
 }
 
 /// toml's word for a value it cannot read as a number ("invalid float,

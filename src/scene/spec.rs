@@ -30,7 +30,7 @@ pub struct GridSpec {
 
 /// Which particles a boundary condition acts on: those whose initial
 /// position lies in a shape, or the outermost lattice layers on one side.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum SelectSpec {
     /// `{ layers = { axis, side, count } }`: the `count` outermost particle
@@ -42,6 +42,39 @@ pub enum SelectSpec {
     },
     /// Any shape: `{ box = ... }`, `{ ball = ... }`, ...
     Shape(ShapeSpec),
+}
+
+/// Read as `layers` when the table has that key and as a shape otherwise,
+/// so that an error is the one of the form meant (a missing `count`, an
+/// unknown shape), not serde's "no variant of the untagged enum matched".
+impl<'de> Deserialize<'de> for SelectSpec {
+    fn deserialize<De: serde::Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        use serde::de::Error as _;
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Layers {
+            layers: LayersSpec,
+        }
+        let value = toml::Value::deserialize(d)?;
+        let is_layers = value.as_table().is_some_and(|t| t.contains_key("layers"));
+        if is_layers {
+            Layers::deserialize(value)
+                .map(|l| SelectSpec::Layers { layers: l.layers })
+                .map_err(|e| De::Error::custom(format!("{{ layers = {{ axis, side, count }} }}: {}", with_keys(&e))))
+        } else {
+            ShapeSpec::deserialize(value).map(SelectSpec::Shape).map_err(|e| {
+                De::Error::custom(format!(
+                    "a shape ({{ box = .. }}, {{ ball = .. }}, ..) or {{ layers = .. }}: {}",
+                    with_keys(&e)
+                ))
+            })
+        }
+    }
+}
+
+/// An error of reading from a value, with the keys it lies under.
+fn with_keys(e: &toml::de::Error) -> String {
+    e.to_string().trim().replace('\n', " ")
 }
 
 /// The outermost particle layers along an axis.
