@@ -245,8 +245,11 @@ fn read_text(path: &std::path::Path) -> Result<String, Error> {
     }
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
-        let (line, column) = line_col(std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or(""), at);
-        Error::Scene { file, line, column, message: "not UTF-8 text".into() }
+        let valid = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or("");
+        let (line, column) = line_col(valid, at);
+        let field = field_at(valid, line);
+        let field = if field.is_empty() { "(top level)".to_string() } else { field };
+        Error::Scene { file, line, column, message: format!("`{field}`: not UTF-8 text (byte {at})") }
     })
 }
 
