@@ -415,42 +415,55 @@ impl Rng {
 enum Outcome {
     Refused,
     Ran,
+    /// Valid, but costlier than three times its sample (a finer spacing, a
+    /// wider kernel): not run, its sample at that size is.
+    Large,
     /// Stopped by the physics (a blow-up, a point off the grid, a collapsed
     /// step): what `check` cannot know.
     BlewUp,
     Bad(String),
 }
 
-fn try_scene(dir: &std::path::Path, file: &str, bytes: &[u8]) -> Outcome {
+fn try_scene(dir: &std::path::Path, file: &str, bytes: &[u8], budget: f64) -> Outcome {
     use mpmsph::error::Error;
     let path = dir.join(file);
     std::fs::write(&path, bytes).unwrap();
-    let outcome = std::panic::catch_unwind(|| match Scene::build_file(&path) {
-        Err(Error::Scene { file: f, line, column, message }) => {
-            let named = message.starts_with('`') && message[1..].contains('`');
-            if f.ends_with(file) && line > 0 && column > 0 && named {
-                Outcome::Refused
-            } else {
-                Outcome::Bad(format!("refusal without file, line, column and field: {f}:{line}:{column}: {message}"))
-            }
+    let outcome = std::panic::catch_unwind(|| {
+        if let Ok(text) = std::str::from_utf8(bytes)
+            && let Ok(scene) = Scene::from_toml(text, file)
+            && scene.memory_estimate().is_ok_and(|m| m.bytes > budget)
+        {
+            return Outcome::Large;
         }
-        Err(e) => Outcome::Bad(format!("refusal not placed in the file: {e}")),
-        Ok((_, mut runner)) => {
-            let options = RunOptions { until_step: Some(3), ..Default::default() };
-            let out = dir.join(format!("{file}.out"));
-            let t0 = std::time::Instant::now();
-            let ran = mpmsph::scene::execute(&mut *runner, &out, &options, |_, _| {});
-            let _ = std::fs::remove_dir_all(&out);
-            // Not a measure of speed: a guard against runs that never end.
-            if t0.elapsed().as_secs_f64() > 30.0 {
-                return Outcome::Bad(format!("3 steps took {:.0} s", t0.elapsed().as_secs_f64()));
-            }
-            match ran {
-                Ok(_) => Outcome::Ran,
-                Err(Error::NonFinite { .. } | Error::ParticleOutsideGrid { .. } | Error::TimeStepCollapsed { .. }) => {
-                    Outcome::BlewUp
+        match Scene::build_file(&path) {
+            Err(Error::Scene { file: f, line, column, message }) => {
+                let named = message.starts_with('`') && message[1..].contains('`');
+                if f.ends_with(file) && line > 0 && column > 0 && named {
+                    Outcome::Refused
+                } else {
+                    Outcome::Bad(format!(
+                        "refusal without file, line, column and field: {f}:{line}:{column}: {message}"
+                    ))
                 }
-                Err(e) => Outcome::Bad(format!("accepted by check, then failed in run: {e}")),
+            }
+            Err(e) => Outcome::Bad(format!("refusal not placed in the file: {e}")),
+            Ok((_, mut runner)) => {
+                let options = RunOptions { until_step: Some(3), ..Default::default() };
+                let out = dir.join(format!("{file}.out"));
+                let t0 = std::time::Instant::now();
+                let ran = mpmsph::scene::execute(&mut *runner, &out, &options, |_, _| {});
+                let _ = std::fs::remove_dir_all(&out);
+                // Not a measure of speed: a guard against runs that never end.
+                if t0.elapsed().as_secs_f64() > 30.0 {
+                    return Outcome::Bad(format!("3 steps took {:.0} s", t0.elapsed().as_secs_f64()));
+                }
+                match ran {
+                    Ok(_) => Outcome::Ran,
+                    Err(
+                        Error::NonFinite { .. } | Error::ParticleOutsideGrid { .. } | Error::TimeStepCollapsed { .. },
+                    ) => Outcome::BlewUp,
+                    Err(e) => Outcome::Bad(format!("accepted by check, then failed in run: {e}")),
+                }
             }
         }
     });
@@ -469,10 +482,17 @@ fn try_scene(dir: &std::path::Path, file: &str, bytes: &[u8]) -> Outcome {
 fn ten_thousand_hostile_scenes_are_refused_with_their_field_or_run() {
     use rayon::prelude::*;
     let bases = sample_tables();
+    let budgets: Vec<f64> = bases
+        .iter()
+        .map(|(_, t)| {
+            let s: Scene = toml::from_str(&toml::to_string(t).unwrap()).unwrap();
+            3.0 * s.memory_estimate().unwrap().bytes
+        })
+        .collect();
     let dir0 = std::env::temp_dir().join(format!("mpmsph-fuzz-base-{}", std::process::id()));
     std::fs::create_dir_all(&dir0).unwrap();
     for (name, table) in &bases {
-        let o = try_scene(&dir0, name, toml::to_string(table).unwrap().as_bytes());
+        let o = try_scene(&dir0, name, toml::to_string(table).unwrap().as_bytes(), f64::INFINITY);
         assert!(
             matches!(o, Outcome::Ran),
             "{name}: the coarsened sample does not run: {}",
@@ -537,7 +557,7 @@ fn ten_thousand_hostile_scenes_are_refused_with_their_field_or_run() {
     let outcomes: Vec<(usize, Outcome)> = cases
         .par_iter()
         .enumerate()
-        .map(|(k, (b, bytes))| (*b, try_scene(&dir, &format!("{k}-{}", bases[*b].0), bytes)))
+        .map(|(k, (b, bytes))| (*b, try_scene(&dir, &format!("{k}-{}", bases[*b].0), bytes, budgets[*b])))
         .collect();
     std::fs::remove_dir_all(&dir).ok();
     let count = |f: fn(&Outcome) -> bool| outcomes.iter().filter(|(_, o)| f(o)).count();
@@ -553,7 +573,11 @@ fn ten_thousand_hostile_scenes_are_refused_with_their_field_or_run() {
             _ => None,
         })
         .collect();
-    println!("{} scenes: {refused} refused, {ran} ran, {blew} stopped by their physics", cases.len());
+    let large = count(|o| matches!(o, Outcome::Large));
+    println!(
+        "{} scenes: {refused} refused, {ran} ran, {blew} stopped by their physics, {large} valid but too large to run here",
+        cases.len()
+    );
     let mut kinds: Vec<String> =
         bad.iter().map(|b| b.split(": ").skip(2).collect::<Vec<_>>().join(": ").chars().take(70).collect()).collect();
     kinds.sort();

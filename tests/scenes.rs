@@ -180,3 +180,120 @@ fn a_resumed_plastic_run_carries_the_material_history() {
     std::fs::remove_dir_all(&a).ok();
     std::fs::remove_dir_all(&b).ok();
 }
+
+/// A 1-D rock column on a held base under gravity, `scheme` everywhere
+/// (or `coupled`: SPH on 0.3 < x < 0.7, MPM around it),
+/// with or without the geostatic initial stress σ(x) = −ρg(L − x).
+fn column(scheme: &str, prestressed: bool) -> Scene {
+    let stress = if prestressed { "[[initial_stress]]\nexpression = [[\"-2000.0 * 9.81 * (1.0 - x)\"]]\n" } else { "" };
+    // The base holds the column through the grid in MPM (its nodes carry the
+    // reaction), through its lowest particle layers in SPH.
+    let (scheme, region) = match scheme {
+        "coupled" => ("mpm", "[[regions]]\nscheme = \"sph\"\nshape = { box = { lo = [0.3], hi = [0.7] } }\n"),
+        s => (s, ""),
+    };
+    let base = if scheme == "mpm" {
+        "[[node_velocity]]\nwhere = { box = { lo = [-0.2], hi = [0.01] } }\naxis = 0\nvalue = 0.0\n"
+    } else {
+        "[[particle_velocity]]\nwhere = { layers = { axis = 0, side = \"min\", count = 2 } }\nvelocity = [0.0]\n"
+    };
+    let text = format!(
+        r#"
+name = "column"
+dimension = 1
+default_scheme = "{scheme}"
+[grid]
+cell = 0.05
+lo = [-0.1]
+hi = [1.2]
+[materials.rock]
+model = "linear_elastic"
+young = 1.0e7
+poisson = 0.0
+density = 2000.0
+[[bodies]]
+material = "rock"
+spacing = 0.025
+shape = {{ box = {{ lo = [0.0], hi = [1.0] }} }}
+{region}
+{base}
+{stress}
+[effects]
+gravity = [-9.81]
+[numerics]
+courant = 0.2
+[run]
+end_time = 0.0141
+"#
+    );
+    Scene::from_toml(&text, "column.toml").unwrap()
+}
+
+/// Initial stress as an expression of position: a column that starts in
+/// its geostatic equilibrium σ' + ρg = 0 stays at rest, where one that
+/// starts unstressed falls into its first mode (a quarter period, T/4 =
+/// L/c = 14.1 ms, is when it moves fastest).
+#[test]
+fn a_geostatic_initial_stress_holds_a_column_at_rest() {
+    for scheme in ["mpm", "sph", "coupled"] {
+        let (dir_a, dir_b) = (dir(&format!("column-free-{scheme}")), dir(&format!("column-pre-{scheme}")));
+        let free = run(&column(scheme, false), &dir_a, &RunOptions::default()).unwrap();
+        let held = run(&column(scheme, true), &dir_b, &RunOptions::default()).unwrap();
+        let ratio = held.end.kinetic / free.end.kinetic;
+        println!(
+            "{scheme}: kinetic energy at T/4 {:.3e} J prestressed, {:.3e} J not (ratio {ratio:.2e})",
+            held.end.kinetic, free.end.kinetic
+        );
+        assert!(free.end.kinetic > 0.0 && ratio < 1e-4, "{scheme}: ratio {ratio:.3e}");
+        std::fs::remove_dir_all(&dir_a).ok();
+        std::fs::remove_dir_all(&dir_b).ok();
+    }
+    // In 2-D, `scenes/geostatic_2d.toml`: a coupled column on a held base
+    // between rollers, σ_xx = K₀σ_yy.
+    let held = Scene::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/geostatic_2d.toml"))).unwrap();
+    let mut free = held.clone();
+    free.initial_stress.clear();
+    let (dir_a, dir_b) = (dir("geostatic-free"), dir("geostatic-held"));
+    let free = run(&free, &dir_a, &RunOptions::default()).unwrap();
+    let held = run(&held, &dir_b, &RunOptions::default()).unwrap();
+    let ratio = held.end.kinetic / free.end.kinetic;
+    println!(
+        "2-D: kinetic energy at T/4 {:.3e} J prestressed, {:.3e} J not (ratio {ratio:.2e})",
+        held.end.kinetic, free.end.kinetic
+    );
+    assert!(free.end.kinetic > 0.0 && ratio < 1e-4, "2-D: ratio {ratio:.3e}");
+    std::fs::remove_dir_all(&dir_a).ok();
+    std::fs::remove_dir_all(&dir_b).ok();
+}
+
+/// Initial velocity as an expression: a rigid rotation v = ω × x is given
+/// to every particle exactly; a bad expression is refused at its field when
+/// the scene is read, and a non-finite value at the particle where it is.
+#[test]
+fn initial_velocity_and_stress_expressions_are_exact_and_checked() {
+    use mpmsph::kernel::CubicSpline;
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/biaxial_2d.toml")).unwrap();
+    let spin = format!("{base}\n[[initial_velocity]]\nexpression = [\"-3.0 * (y - 0.5)\", \"3.0 * (x - 0.5)\"]\n");
+    let scene = Scene::from_toml(&spin, "spin.toml").unwrap();
+    let sim = mpmsph::scene::simulation::<2, _, _>(&scene, CubicSpline, scene.numerics.shape_function).unwrap();
+    let st = sim.state();
+    for (x, v) in st.x.iter().zip(&st.v) {
+        let want = [-3.0 * (x[1] - 0.5), 3.0 * (x[0] - 0.5)];
+        assert!((v[0] - want[0]).abs() <= 1e-14 && (v[1] - want[1]).abs() <= 1e-14, "{v:?} at {x:?}");
+    }
+    let refuse = |extra: &str| Scene::from_toml(&format!("{base}\n{extra}"), "bad.toml").unwrap_err().to_string();
+    let e = refuse("[[initial_velocity]]\nexpression = [\"2.0 * omega\", \"0.0\"]\n");
+    assert!(e.contains("`initial_velocity[0].expression[0]`") && e.contains("`omega`"), "{e}");
+    let e = refuse("[[initial_velocity]]\nexpression = [\"2.0 * (x\", \"0.0\"]\n");
+    assert!(e.contains("`initial_velocity[0].expression[0]`"), "{e}");
+    let e = refuse("[[initial_velocity]]\nexpression = [\"x\"]\n");
+    assert!(e.contains("needs 2 expressions"), "{e}");
+    let e = refuse("[[initial_stress]]\nstress = [[1.0, 2.0], [3.0, 4.0]]\n");
+    assert!(e.contains("`initial_stress[0].stress`") && e.contains("symmetric"), "{e}");
+    let log = format!("{base}\n[[initial_velocity]]\nexpression = [\"log(x - 0.5)\", \"0.0\"]\n");
+    let e = Scene::from_toml(&log, "log.toml").unwrap().build().err().unwrap().to_string();
+    assert!(e.contains("`initial_velocity[0].expression[0]`") && e.contains("NaN at ("), "{e}");
+    let shear = format!("{base}\n[[initial_stress]]\nexpression = [[\"0.0\", \"x\"], [\"y\", \"0.0\"]]\n");
+    let e = Scene::from_toml(&shear, "shear.toml").unwrap().build().err().unwrap().to_string();
+    assert!(e.contains("`initial_stress[0].expression`") && e.contains("not symmetric at ("), "{e}");
+}

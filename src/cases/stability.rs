@@ -58,6 +58,7 @@ pub fn is_stable(dimension: usize, method: Method, integrator: IntegratorKind, c
                 select: None,
                 velocity: v.to_vec(),
                 sine: Some(SineSpec { axis: 0, wavenumber: k, phase: 0.5 * std::f64::consts::PI }),
+                expression: None,
             };
             s.initial_velocity = vec![mode([0.01, 0.0], std::f64::consts::PI), mode([0.0, 1e-4], 37.0)];
             let mut sim = simulation::<2, _, _>(&s, CubicSpline, Gimp)?;

@@ -149,6 +149,7 @@ fn scene(case: &str, c: &Config) -> Result<Scene, Error> {
                 select: None,
                 velocity: vec![1e-4 * (bar::YOUNG / bar::DENSITY).sqrt()],
                 sine: Some(SineSpec { axis: 0, wavenumber: std::f64::consts::PI, phase: 0.5 * std::f64::consts::PI }),
+                expression: None,
             }];
             s.run.end_time = Some(2.0 * bar::LENGTH / (bar::YOUNG / bar::DENSITY).sqrt());
             s

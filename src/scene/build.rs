@@ -457,12 +457,72 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             Some(sel) => select(&b, sel, &path)?,
             None => (0..b.particle_count()).collect(),
         };
+        if let Some(texts) = &v.expression {
+            let e = parsed(texts, &format!("{path}.expression"))?;
+            for &p in &particles {
+                for c in &e {
+                    c.at(b.position(p).as_slice())?;
+                }
+            }
+            b = b.initial_velocity(&particles, |x| Vector::<D>::from_fn(|a, _| e[a].value(x.as_slice())));
+            continue;
+        }
         let (velocity, sine) = (geometry::vector::<D>(&v.velocity, &format!("{path}.velocity"))?, v.sine);
         b = b.initial_velocity(&particles, |x| {
             velocity * sine.map_or(1.0, |s| (s.wavenumber * x[s.axis] + s.phase).sin())
         });
     }
+    for (i, s) in scene.initial_stress.iter().enumerate() {
+        let path = format!("initial_stress[{i}]");
+        let particles = match &s.select {
+            Some(sel) => select(&b, sel, &path)?,
+            None => (0..b.particle_count()).collect(),
+        };
+        let stresses: Vec<Matrix<D>> = match &s.expression {
+            None => vec![Matrix::<D>::from_fn(|r, c| s.stress[r][c]); particles.len()],
+            Some(rows) => {
+                let e: Vec<Vec<super::expression::Expression>> = rows
+                    .iter()
+                    .enumerate()
+                    .map(|(r, row)| parsed(row, &format!("{path}.expression[{r}]")))
+                    .collect::<Result<_, _>>()?;
+                particles
+                    .iter()
+                    .map(|&p| {
+                        let x = b.position(p);
+                        let mut m = Matrix::<D>::zeros();
+                        for r in 0..D {
+                            for c in 0..D {
+                                m[(r, c)] = e[r][c].at(x.as_slice())?;
+                            }
+                        }
+                        let scale = m.amax();
+                        if (m - m.transpose()).amax() > 1e-12 * scale {
+                            return Err(Error::invalid(
+                                format!("{path}.expression"),
+                                format!(
+                                    "is not symmetric at ({})",
+                                    x.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+                                ),
+                            ));
+                        }
+                        Ok(m)
+                    })
+                    .collect::<Result<_, _>>()?
+            }
+        };
+        b = b.initial_stress(&particles, &stresses);
+    }
     Ok(b)
+}
+
+/// D expressions of position, parsed (validation has refused a bad one).
+fn parsed(texts: &[String], path: &str) -> Result<Vec<super::expression::Expression>, Error> {
+    texts
+        .iter()
+        .enumerate()
+        .map(|(k, t)| super::expression::Expression::parse(t, texts.len(), &format!("{path}[{k}]")))
+        .collect()
 }
 
 /// Effects, pair terms, the nodal rule, re-typing and the time step.

@@ -21,6 +21,7 @@
 
 mod build;
 pub mod execute;
+mod expression;
 pub mod geometry;
 mod library;
 mod runner;
@@ -102,6 +103,9 @@ pub struct Scene {
     /// Initial velocities (summed, then overridden by the prescribed ones).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub initial_velocity: Vec<InitialVelocitySpec>,
+    /// Initial stresses (summed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub initial_stress: Vec<InitialStressSpec>,
     /// Effects: each one named is computed, each one left out costs nothing.
     #[serde(default)]
     pub effects: EffectsSpec,

@@ -394,11 +394,34 @@ pub struct InitialVelocitySpec {
     /// The particles (all if absent).
     #[serde(rename = "where", default, skip_serializing_if = "Option::is_none")]
     pub select: Option<SelectSpec>,
-    /// Velocity, or its amplitude with `sine` (m/s).
+    /// Velocity, or its amplitude with `sine` (m/s); empty with `expression`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub velocity: Vec<f64>,
     /// A standing-wave profile.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sine: Option<SineSpec>,
+    /// Instead of `velocity`: each component (m/s) as an expression of the
+    /// initial position `x`, `y`, `z` (m), such as `["-2.0 * y", "2.0 * x"]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expression: Option<Vec<String>>,
+}
+
+/// A stress the particles start with (summed over the entries that select
+/// a particle): uniform, or each component an expression of position.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialStressSpec {
+    /// The particles (all if absent).
+    #[serde(rename = "where", default, skip_serializing_if = "Option::is_none")]
+    pub select: Option<SelectSpec>,
+    /// The stress (D rows of D numbers, Pa, tension positive, symmetric);
+    /// empty with `expression`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stress: Vec<Vec<f64>>,
+    /// Instead of `stress`: D rows of D expressions of `x`, `y`, `z` (m),
+    /// giving Pa; the matrix must be symmetric where it is evaluated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expression: Option<Vec<Vec<String>>>,
 }
 
 /// The profile sin(k·x_axis + phase).

@@ -188,7 +188,16 @@ impl Scene {
             if let Some(sel) = &v.select {
                 selection(format!("initial_velocity[{i}].where"), sel)?;
             }
-            coords(&format!("initial_velocity[{i}].velocity"), &v.velocity, d)?;
+            match &v.expression {
+                None => coords(&format!("initial_velocity[{i}].velocity"), &v.velocity, d)?,
+                Some(e) => {
+                    let path = format!("initial_velocity[{i}].expression");
+                    if !v.velocity.is_empty() || v.sine.is_some() {
+                        return Err(Error::invalid(path, "replaces `velocity` and `sine`: give one or the other"));
+                    }
+                    expressions(&path, e, d)?;
+                }
+            }
             if let Some(s) = &v.sine {
                 if s.axis >= d {
                     return Err(Error::invalid(
@@ -201,6 +210,32 @@ impl Scene {
                         format!("initial_velocity[{i}].sine"),
                         "wavenumber and phase must be finite",
                     ));
+                }
+            }
+        }
+        for (i, s) in self.initial_stress.iter().enumerate() {
+            if let Some(sel) = &s.select {
+                selection(format!("initial_stress[{i}].where"), sel)?;
+            }
+            match &s.expression {
+                None => {
+                    let path = format!("initial_stress[{i}].stress");
+                    matrix(&path, &s.stress, d)?;
+                    if (0..d).any(|a| (0..a).any(|b| s.stress[a][b] != s.stress[b][a])) {
+                        return Err(Error::invalid(path, "must be symmetric"));
+                    }
+                }
+                Some(rows) => {
+                    let path = format!("initial_stress[{i}].expression");
+                    if !s.stress.is_empty() {
+                        return Err(Error::invalid(path, "replaces `stress`: give one or the other"));
+                    }
+                    if rows.len() != d {
+                        return Err(Error::invalid(path, format!("needs {d} rows, got {}", rows.len())));
+                    }
+                    for (r, row) in rows.iter().enumerate() {
+                        expressions(&format!("{path}[{r}]"), row, d)?;
+                    }
                 }
             }
         }
@@ -306,6 +341,25 @@ fn coords(path: &str, v: &[f64], d: usize) -> Result<(), Error> {
     }
     if v.iter().any(|x| !x.is_finite()) {
         return Err(Error::invalid(path, "every number must be finite"));
+    }
+    Ok(())
+}
+
+fn matrix(path: &str, m: &[Vec<f64>], d: usize) -> Result<(), Error> {
+    if m.len() != d || m.iter().any(|r| r.len() != d) {
+        return Err(Error::invalid(path, format!("must be {d} rows of {d} numbers")));
+    }
+    m.iter().try_for_each(|row| coords(path, row, d))
+}
+
+/// D expressions of position, each parsed now so that a malformed one is
+/// refused when the scene is read.
+fn expressions(path: &str, e: &[String], d: usize) -> Result<(), Error> {
+    if e.len() != d {
+        return Err(Error::invalid(path, format!("needs {d} expressions (the scene's dimension), got {}", e.len())));
+    }
+    for (k, text) in e.iter().enumerate() {
+        super::expression::Expression::parse(text, d, &format!("{path}[{k}]"))?;
     }
     Ok(())
 }

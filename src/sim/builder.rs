@@ -49,6 +49,8 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     /// Their affine moments over the shape function's inertia, ∇v (sized
     /// with `v`), for the affine transfer.
     v_grad: Vec<Matrix<D>>,
+    /// Initial stresses, sized to the particles when one is given.
+    stress: Vec<Matrix<D>>,
     dt: Option<f64>,
     node_mass_cutoff: f64,
 }
@@ -81,6 +83,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             retype: None,
             v: Vec::new(),
             v_grad: Vec::new(),
+            stress: Vec::new(),
             dt: None,
             node_mass_cutoff: 0.0,
         }
@@ -251,6 +254,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         }
         self
     }
+    /// Add `stress[k]` to the initial stress of particle `particles[k]`.
+    pub fn initial_stress(mut self, particles: &[usize], stress: &[Matrix<D>]) -> Self {
+        self.stress.resize(self.x.len(), Matrix::zeros());
+        for (&p, s) in particles.iter().zip(stress) {
+            self.stress[p] += s;
+        }
+        self
+    }
+    /// Position of a particle added so far.
+    pub fn position(&self, p: usize) -> Vector<D> {
+        self.x[p]
+    }
     /// A fixed time step (s) instead of the Courant number's, refused at
     /// build above the stability limit.
     pub fn fixed_dt(mut self, dt: f64) -> Self {
@@ -411,6 +426,10 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             state.v = self.v;
         }
         state.density = self.particles.rest_density.clone();
+        if !self.stress.is_empty() {
+            self.stress.resize(n, Matrix::zeros());
+            state.stress = self.stress;
+        }
         if self.transfer == VelocityTransfer::Apic {
             // The initial velocity's own affine part, so that the first P2G
             // already carries its linear part to the grid (with none, the
