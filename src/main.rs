@@ -329,6 +329,7 @@ fn print_files(out: &Path, files: &[String]) {
             "von_mises.png" => "  (picture of the final von Mises stress)".into(),
             "summary.json" => "  (figures of the run)".into(),
             f if f.starts_with("probe_") => "  (values along a probe line)".into(),
+            "history.csv" => "  (energies and momenta over time)".into(),
             _ => String::new(),
         };
         say!("  {}{what}", out.join(f).display());

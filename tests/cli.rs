@@ -190,6 +190,9 @@ fn hostile_scenes_are_refused_or_stopped_never_run_forever() {
     assert!(!ok && err.contains("--threads") && err.contains("per core"), "{err}");
     let (ok, _, err) = check("probe.toml", &base.replace("points = 21", "points = 1000000000000"));
     assert!(!ok && err.contains("`output.probe[0].points`"), "{err}");
+    // A time series that would hold more rows than memory should.
+    let (ok, _, err) = check("series.toml", &base.replace("points = 21", "points = 1000000\nevery = 1"));
+    assert!(!ok && err.contains("`output.probe[0].every`") && err.contains("rows"), "{err}");
     // A prescribed node velocity near the largest float throws points off
     // the grid: named, not a panic.
     let impact = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/hard/impact_1d.toml")).unwrap();

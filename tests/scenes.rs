@@ -297,3 +297,71 @@ fn initial_velocity_and_stress_expressions_are_exact_and_checked() {
     let e = Scene::from_toml(&shear, "shear.toml").unwrap().build().err().unwrap().to_string();
     assert!(e.contains("`initial_stress[0].expression`") && e.contains("not symmetric at ("), "{e}");
 }
+
+/// Time series: `history.csv` every 10 steps and a probe every 20, on a
+/// free coupled block translating at (1, 0.5) m/s. A rigid translation
+/// keeps the momentum, the kinetic energy and the angular momentum about
+/// the origin, and moves each probed particle by v·t; the series survive a
+/// stop and resume unchanged.
+#[test]
+fn history_and_probe_series_follow_a_rigid_translation_through_a_resume() {
+    let mut scene =
+        Scene::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/biaxial_2d.toml"))).unwrap();
+    scene.traction.clear();
+    scene.effects = Default::default();
+    scene.run = scene::RunSpec { end_time: None, steps: Some(60) };
+    scene.output.vtk_every = None;
+    scene.output.history_every = Some(10);
+    scene.output.probe[0].every = Some(20);
+    scene.output.probe[0].fields.push("displacement_x".into());
+    scene.output.von_mises_png = false;
+    scene.initial_velocity = Scene::from_toml(
+        &format!("{}\n[[initial_velocity]]\nexpression = [\"1.0\", \"0.5\"]\n", scene.to_toml()),
+        "v.toml",
+    )
+    .unwrap()
+    .initial_velocity;
+    let (a, b) = (dir("series-whole"), dir("series-parts"));
+    run(&scene, &a, &RunOptions::default()).unwrap();
+    run(&scene, &b, &RunOptions { until_step: Some(25), ..Default::default() }).unwrap();
+    run(&scene, &b, &RunOptions { resume: true, ..Default::default() }).unwrap();
+    // The resumed series is the whole one plus the sample of the step it
+    // stopped at (as its frame is).
+    for f in ["history.csv", &format!("probe_{}.csv", scene.output.probe[0].name)] {
+        let whole = std::fs::read_to_string(a.join(f)).unwrap();
+        let parts = std::fs::read_to_string(b.join(f)).unwrap();
+        let kept: Vec<&str> = parts.lines().filter(|l| !l.starts_with("25,")).collect();
+        assert_eq!(whole.lines().collect::<Vec<_>>(), kept, "{f} differs after a resume");
+        assert!(parts.lines().any(|l| l.starts_with("25,")), "{f}: no sample at the stop");
+    }
+    let csv = |f: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(a.join(f))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let history = csv("history.csv");
+    let steps: Vec<f64> = history.iter().map(|r| r[0]).collect();
+    assert_eq!(steps, [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]);
+    for r in &history {
+        // kinetic, momentum x, y, angular momentum z against the first row.
+        for (c, what) in [(2, "kinetic energy"), (4, "momentum x"), (5, "momentum y"), (6, "angular momentum")] {
+            let (v, v0) = (r[c], history[0][c]);
+            assert!((v - v0).abs() <= 1e-12 * v0.abs().max(1e-300), "{what} at step {}: {v:e} against {v0:e}", r[0]);
+        }
+    }
+    let probe = csv(&format!("probe_{}.csv", scene.output.probe[0].name));
+    let header = std::fs::read_to_string(a.join(format!("probe_{}.csv", scene.output.probe[0].name))).unwrap();
+    let header: Vec<&str> = header.lines().next().unwrap().split(',').collect();
+    assert_eq!(&header[..2], ["step", "time"]);
+    let rows_per_sample = scene.output.probe[0].points;
+    assert_eq!(probe.len(), 4 * rows_per_sample, "samples at steps 0, 20, 40, 60");
+    let ux = header.iter().position(|h| *h == "displacement_x").unwrap();
+    for r in &probe {
+        assert!((r[ux] - r[1]).abs() <= 1e-12, "displacement {} at t = {}", r[ux], r[1]);
+    }
+    std::fs::remove_dir_all(&a).ok();
+    std::fs::remove_dir_all(&b).ok();
+}

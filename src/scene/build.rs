@@ -162,8 +162,30 @@ where
             ),
         ));
     }
+    // A time series is held in memory (and in checkpoints) until it is written.
+    let rows = |points: usize, every: u64| points as f64 * (steps / every as f64 + 2.0);
+    let series = scene
+        .output
+        .probe
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| p.every.map(|k| (format!("output.probe[{i}].every"), rows(p.points, k))));
+    let history = scene.output.history_every.map(|k| ("output.history_every".to_string(), rows(1, k)));
+    for (path, n) in series.chain(history) {
+        if n > MAX_SERIES_ROWS {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "gives {n:.3e} rows over the run's {steps:.3e} steps, more than a series may hold ({MAX_SERIES_ROWS:e}): sample less often"
+                ),
+            ));
+        }
+    }
     Ok(())
 }
+
+/// Most rows a time series (a probe with `every`, the history) may have.
+pub const MAX_SERIES_ROWS: f64 = 1e7;
 
 /// The grid a scene names, or the one covering its bodies, and the bodies' solids.
 pub(super) fn grid_of<const D: usize>(scene: &Scene) -> Result<(crate::grid::Grid<D>, Vec<geometry::Solid<D>>), Error> {

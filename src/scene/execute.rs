@@ -74,7 +74,56 @@ struct RunCheckpoint {
     /// [`physics_of`] the scene.
     physics: String,
     frames: Vec<(f64, String)>,
+    series: Series,
     sim: crate::checkpoint::Checkpoint,
+}
+
+/// The rows of the time series a run writes so far: each probe's (empty
+/// for a probe sampled only at the end) and the history's.
+#[derive(Clone, Default, serde::Serialize, serde::Deserialize)]
+struct Series {
+    probes: Vec<Vec<Vec<String>>>,
+    history: Vec<Vec<String>>,
+}
+
+impl Series {
+    /// Append the samples due at this step: those whose interval divides
+    /// it, and every one at `last`.
+    fn sample(&mut self, r: &dyn Runner, last: bool) {
+        let out = &r.scene().output;
+        let due = |k: Option<u64>| k.is_some_and(|k| last || r.step().is_multiple_of(k));
+        self.probes.resize(out.probe.len(), Vec::new());
+        let at = [r.step().to_string(), format!("{:e}", r.time())];
+        for (p, rows) in out.probe.iter().zip(&mut self.probes) {
+            // A sample is taken once per step, even if asked again at the end.
+            let fresh = rows.last().is_none_or(|row| row[0] != at[0]);
+            if due(p.every) && fresh {
+                rows.extend(r.probe(p).1.into_iter().map(|row| at.iter().cloned().chain(row).collect()));
+            }
+        }
+        let fresh = self.history.last().is_none_or(|row| row[0] != at[0]);
+        if due(out.history_every) && fresh {
+            let s = r.report();
+            let mut row = at.to_vec();
+            row.extend(
+                [s.kinetic, s.internal].iter().chain(&s.momentum).chain(&s.angular_momentum).map(|v| format!("{v:e}")),
+            );
+            self.history.push(row);
+        }
+    }
+}
+
+/// The history's CSV header in `d` dimensions.
+fn history_header(d: usize) -> Vec<String> {
+    let axes = ["x", "y", "z"];
+    let mut h: Vec<String> = ["step", "time", "kinetic", "stress_work"].map(String::from).to_vec();
+    h.extend((0..d).map(|a| format!("momentum_{}", axes[a])));
+    h.extend(match d {
+        2 => vec!["angular_momentum_z".to_string()],
+        3 => axes.iter().map(|a| format!("angular_momentum_{a}")).collect(),
+        _ => vec![],
+    });
+    h
 }
 
 /// What a checkpoint must agree on with the scene that resumes it: all
@@ -111,6 +160,7 @@ pub fn execute(
     let every = runner.scene().output.vtk_every;
     let physics = physics_of(runner.scene());
     let mut frames: Vec<(f64, String)> = Vec::new();
+    let mut series = Series::default();
     if !options.resume {
         // A checkpoint left by an earlier run in this folder is not this run's.
         let _ = std::fs::remove_file(out.join(CHECKPOINT));
@@ -129,6 +179,7 @@ pub fn execute(
         }
         runner.restore(&cp.sim)?;
         frames = cp.frames;
+        series = cp.series;
     }
     let start = runner.report();
     progress(runner.step(), total);
@@ -146,8 +197,20 @@ pub fn execute(
     if every.is_some() && !options.resume {
         write_frame(runner, &mut frames, "")?;
     }
-    let save = |r: &dyn Runner, frames: &[(f64, String)]| {
-        let cp = RunCheckpoint { physics: physics.clone(), frames: frames.to_vec(), sim: r.checkpoint() };
+    if !options.resume {
+        series.sample(runner, false);
+    }
+    let intervals: Vec<u64> = {
+        let o = &runner.scene().output;
+        o.probe.iter().filter_map(|p| p.every).chain(o.history_every).collect()
+    };
+    let save = |r: &dyn Runner, frames: &[(f64, String)], series: &Series| {
+        let cp = RunCheckpoint {
+            physics: physics.clone(),
+            frames: frames.to_vec(),
+            series: series.clone(),
+            sim: r.checkpoint(),
+        };
         crate::checkpoint::write(&out.join(CHECKPOINT), &cp)
     };
     let interrupted = || options.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed));
@@ -168,16 +231,19 @@ pub fn execute(
             break;
         }
         let step = runner.step();
-        let n = chunk.min(next(step, every)).min(next(step, options.checkpoint_every)).min(stop - step);
+        let sampled = intervals.iter().map(|&k| next(step, Some(k))).min().unwrap_or(u64::MAX);
+        let n = chunk.min(next(step, every)).min(next(step, options.checkpoint_every)).min(sampled).min(stop - step);
         if let Err(e) = runner.advance(n) {
             write_frame(runner, &mut frames, "_last_finite")?;
+            series.sample(runner, true);
             stopped = Some(e.to_string());
-            finish(runner, out, start, &frames, t0, stopped)?;
+            finish(runner, out, start, &frames, &series, t0, stopped)?;
             return Err(e);
         }
         progress(runner.step(), total);
         let step = runner.step();
         let interrupt = step < total && interrupted();
+        series.sample(runner, step == total || step == stop || interrupt);
         // Frames at every k-th step, the last one, the one a run is asked
         // to stop at and the one it is interrupted at.
         if every.is_some_and(|k| step.is_multiple_of(k) || step == total || step == stop || interrupt) {
@@ -185,18 +251,18 @@ pub fn execute(
         }
         let at_checkpoint = options.checkpoint_every.is_some_and(|k| step.is_multiple_of(k));
         if step < total && (at_checkpoint || step == stop || interrupt) {
-            save(runner, &frames)?;
+            save(runner, &frames, &series)?;
         }
         if interrupt {
             let e = Error::Interrupted { step, out: out.to_path_buf() };
-            finish(runner, out, start, &frames, t0, Some(format!("interrupted: {e}")))?;
+            finish(runner, out, start, &frames, &series, t0, Some(format!("interrupted: {e}")))?;
             return Err(e);
         }
     }
     if runner.step() < total {
         stopped = Some(format!("asked to stop at step {stop}; resume from {}", out.join(CHECKPOINT).display()));
     }
-    finish(runner, out, start, &frames, t0, stopped)
+    finish(runner, out, start, &frames, &series, t0, stopped)
 }
 
 /// Write what a run ends with (pictures, probes, `summary.json`).
@@ -205,6 +271,7 @@ fn finish(
     out: &Path,
     start: StepReport,
     frames: &[(f64, String)],
+    series: &Series,
     t0: Instant,
     stopped: Option<String>,
 ) -> Result<RunSummary, Error> {
@@ -217,12 +284,22 @@ fn finish(
     if runner.scene().output.von_mises_png && runner.draw_von_mises(&out.join("von_mises.png"))? {
         files.push("von_mises.png".into());
     }
-    for probe in &runner.scene().output.probe {
-        let (header, rows) = runner.probe(probe);
+    for (i, probe) in runner.scene().output.probe.iter().enumerate() {
+        let (mut header, mut rows) = runner.probe(probe);
+        if probe.every.is_some() {
+            header.splice(0..0, ["step".to_string(), "time".to_string()]);
+            rows = series.probes.get(i).cloned().unwrap_or_default();
+        }
         let name = format!("probe_{}.csv", probe.name);
         let header: Vec<&str> = header.iter().map(String::as_str).collect();
         write_csv(&out.join(&name), &header, &rows)?;
         files.push(name);
+    }
+    if runner.scene().output.history_every.is_some() {
+        let header = history_header(runner.scene().dimension);
+        let header: Vec<&str> = header.iter().map(String::as_str).collect();
+        write_csv(&out.join("history.csv"), &header, &series.history)?;
+        files.push("history.csv".into());
     }
     if out.join(CHECKPOINT).exists() {
         files.push(CHECKPOINT.into());

@@ -78,6 +78,9 @@ pub struct StepReport {
     pub internal: f64,
     /// Momentum (kg m/s).
     pub momentum: Vec<f64>,
+    /// Angular momentum about the origin (kg m²/s): none in 1-D, J_z in
+    /// 2-D, (J_x, J_y, J_z) in 3-D.
+    pub angular_momentum: Vec<f64>,
 }
 
 struct SceneSim<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
@@ -260,6 +263,11 @@ where
             kinetic: d.kinetic,
             internal: d.internal,
             momentum: d.momentum.iter().copied().collect(),
+            angular_momentum: match D {
+                2 => vec![d.angular_momentum[(0, 1)]],
+                3 => vec![d.angular_momentum[(1, 2)], d.angular_momentum[(2, 0)], d.angular_momentum[(0, 1)]],
+                _ => Vec::new(),
+            },
         }
     }
     fn write_vtk(&self, path: &Path) -> Result<(), Error> {

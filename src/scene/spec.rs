@@ -603,9 +603,14 @@ pub struct OutputSpec {
     /// Write a PNG map of the final von Mises stress (2-D).
     #[serde(default)]
     pub von_mises_png: bool,
-    /// Values sampled along lines at the end of the run, one CSV each.
+    /// Values sampled along lines at the end of the run (or every few
+    /// steps), one CSV each.
     #[serde(default)]
     pub probe: Vec<ProbeSpec>,
+    /// Write `history.csv`: the body sums (energies, momentum, angular
+    /// momentum) every this many steps and at the last one; none if absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history_every: Option<u64>,
 }
 
 /// A line of sample points from `from` to `to`; at each, the particle
@@ -625,6 +630,10 @@ pub struct ProbeSpec {
     /// Fields: `stress_ij`, `strain_ij`, `velocity_i`, `displacement_i` (i, j
     /// among x, y, z), `von_mises`, `density`, `scheme` (0 SPH, 1 MPM).
     pub fields: Vec<String>,
+    /// Sample every this many steps (and at the last one) instead of only
+    /// at the end: the CSV then starts with `step` and `time` columns.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub every: Option<u64>,
 }
 
 /// What a probe field reads from a particle.

@@ -319,6 +319,12 @@ impl Scene {
         if self.output.vtk_every == Some(0) {
             return Err(Error::invalid("output.vtk_every", "must be at least 1"));
         }
+        if self.output.history_every == Some(0) {
+            return Err(Error::invalid("output.history_every", "must be at least 1"));
+        }
+        if let Some(i) = self.output.probe.iter().position(|p| p.every == Some(0)) {
+            return Err(Error::invalid(format!("output.probe[{i}].every"), "must be at least 1"));
+        }
         Ok(())
     }
 }
