@@ -183,9 +183,9 @@ fn a_resumed_plastic_run_carries_the_material_history() {
 
 /// A 1-D rock column on a held base under gravity, `scheme` everywhere
 /// (or `coupled`: SPH on 0.3 < x < 0.7, MPM around it),
-/// with or without the geostatic initial stress σ(x) = −ρg(L − x).
-fn column(scheme: &str, prestressed: bool) -> Scene {
-    let stress = if prestressed { "[[initial_stress]]\nexpression = [[\"-2000.0 * 9.81 * (1.0 - x)\"]]\n" } else { "" };
+/// with the geostatic initial stress σ(x) = −ρg(L − x).
+fn column(scheme: &str) -> Scene {
+    let stress = "[[initial_stress]]\nexpression = [[\"-2000.0 * 9.81 * (1.0 - x)\"]]\n";
     // The base holds the column through the grid in MPM (its nodes carry the
     // reaction), through its lowest particle layers in SPH.
     let (scheme, region) = match scheme {
@@ -235,35 +235,31 @@ end_time = 0.0141
 /// L/c = 14.1 ms, is when it moves fastest).
 #[test]
 fn a_geostatic_initial_stress_holds_a_column_at_rest() {
-    for scheme in ["mpm", "sph", "coupled"] {
-        let (dir_a, dir_b) = (dir(&format!("column-free-{scheme}")), dir(&format!("column-pre-{scheme}")));
-        let free = run(&column(scheme, false), &dir_a, &RunOptions::default()).unwrap();
-        let held = run(&column(scheme, true), &dir_b, &RunOptions::default()).unwrap();
+    // Kinetic energy at the end, prestressed over unstressed.
+    let compare = |label: &str, held: &Scene| {
+        let mut free = held.clone();
+        free.initial_stress.clear();
+        let (dir_a, dir_b) = (dir(&format!("column-free-{label}")), dir(&format!("column-held-{label}")));
+        let free = run(&free, &dir_a, &RunOptions::default()).unwrap();
+        let held = run(held, &dir_b, &RunOptions::default()).unwrap();
         let ratio = held.end.kinetic / free.end.kinetic;
         println!(
-            "{scheme}: kinetic energy at T/4 {:.3e} J prestressed, {:.3e} J not (ratio {ratio:.2e})",
+            "{label}: kinetic energy at T/4 {:.3e} J prestressed, {:.3e} J not (ratio {ratio:.2e})",
             held.end.kinetic, free.end.kinetic
         );
-        assert!(free.end.kinetic > 0.0 && ratio < 1e-4, "{scheme}: ratio {ratio:.3e}");
+        assert!(free.end.kinetic > 0.0 && ratio < 1e-4, "{label}: ratio {ratio:.3e}");
         std::fs::remove_dir_all(&dir_a).ok();
         std::fs::remove_dir_all(&dir_b).ok();
+    };
+    for scheme in ["mpm", "sph", "coupled"] {
+        compare(scheme, &column(scheme));
     }
     // In 2-D, `scenes/geostatic_2d.toml`: a coupled column on a held base
     // between rollers, σ_xx = K₀σ_yy.
-    let held = Scene::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/geostatic_2d.toml"))).unwrap();
-    let mut free = held.clone();
-    free.initial_stress.clear();
-    let (dir_a, dir_b) = (dir("geostatic-free"), dir("geostatic-held"));
-    let free = run(&free, &dir_a, &RunOptions::default()).unwrap();
-    let held = run(&held, &dir_b, &RunOptions::default()).unwrap();
-    let ratio = held.end.kinetic / free.end.kinetic;
-    println!(
-        "2-D: kinetic energy at T/4 {:.3e} J prestressed, {:.3e} J not (ratio {ratio:.2e})",
-        held.end.kinetic, free.end.kinetic
+    compare(
+        "2-D",
+        &Scene::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/geostatic_2d.toml"))).unwrap(),
     );
-    assert!(free.end.kinetic > 0.0 && ratio < 1e-4, "2-D: ratio {ratio:.3e}");
-    std::fs::remove_dir_all(&dir_a).ok();
-    std::fs::remove_dir_all(&dir_b).ok();
 }
 
 /// Initial velocity as an expression: a rigid rotation v = ω × x is given

@@ -480,7 +480,7 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             None => (0..b.particle_count()).collect(),
         };
         if let Some(texts) = &v.expression {
-            let e = parsed(texts, &format!("{path}.expression"))?;
+            let e = super::expression::Expression::parse_all(texts, D, &format!("{path}.expression"))?;
             for &p in &particles {
                 for c in &e {
                     c.at(b.position(p).as_slice())?;
@@ -506,7 +506,9 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
                 let e: Vec<Vec<super::expression::Expression>> = rows
                     .iter()
                     .enumerate()
-                    .map(|(r, row)| parsed(row, &format!("{path}.expression[{r}]")))
+                    .map(|(r, row)| {
+                        super::expression::Expression::parse_all(row, D, &format!("{path}.expression[{r}]"))
+                    })
                     .collect::<Result<_, _>>()?;
                 particles
                     .iter()
@@ -536,15 +538,6 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         b = b.initial_stress(&particles, &stresses);
     }
     Ok(b)
-}
-
-/// D expressions of position, parsed (validation has refused a bad one).
-fn parsed(texts: &[String], path: &str) -> Result<Vec<super::expression::Expression>, Error> {
-    texts
-        .iter()
-        .enumerate()
-        .map(|(k, t)| super::expression::Expression::parse(t, texts.len(), &format!("{path}[{k}]")))
-        .collect()
 }
 
 /// Effects, pair terms, the nodal rule, re-typing and the time step.

@@ -37,12 +37,16 @@ impl Expression {
         Ok(Self { flat, axes, text: text.into(), path: path.into() })
     }
 
+    /// Each of `texts`, its field `path[k]`.
+    pub(super) fn parse_all(texts: &[String], d: usize, path: &str) -> Result<Vec<Self>, Error> {
+        texts.iter().enumerate().map(|(k, t)| Self::parse(t, d, &format!("{path}[{k}]"))).collect()
+    }
+
     /// The value at position `x`; not finite is an error naming the field
     /// and the position.
     pub(super) fn at(&self, x: &[f64]) -> Result<f64, Error> {
-        let vars: Vec<f64> = self.axes.iter().map(|&a| x[a]).collect();
         let where_ = || x.iter().map(|c| format!("{c}")).collect::<Vec<_>>().join(", ");
-        match self.flat.eval(&vars) {
+        match self.eval(x) {
             Ok(v) if v.is_finite() => Ok(v),
             Ok(v) => Err(Error::invalid(&self.path, format!("`{}` is {v} at ({})", self.text, where_()))),
             Err(e) => Err(Error::invalid(&self.path, format!("`{}` at ({}): {e}", self.text, where_()))),
@@ -52,7 +56,11 @@ impl Expression {
     /// The value at `x`, NaN where it cannot be evaluated (for the
     /// difference quotients taken near a particle already checked by [`Self::at`]).
     pub(super) fn value(&self, x: &[f64]) -> f64 {
+        self.eval(x).unwrap_or(f64::NAN)
+    }
+
+    fn eval(&self, x: &[f64]) -> exmex::ExResult<f64> {
         let vars: Vec<f64> = self.axes.iter().map(|&a| x[a]).collect();
-        self.flat.eval(&vars).unwrap_or(f64::NAN)
+        self.flat.eval(&vars)
     }
 }

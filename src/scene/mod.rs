@@ -143,10 +143,8 @@ impl Scene {
         toml::from_str(text).map_err(|e| {
             let at = e.span().map_or(0, |s| s.start);
             let (line, col) = line_col(text, at);
-            let message = number_expected(e.message(), text, line).unwrap_or_else(|| {
-                let field = field_at(text, line);
-                format!("`{}`: {}", if field.is_empty() { "(top level)" } else { &field }, e.message().trim())
-            });
+            let message = number_expected(e.message(), text, line)
+                .unwrap_or_else(|| format!("`{}`: {}", field_at(text, line), e.message().trim()));
             Error::Scene { file: file.into(), line, column: col, message }
         })
     }
@@ -252,7 +250,6 @@ fn read_text(path: &std::path::Path) -> Result<String, Error> {
         let valid = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or("");
         let (line, column) = line_col(valid, at);
         let field = field_at(valid, line);
-        let field = if field.is_empty() { "(top level)".to_string() } else { field };
         Error::Scene { file, line, column, message: format!("`{field}`: not UTF-8 text (byte {at})") }
     })
 }
@@ -266,8 +263,14 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// The field at `line`: the table header above it (with the index of each
-/// array of tables it is in: `bodies[1].shape`) and the key on the line.
+/// array of tables it is in: `bodies[1].shape`) and the key on the line;
+/// `(top level)` above every header and key.
 fn field_at(text: &str, line: usize) -> String {
+    let field = header_and_key(text, line);
+    if field.is_empty() { "(top level)".into() } else { field }
+}
+
+fn header_and_key(text: &str, line: usize) -> String {
     let lines: Vec<&str> = text.lines().collect();
     let upto = &lines[..line.min(lines.len())];
     let header = |l: &str| -> Option<(bool, String)> {
@@ -318,20 +321,9 @@ fn number_expected(message: &str, text: &str, line: usize) -> Option<String> {
     if !message.contains("float") {
         return None;
     }
-    let lines: Vec<&str> = text.lines().collect();
-    let here = lines.get(line.checked_sub(1)?)?;
-    let (key, value) = here.split_once('=')?;
-    let table = lines[..line - 1].iter().rev().map(|l| l.trim()).find(|l| l.starts_with('['));
-    let table = table.map(|t| {
-        let name = t.trim_start_matches('[').split(']').next().unwrap_or("").trim();
-        if t.starts_with("[[") { format!("{name}[].") } else { format!("{name}.") }
-    });
+    let (_, value) = text.lines().nth(line.checked_sub(1)?)?.split_once('=')?;
     let value = value.split('#').next().unwrap_or("").trim();
-    Some(format!(
-        "`{}{}` needs a number (such as 0.1, 2e11 or -3), got `{value}`",
-        table.unwrap_or_default(),
-        key.trim()
-    ))
+    Some(format!("`{}` needs a number (such as 0.1, 2e11 or -3), got `{value}`", field_at(text, line)))
 }
 
 /// Where a validated field sits in the text: the span of the deepest part of

@@ -50,7 +50,10 @@ fn errors_name_file_line_column_and_field() {
     let line = text.lines().position(|l| l.starts_with("spacing = np.float64")).unwrap() + 1;
     let e = err(&text);
     assert!(e.starts_with(&format!("bad.toml:{line}:")), "{e}");
-    assert!(e.contains("bodies[].spacing") && e.contains("needs a number") && e.contains("np.float64(0.0005)"), "{e}");
+    assert!(
+        e.contains("`bodies[0].spacing`") && e.contains("needs a number") && e.contains("np.float64(0.0005)"),
+        "{e}"
+    );
     // An unknown name: couplings are looked up when building (a program's
     // library may add its own), and the error is still located.
     let text = PLATE.replace("coupling = \"consistent\"", "coupling = \"magic\"");

@@ -364,10 +364,7 @@ fn expressions(path: &str, e: &[String], d: usize) -> Result<(), Error> {
     if e.len() != d {
         return Err(Error::invalid(path, format!("needs {d} expressions (the scene's dimension), got {}", e.len())));
     }
-    for (k, text) in e.iter().enumerate() {
-        super::expression::Expression::parse(text, d, &format!("{path}[{k}]"))?;
-    }
-    Ok(())
+    super::expression::Expression::parse_all(e, d, path).map(|_| ())
 }
 
 fn ramp(path: &str, r: &RampSpec) -> Result<(), Error> {
