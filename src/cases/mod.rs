@@ -14,3 +14,4 @@ pub mod stability;
 pub mod study;
 pub mod tension;
 pub mod validate;
+pub mod vibration;

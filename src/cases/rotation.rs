@@ -73,12 +73,25 @@ pub struct Spin {
     /// Coupled only: the plane x = `interface` × side between the SPH and
     /// the MPM region (0.5, through the centre, by default).
     pub interface: f64,
+    /// SPH's default hourglass control ([`crate::coupling::adjoint::Hourglass::DEFAULT`]);
+    /// off by default here, since the case measures what the transfers
+    /// themselves keep, energy among it, and the control dissipates.
+    pub hourglass: bool,
 }
 
 impl Spin {
     /// A spin at [`EDGE_SPEED`], without re-typing.
     pub fn new(cells: usize, method: Method, nodal_velocity: NodalRule, integrator: IntegratorKind) -> Self {
-        Self { cells, method, nodal_velocity, integrator, edge_speed: EDGE_SPEED, retype: false, interface: 0.5 }
+        Self {
+            cells,
+            method,
+            nodal_velocity,
+            integrator,
+            edge_speed: EDGE_SPEED,
+            retype: false,
+            interface: 0.5,
+            hourglass: false,
+        }
     }
 
     /// ρv² over ρcv at this spin's edge speed, i.e. v/c.
@@ -123,6 +136,9 @@ where
     // over a quarter turn.
     let block = BlockSpec { size: SIZE, cell, spacing: 0.5 * cell, interface: spec.interface * SIZE, padding: 2.0 };
     let mut b = block::builder::<D, _>(&block, spec.method, shape)?.nodal_velocity(spec.nodal_velocity);
+    if !spec.hourglass {
+        b = b.no_hourglass();
+    }
     if spec.retype {
         let plane = block.interface;
         b = b.retype(Box::new(move |x: &Vector<D>| if x[0] < plane { Scheme::Sph } else { Scheme::Mpm }));

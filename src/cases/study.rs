@@ -44,7 +44,8 @@ pub struct Config {
     pub kernel: KernelName,
     /// Integrator.
     pub integrator: IntegratorKind,
-    /// Hourglass control of SPH pairs (coefficient 0.1), an effect the scene names.
+    /// Hourglass control of SPH pairs, on by default ([`crate::coupling::adjoint::Hourglass::DEFAULT`]);
+    /// `false` turns it off.
     pub hourglass: bool,
     /// How material points take their velocity from the grid.
     pub transfer: VelocityTransfer,
@@ -57,7 +58,7 @@ impl Config {
         shape: ShapeFnName::Gimp,
         kernel: KernelName::CubicSpline,
         integrator: IntegratorKind::PredictorCorrector,
-        hourglass: false,
+        hourglass: true,
         transfer: VelocityTransfer::Flip,
     };
 
@@ -74,7 +75,7 @@ impl Config {
             Config { integrator: IntegratorKind::SymplecticEuler, ..b },
             // The one-transfer MPM step (update stress last), the fast choice.
             Config { method: Method::Mpm, integrator: IntegratorKind::SymplecticEuler, ..b },
-            Config { hourglass: true, ..b },
+            Config { hourglass: false, ..b },
             // B-splines: with FLIP in the default step, and with the affine
             // transfer in the one it needs.
             Config { shape: ShapeFnName::QuadraticBspline, ..b },
@@ -104,7 +105,7 @@ impl Config {
             KernelName::CubicSpline => "cubic",
             KernelName::WendlandC2 => "wendland-c2",
         };
-        let hg = if self.hourglass { "+hourglass" } else { "" };
+        let hg = if self.hourglass { "" } else { "-hourglass" };
         let apic = if self.transfer == VelocityTransfer::Apic { "+apic" } else { "" };
         format!("{}/{}/{kernel}/{}{hg}{apic}", self.method.name(), self.shape.name(), self.integrator.name())
     }
@@ -166,8 +167,8 @@ fn scene(case: &str, c: &Config) -> Result<Scene, Error> {
     s.numerics.shape_function = c.shape;
     s.numerics.kernel = c.kernel;
     s.numerics.transfer = c.transfer;
-    if c.hourglass {
-        s.effects.hourglass = Some(crate::coupling::adjoint::Hourglass { coefficient: 0.1, stiffness: 0.0 });
+    if !c.hourglass {
+        s.effects.hourglass = Some(crate::scene::HourglassSpec::Default(false));
     }
     Ok(s)
 }

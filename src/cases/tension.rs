@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::Dim;
 use crate::particles::Scheme;
-use crate::scene::{Scene, SchemeName, ShapeSpec};
+use crate::scene::{HourglassSpec, Scene, SchemeName, ShapeSpec};
 use crate::shape::Gimp;
 use crate::sph::ArtificialStress;
 use crate::sph::neighbors::nearest_neighbour_ratio;
@@ -30,9 +30,10 @@ pub enum Cure {
     /// Monaghan–Gray artificial stress, f = W(r)/W(Δp) (ε 0.3, n 4).
     ArtificialStress,
     /// The same with the factor fⁿ − f₀ⁿ that vanishes at rest
-    /// ([`ArtificialStress::vanish_at_rest`]); the scene's own choice.
+    /// ([`ArtificialStress::vanish_at_rest`]).
     VanishingArtificialStress,
-    /// Hourglass control (coefficient 0.1, stiffness 0.1), no artificial stress.
+    /// Hourglass control ([`Hourglass::DEFAULT`], what the scene files get),
+    /// no artificial stress.
     Hourglass,
 }
 
@@ -98,9 +99,11 @@ pub fn scene(dimension: usize, cure: Cure, pure_sph: bool) -> Result<Scene, Erro
         Cure::ArtificialStress => Some(ArtificialStress::default()),
         Cure::VanishingArtificialStress => Some(ArtificialStress { vanish_at_rest: true, ..Default::default() }),
     };
-    if cure == Cure::Hourglass {
-        s.effects.hourglass = Some(Hourglass { coefficient: 0.1, stiffness: 0.1 });
-    }
+    // Each cure alone: the default hourglass control only in its own row.
+    s.effects.hourglass = Some(match cure {
+        Cure::Hourglass => HourglassSpec::Custom(Hourglass::DEFAULT),
+        _ => HourglassSpec::Default(false),
+    });
     Ok(s)
 }
 

@@ -102,6 +102,12 @@ pub const CASES: &[Case] = &[
         run: shock_1d,
     },
     Case {
+        name: "vibration",
+        about: "free bar in its first mode at 1 % strain for five periods, SPH in the middle (coupled) and everywhere, 1-D and 2-D, default SPH: no energy growth, no pairing, the mode kept",
+        figures: "cargo test --release --test physics vibrat -- --ignored --nocapture",
+        run: vibration,
+    },
+    Case {
         name: "plate-hole",
         about: "plate with a hole in tension, 10 particles per radius: SCF against Howland's 3.14, no step at the band",
         figures: "cargo run --release --example plate_with_hole_2d",
@@ -323,6 +329,29 @@ fn shock_1d() -> Result<Vec<Measure>, Error> {
         // part of the initial jump its grid cannot see.
         if coupled || numerics == Numerics::Apic {
             out.push(Measure::at_most(format!("{label}: plateau velocity (of V)"), r.velocity, 0.02));
+        }
+    }
+    Ok(out)
+}
+
+fn vibration() -> Result<Vec<Measure>, Error> {
+    use crate::cases::vibration::{Bar, run};
+    let mut out = Vec::new();
+    for (dimension, cell) in [(1, 0.005), (2, 0.02)] {
+        for pure_sph in [false, true] {
+            let r = run(&Bar { dimension, cell, pure_sph, hourglass: true })?;
+            let label = format!("{dimension}-D {}", if pure_sph { "SPH" } else { "coupled" });
+            if let Some(step) = r.broke_at {
+                return Err(Error::invalid("vibration", format!("{label}: the bar broke down at step {step}")));
+            }
+            out.push(Measure::at_most(format!("{label}: largest energy gain"), r.energy_growth, 1e-4));
+            out.push(Measure::at_most(format!("{label}: energy lost"), 1.0 - r.energy_end, 1e-2));
+            out.push(Measure::at_least(
+                format!("{label}: nearest neighbour / initial"),
+                r.nearest_neighbour_ratio,
+                0.9,
+            ));
+            out.push(Measure::at_most(format!("{label}: velocity error after 5 periods"), r.velocity_error, 0.1));
         }
     }
     Ok(out)

@@ -3,8 +3,9 @@
 
 use super::library::{Hooked, Hooks};
 use super::{BuiltinMaterials, MAX_GRID_NODES, MAX_PARTICLES, MaterialLibrary, NewBody};
-use super::{Idealisation, MaterialSpec, RampSpec, Scene, StressRate, geometry};
+use super::{HourglassSpec, Idealisation, MaterialSpec, RampSpec, Scene, StressRate, geometry};
 use crate::bc::{LayerStress, ParticleVelocity, Ramp, Traction};
+use crate::coupling::adjoint::Hourglass;
 use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::material::{Constitutive, Jaumann, LinearElastic};
@@ -563,8 +564,11 @@ fn add_effects_and_numerics<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     if let Some(c) = fx.damping {
         b = b.damping(c);
     }
-    if let Some(h) = fx.hourglass {
-        b = b.hourglass(h);
+    match fx.hourglass {
+        None => {}
+        Some(HourglassSpec::Default(true)) => b = b.hourglass(Hourglass::DEFAULT),
+        Some(HourglassSpec::Default(false)) => b = b.no_hourglass(),
+        Some(HourglassSpec::Custom(h)) => b = b.hourglass(h),
     }
     b = b.nodal_velocity(scene.numerics.nodal_velocity).transfer(scene.numerics.transfer);
     if scene.retype {

@@ -216,8 +216,11 @@ where
         if m.artificial_stress.is_some() {
             v.push("artificial stress".into());
         }
-        if m.hourglass.is_some() {
-            v.push("hourglass control".into());
+        if let Some(h) = &m.hourglass {
+            v.push(format!(
+                "hourglass control of SPH pairs (coefficient {}, stiffness {})",
+                h.coefficient, h.stiffness
+            ));
         }
         v.extend(m.effects.iter().map(|e| e.name().to_string()));
         let bcs = &m.bcs;

@@ -476,9 +476,48 @@ pub struct EffectsSpec {
     /// Mass-proportional damping dv/dt −= c v, c in 1/s.
     #[serde(default)]
     pub damping: Option<f64>,
-    /// Hourglass control of SPH pairs (adjoint couplings only).
+    /// Hourglass control of SPH pairs (adjoint couplings only). Left out,
+    /// an adjoint coupling applies its default to SPH particles; `false`
+    /// turns it off.
     #[serde(default)]
-    pub hourglass: Option<crate::coupling::adjoint::Hourglass>,
+    pub hourglass: Option<HourglassSpec>,
+}
+
+/// `effects.hourglass`: `true` (the default, [`Hourglass::DEFAULT`]),
+/// `false` (none), or `{ coefficient, stiffness }`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HourglassSpec {
+    /// `true` or `false`.
+    Default(bool),
+    /// These coefficients.
+    Custom(Hourglass),
+}
+
+use crate::coupling::adjoint::Hourglass;
+
+impl Serialize for HourglassSpec {
+    fn serialize<Se: serde::Serializer>(&self, s: Se) -> Result<Se::Ok, Se::Error> {
+        match self {
+            HourglassSpec::Default(on) => s.serialize_bool(*on),
+            HourglassSpec::Custom(h) => h.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for HourglassSpec {
+    fn deserialize<De: serde::Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        use serde::de::Error as _;
+        match toml::Value::deserialize(d)? {
+            toml::Value::Boolean(on) => Ok(HourglassSpec::Default(on)),
+            v @ toml::Value::Table(_) => Hourglass::deserialize(v)
+                .map(HourglassSpec::Custom)
+                .map_err(|e| De::Error::custom(format!("{{ coefficient, stiffness }}: {}", with_keys(&e)))),
+            other => Err(De::Error::custom(format!(
+                "expected `true`, `false` or {{ coefficient, stiffness }}, got a {}",
+                other.type_str()
+            ))),
+        }
+    }
 }
 
 /// SPH kernels by name.

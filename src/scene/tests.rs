@@ -276,3 +276,35 @@ steps = 60
     let e = Scene::from_toml(&text("axes = [2]"), "grip.toml").unwrap_err().to_string();
     assert!(e.contains("particle_velocity[0].axes") && e.contains("below 2"), "{e}");
 }
+
+#[test]
+fn hourglass_control_is_on_by_default_for_sph_under_an_adjoint_coupling_and_can_be_turned_off() {
+    use crate::coupling::adjoint::Hourglass;
+    let build = |text: &str| {
+        crate::scene::simulation::<2, _, _>(
+            &Scene::from_toml(text, "s.toml").unwrap(),
+            crate::kernel::CubicSpline,
+            crate::shape::Gimp,
+        )
+        .map(|s| s.model.hourglass)
+    };
+    assert_eq!(build(PLATE).unwrap(), Some(Hourglass::DEFAULT));
+    let off = PLATE.replace("[effects]", "[effects]\nhourglass = false");
+    assert_eq!(build(&off).unwrap(), None);
+    let custom = PLATE.replace("[effects]", "[effects]\nhourglass = { coefficient = 0.2, stiffness = 0.0 }");
+    assert_eq!(build(&custom).unwrap(), Some(Hourglass { coefficient: 0.2, stiffness: 0.0 }));
+    let s = Scene::from_toml(&custom, "s.toml").unwrap();
+    assert_eq!(Scene::from_toml(&s.to_toml(), "again.toml").unwrap(), s);
+    // The paper's coupling has none, and refuses one asked for by name.
+    let paper = PLATE.replace("coupling = \"consistent\"", "coupling = \"paper\"");
+    assert_eq!(build(&paper).unwrap(), None);
+    let e = build(&paper.replace("[effects]", "[effects]\nhourglass = true")).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("effects.hourglass") && e.contains("adjoint"), "{e}");
+    // Pure MPM: no SPH pair to control.
+    let mpm = PLATE.replace("scheme = \"sph\"", "scheme = \"mpm\"");
+    assert_eq!(build(&mpm).unwrap(), None);
+    let e = err(&PLATE.replace("[effects]", "[effects]\nhourglass = 1"));
+    assert!(e.contains("effects.hourglass") && e.contains("`true`, `false`"), "{e}");
+    let e = err(&PLATE.replace("[effects]", "[effects]\nhourglass = { coefficient = 0.1 }"));
+    assert!(e.contains("effects.hourglass") && e.contains("stiffness"), "{e}");
+}

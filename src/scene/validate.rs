@@ -274,7 +274,7 @@ impl Scene {
                 ));
             }
         }
-        if let Some(h) = &self.effects.hourglass {
+        if let Some(super::HourglassSpec::Custom(h)) = &self.effects.hourglass {
             non_negative("effects.hourglass.coefficient", h.coefficient)?;
             non_negative("effects.hourglass.stiffness", h.stiffness)?;
         }

@@ -21,6 +21,17 @@ use crate::state::State;
 use nalgebra::Const;
 use std::ops::Range;
 
+/// Hourglass control as the builder was told.
+#[derive(Clone, Copy, Debug)]
+enum HourglassChoice {
+    /// [`Hourglass::DEFAULT`] where it applies: SPH under an adjoint coupling.
+    Default,
+    /// None.
+    Off,
+    /// These coefficients.
+    On(Hourglass),
+}
+
 /// Assembles a [`Simulation`]: bodies of particles, boundary conditions,
 /// effects, coupling and integrator.
 pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
@@ -34,7 +45,7 @@ pub struct SimulationBuilder<const D: usize, K: Kernel<D>, S: ShapeFn<D>> {
     viscosity: Option<ArtificialViscosity>,
     bulk_viscosity: Option<BulkViscosity>,
     damping: Option<f64>,
-    hourglass: Option<Hourglass>,
+    hourglass: HourglassChoice,
     artificial_stress: Option<ArtificialStress>,
     gravity: Option<Vector<D>>,
     effects: Vec<Box<dyn Effect<D>>>,
@@ -71,7 +82,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             viscosity: None,
             bulk_viscosity: None,
             damping: None,
-            hourglass: None,
+            hourglass: HourglassChoice::Default,
             artificial_stress: None,
             gravity: None,
             effects: Vec::new(),
@@ -212,9 +223,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         self.artificial_stress = Some(a);
         self
     }
-    /// Hourglass control of SPH pairs (needs an adjoint coupling).
+    /// Hourglass control of SPH pairs with these coefficients (needs an
+    /// adjoint coupling). Without this call, or [`Self::no_hourglass`], an
+    /// adjoint coupling applies [`Hourglass::DEFAULT`] to SPH particles.
     pub fn hourglass(mut self, hg: Hourglass) -> Self {
-        self.hourglass = Some(hg);
+        self.hourglass = HourglassChoice::On(hg);
+        self
+    }
+
+    /// No hourglass control, not even the default: SPH pairs at a support of
+    /// two spacings then have zero-energy modes, which tension makes grow.
+    pub fn no_hourglass(mut self) -> Self {
+        self.hourglass = HourglassChoice::Off;
         self
     }
     /// Re-type particles as they move: after every step each particle takes
@@ -341,7 +361,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         if let Some(bv) = &self.bulk_viscosity {
             bv.check("effects.bulk_viscosity")?;
         }
-        if self.hourglass.is_some() && !self.coupling.supports_hourglass() {
+        if matches!(self.hourglass, HourglassChoice::On(_)) && !self.coupling.supports_hourglass() {
             return Err(Error::invalid(
                 "effects.hourglass",
                 format!(
@@ -443,6 +463,14 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
                 }
             }
         }
+        let hourglass = match self.hourglass {
+            HourglassChoice::On(h) => Some(h),
+            HourglassChoice::Off => None,
+            HourglassChoice::Default => {
+                let sph = self.retype.is_some() || self.particles.scheme.contains(&Scheme::Sph);
+                (sph && self.coupling.supports_hourglass()).then_some(Hourglass::DEFAULT)
+            }
+        };
         let model = Model {
             particles: self.particles,
             bodies: self.bodies,
@@ -452,7 +480,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             coupling: self.coupling,
             viscosity: self.viscosity,
             bulk_viscosity: self.bulk_viscosity,
-            hourglass: self.hourglass,
+            hourglass,
             artificial_stress: self.artificial_stress,
             positive_part: <Const<D> as Dim<D>>::positive_part,
             reference: state.x.clone(),

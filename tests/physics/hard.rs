@@ -285,7 +285,7 @@ fn the_symplectic_integrators_are_stable_to_the_largest_courant_number_and_the_p
 }
 
 #[test]
-fn the_free_wave_is_right_in_sph_and_the_coupled_one_needs_hourglass_control() {
+fn the_free_wave_is_right_in_sph_and_the_coupled_one_converges_with_the_default_hourglass_control() {
     use mpmsph::cases::study::{Config, run};
     // The free bar's first mode after one period (`mpmsph study
     // accuracy-cost wave`). Pure SPH, on its regular lattice, is within
@@ -294,12 +294,12 @@ fn the_free_wave_is_right_in_sph_and_the_coupled_one_needs_hourglass_control() {
     let e: Vec<f64> = (0..4).map(|l| run("wave", &sph, l).unwrap().error).collect();
     eprintln!("wave, SPH: {e:?}");
     assert!(e.iter().all(|&x| x < 1e-4), "SPH wave errors {e:?}");
-    // The coupled bar without hourglass control: the band excites the
-    // zero-energy odd–even mode and the error grows with the resolution;
-    // with it (coefficient 0.1) the error falls.
-    let bare: Vec<f64> = (1..4).map(|l| run("wave", &Config::BASELINE, l).unwrap().error).collect();
-    let hg = Config { hourglass: true, ..Config::BASELINE };
-    let held: Vec<f64> = (1..4).map(|l| run("wave", &hg, l).unwrap().error).collect();
+    // The coupled bar with hourglass control turned off: the band excites
+    // the zero-energy odd–even mode and the error grows with the
+    // resolution; with the default control the error falls.
+    let off = Config { hourglass: false, ..Config::BASELINE };
+    let bare: Vec<f64> = (1..4).map(|l| run("wave", &off, l).unwrap().error).collect();
+    let held: Vec<f64> = (1..4).map(|l| run("wave", &Config::BASELINE, l).unwrap().error).collect();
     eprintln!("wave, coupled: bare {bare:?}, with hourglass control {held:?}");
     assert!(bare[2] > bare[0], "the bare coupled wave should not converge: {bare:?}");
     assert!(held[2] < 0.25 * held[0] && held[2] < 1e-2, "with hourglass control: {held:?}");
@@ -480,4 +480,52 @@ fn points_crossing_cells_make_linear_hats_noisy_at_every_resolution_and_gimp_qui
     let lin_pc = level(2, Linear, 0, pc, 0.0).unwrap();
     let lin_se = level(2, Linear, 0, se, 0.05).unwrap();
     assert!(lin_se.noise_max < 1.5 * lin_pc.noise_max, "cut-off: {lin_se:?} vs {lin_pc:?}");
+}
+
+/// `mpmsph::cases::vibration`: the free bar's first mode at 1 % strain,
+/// five periods, SPH in its middle (coupled) or everywhere. With the
+/// default hourglass control of SPH pairs the energy may only fall (the
+/// control and the predictor–corrector dissipate a little) and the
+/// particles keep their spacing, at every resolution; turned off, the
+/// tensile instability pairs the particles (nearest neighbour below 0.9 of
+/// its initial distance) or the energy grows by 10 %, or the run breaks down.
+fn vibration(dimension: usize, cells: &[f64], stable: bool) {
+    use mpmsph::cases::vibration::{Bar, run};
+    for &cell in cells {
+        for pure_sph in [false, true] {
+            let bar = Bar { dimension, cell, pure_sph, hourglass: stable };
+            let r = run(&bar).unwrap();
+            eprintln!("vibration {bar:?}: {r:?}");
+            if stable {
+                assert!(r.broke_at.is_none(), "{bar:?}: {r:?}");
+                assert!(r.energy_growth < 1e-4, "{bar:?}: energy grew: {r:?}");
+                assert!(r.energy_end > 0.99, "{bar:?}: too much dissipation: {r:?}");
+                assert!(r.nearest_neighbour_ratio > 0.9, "{bar:?}: pairing: {r:?}");
+                assert!(r.velocity_error < 0.1, "{bar:?}: not the mode: {r:?}");
+            } else {
+                let unstable = r.broke_at.is_some() || r.energy_growth > 0.1 || r.nearest_neighbour_ratio < 0.9;
+                assert!(unstable, "{bar:?}: no instability: {r:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_bar_vibrating_through_tension_keeps_its_energy_and_spacing_at_every_resolution() {
+    vibration(1, &[0.02, 0.01, 0.005], true);
+    vibration(1, &[0.005], false);
+}
+
+#[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
+fn a_strip_vibrating_through_tension_keeps_its_energy_and_spacing() {
+    vibration(2, &[0.02, 0.01], true);
+    vibration(2, &[0.01], false);
+}
+
+#[test]
+#[ignore = "slow tier: run with `cargo test --release -- --ignored`"]
+fn a_beam_vibrating_through_tension_keeps_its_energy_and_spacing() {
+    vibration(3, &[0.05], true);
+    vibration(3, &[0.05], false);
 }

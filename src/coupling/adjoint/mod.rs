@@ -105,9 +105,8 @@ pub struct AdjointWorkspace<const D: usize> {
     route: RouteWork<D>,
     band: Option<BandCorrection<D>>,
     tension: TensionTensors<D>,
-    disp: Vec<Vector<D>>,
-    disp_grad: Vec<Matrix<D>>,
-    disp_minv: Vec<Matrix<D>>,
+    /// The SPH deformation gradient from the reference configuration.
+    deformation: Vec<Matrix<D>>,
     /// The shares were rebuilt from the state of the last evaluation.
     rebuilt: bool,
 }
@@ -118,15 +117,13 @@ impl<const D: usize> AdjointWorkspace<D> {
         if self.l_sph.len() == n {
             return;
         }
-        for m in [&mut self.l_sph, &mut self.l_grid, &mut self.p_stress, &mut self.vs, &mut self.disp_grad] {
+        for m in [&mut self.l_sph, &mut self.l_grid, &mut self.p_stress, &mut self.vs, &mut self.deformation] {
             *m = vec![Matrix::zeros(); n];
         }
         self.m_inv = vec![Matrix::identity(); n];
-        self.disp_minv = vec![Matrix::identity(); n];
         for v in [&mut self.acc_grid, &mut self.v_grid, &mut self.w_kin, &mut self.f_route, &mut self.acc_route] {
             *v = vec![Vector::zeros(); n];
         }
-        self.disp = vec![Vector::zeros(); n];
     }
 
     fn shares(&self) -> &Shares {
@@ -461,17 +458,13 @@ fn forces<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     }
     let elastic_hg = cx.hourglass.is_some_and(|h| h.stiffness > 0.0);
     if elastic_hg {
-        let reference = cx.reference;
-        ws.disp.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
-            *d = state.x[p] - reference[p];
-        });
-        let rows = sph_rows!(ws, cx, &state.x, &ws.disp, &state.density);
-        operator::gradients(&rows, form.corrected_gradient, &mut ws.disp_grad, &mut ws.disp_minv);
+        let rows = sph_rows!(ws, cx, &state.x, &state.v, &state.density);
+        operator::deformation_gradients(&rows, cx.reference, &mut ws.deformation);
     }
     let rows = sph_rows!(ws, cx, &state.x, if form.grid_kinematics { &ws.w_kin } else { &state.v }, &state.density);
     let fin = ForceInput {
         artificial_stress: cx.artificial_stress.map(|a| (&ws.tension.r[..], cx.inv_w_dp, a, cx.reference)),
-        displacement: elastic_hg.then_some((&ws.disp[..], &ws.disp_grad[..])),
+        deformation: elastic_hg.then_some((cx.reference, &ws.deformation[..])),
         p: &ws.p_stress,
         vel_grad,
         wave_speed: cx.wave,

@@ -131,6 +131,32 @@ pub fn gradients<const D: usize>(
     );
 }
 
+/// The deformation gradient F = ∂x/∂X of every particle with α > 0, from
+/// its SPH neighbours with α > 0 alone: F⁻¹ = ∇X is the corrected SPH
+/// gradient of the reference positions, exact for every affine motion, so F
+/// turns with the body. NaN where the moment or ∇X is singular.
+pub fn deformation_gradients<const D: usize>(rows: &SphRows<'_, D>, reference: &[Vector<D>], out: &mut [Matrix<D>]) {
+    out.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(a, f)| {
+        *f = Matrix::from_element(f64::NAN);
+        if rows.alpha[a] <= 0.0 {
+            return;
+        }
+        let mut grad = Matrix::<D>::zeros();
+        let mut moment = Matrix::<D>::zeros();
+        for (b, gw) in rows.pairs(a).filter(|&(b, _)| rows.alpha[b] > 0.0) {
+            let gw = gw * rows.mass[b];
+            grad += (reference[b] - reference[a]) * gw.transpose();
+            moment += (rows.x[b] - rows.x[a]) * gw.transpose();
+        }
+        if let Some(g) = moment.try_inverse().map(|m| grad * m)
+            && let Some(inv) = g.try_inverse()
+            && inv.iter().all(|c| c.is_finite())
+        {
+            *f = inv;
+        }
+    });
+}
+
 /// Hourglass control for SPH pairs: penalises the part of the relative motion
 /// that the particles' own gradients do not explain, so it vanishes for every
 /// linear field (the patch test is untouched) and acts only on the zero-energy
@@ -139,17 +165,33 @@ pub fn gradients<const D: usize>(
 ///
 /// - viscous part, on eₐb = vₐb − ½(Lₐ + L_b) xₐb:
 ///   dvₐ/dt −= Σ_b (m_b/ρ̄) 2ν eₐb |∇ₐWₐb| / rₐb with ν = `coefficient`·c̄·h;
-/// - elastic part, on the displacement error dₐb = uₐb − ½(Hₐ + H_b) xₐb with
-///   u = x − X and H its corrected SPH gradient:
-///   dvₐ/dt −= Σ_b (m_b/ρ̄) 2κ dₐb |∇ₐWₐb| / rₐb with κ = `stiffness`·c̄². It
+/// - elastic part, on the position error εₐb = xₐb − ½(Fₐ + F_b) Xₐb, X the
+///   reference positions and F the deformation gradient
+///   ([`deformation_gradients`]), on pairs of two particles with an SPH
+///   share (a material point has no SPH gradient):
+///   dvₐ/dt −= Σ_b (m_b/ρ̄) 2κ εₐb |∇ₐWₐb| / rₐb with κ = `stiffness`·c̄². It
 ///   gives the spurious modes a stiffness, so they neither drift under load nor
-///   linger as slow, over-damped modes in a damped relaxation.
+///   linger as slow, over-damped modes in a damped relaxation. The error is
+///   measured in the current frame, so the term turns with the body: measured
+///   in the reference frame it pushes at an angle to the motion it resists,
+///   which destabilises a body that has turned by a few tens of degrees.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Hourglass {
     /// Dimensionless coefficient of ν = coefficient·c̄·h.
     pub coefficient: f64,
     /// Dimensionless coefficient of κ = stiffness·c̄² (0 for none).
     pub stiffness: f64,
+}
+
+impl Hourglass {
+    /// What an adjoint coupling applies to SPH pairs unless told otherwise:
+    /// the viscous part damps the zero-energy modes, the elastic part keeps
+    /// them from drifting under load, and together they keep SPH stable in
+    /// tension, static or vibrating (the book's hard cases). Tension gives
+    /// those modes a negative stiffness of order σ/ρ, so the elastic part
+    /// holds them up to a tensile strain of about `stiffness`; a stiffer one
+    /// also pushes harder on the kinks of real deformation.
+    pub const DEFAULT: Hourglass = Hourglass { coefficient: 0.1, stiffness: 0.05 };
 }
 
 /// Inputs of the force pass beyond [`SphRows`].
@@ -167,8 +209,9 @@ pub struct ForceInput<'a, const D: usize> {
     /// Artificial stress (tensors Rₐ, 1/W(Δp), parameters, initial positions), if on.
     #[allow(clippy::type_complexity)]
     pub artificial_stress: Option<(&'a [Matrix<D>], &'a [f64], crate::sph::ArtificialStress, &'a [Vector<D>])>,
-    /// Displacements u = x − X and their SPH gradients H, for elastic hourglass control.
-    pub displacement: Option<(&'a [Vector<D>], &'a [Matrix<D>])>,
+    /// Reference positions X and deformation gradients F (NaN where F is
+    /// singular), for elastic hourglass control.
+    pub deformation: Option<(&'a [Vector<D>], &'a [Matrix<D>])>,
 }
 
 /// Pass 2: dvₐ/dt = Σ_b m_b (Pₐ + P_b) ∇ₐWₐb for every particle, plus the
@@ -225,9 +268,16 @@ pub fn forces<const D: usize, K: Kernel<D>>(
                 let rho = 0.5 * (rows.density[a] + rows.density[b]);
                 let w = share * m_b / rho * 2.0 * gw.norm() / r;
                 sum -= e * (w * nu);
-                if let Some((u, hgrad)) = f.displacement {
-                    let d = (u[a] - u[b]) - (hgrad[a] + hgrad[b]) * x_ab * 0.5;
-                    sum -= d * (w * hg.stiffness * c * c);
+                // Only pairs of two SPH particles: a material point has no
+                // SPH gradient, and its grid resists the modes the term is for.
+                if let Some((x0, def)) = f.deformation
+                    && rows.alpha[a] > 0.0
+                    && rows.alpha[b] > 0.0
+                {
+                    let eps = x_ab - (def[a] + def[b]) * (x0[a] - x0[b]) * 0.5;
+                    if eps.iter().all(|c| c.is_finite()) {
+                        sum -= eps * (w * hg.stiffness * c * c);
+                    }
                 }
             }
         }
