@@ -454,9 +454,10 @@ pub struct NodeVelocitySpec {
     pub ramp: RampSpec,
 }
 
-/// Effects a scene may name. Each one left out is not computed at all: the
+/// Effects a scene may name. Each one left out is not computed at all (the
 /// SPH loop is compiled without the pair terms not named, and a stage whose
-/// effect is absent is not run.
+/// effect is absent is not run), except hourglass control, which SPH under
+/// an adjoint coupling has unless the scene turns it off.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EffectsSpec {
