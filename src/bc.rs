@@ -56,6 +56,8 @@ pub struct Traction<const D: usize> {
     pub normal: Vector<D>,
     /// Normal stress σₙₙ at full load (Pa), tension positive (negative pushes in).
     pub normal_stress: f64,
+    /// Shear stress at full load (Pa): the traction along the face, normal to `normal`.
+    pub shear: Vector<D>,
     /// Time factor.
     pub ramp: Ramp,
 }
@@ -67,7 +69,7 @@ impl<const D: usize> Traction<D> {
     }
     /// Traction vector at time t.
     pub fn traction(&self, t: f64) -> Vector<D> {
-        self.normal * (self.normal_stress * self.ramp.value(t))
+        (self.normal * self.normal_stress + self.shear) * self.ramp.value(t)
     }
 }
 

@@ -4,6 +4,7 @@
 pub mod bar;
 pub mod biaxial;
 pub mod block;
+pub mod cantilever;
 pub mod cell_crossing;
 pub mod coupling;
 pub mod plate_hole;

@@ -108,6 +108,12 @@ pub const CASES: &[Case] = &[
         run: vibration,
     },
     Case {
+        name: "cantilever",
+        about: "SPH cantilever (L/H = 5) under a static tip load, clamped by SPH's held particles or by held MPM nodes, whole or with an MPM root: tip deflection against Timoshenko within pure SPH's own error, at rest, root finite",
+        figures: "cargo test --release --test physics cantilever -- --ignored --nocapture",
+        run: cantilever,
+    },
+    Case {
         name: "plate-hole",
         about: "plate with a hole in tension, 10 particles per radius: SCF against Howland's 3.14, no step at the band",
         figures: "cargo run --release --example plate_with_hole_2d",
@@ -330,6 +336,24 @@ fn shock_1d() -> Result<Vec<Measure>, Error> {
         if coupled || numerics == Numerics::Apic {
             out.push(Measure::at_most(format!("{label}: plateau velocity (of V)"), r.velocity, 0.02));
         }
+    }
+    Ok(out)
+}
+
+fn cantilever() -> Result<Vec<Measure>, Error> {
+    use crate::cases::cantilever::{Beam, Layout, SPH_ERROR_BOUND, run};
+    let cell = 0.02;
+    let sph = run(&Beam { cell, layout: Layout::Sph, hold_periods: 2.0 })?;
+    let mut out =
+        vec![Measure::at_most("SPH: tip deflection error against Timoshenko", sph.error.abs(), SPH_ERROR_BOUND)];
+    for (label, mpm_to) in [("MPM clamp", 0.0), ("MPM clamp and root 0.1 m", 0.1)] {
+        let r = run(&Beam { cell, layout: Layout::Coupled { mpm_to }, hold_periods: 2.0 })?;
+        out.push(Measure::at_most(
+            format!("{label}: tip deflection error (bound: SPH's)"),
+            r.error.abs(),
+            sph.error.abs() * (1.0 + 1e-6),
+        ));
+        out.push(Measure::at_most(format!("{label}: tip drift over the last half period"), r.drift, 1e-2));
     }
     Ok(out)
 }

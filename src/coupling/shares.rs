@@ -11,6 +11,10 @@ use crate::particles::Scheme;
 pub struct Shares {
     /// α of every particle; empty while stale.
     pub alpha: Vec<f64>,
+    /// The SPH share of every particle's row of the strain-rate operator:
+    /// α, or 1 for a material point the grid holds next to SPH particles
+    /// (see [`Shares::hold`]).
+    pub row: Vec<f64>,
     /// α < 1: the particle has a grid row.
     pub grid_row: Vec<bool>,
     /// α > 0: the particle has an SPH row.
@@ -48,8 +52,19 @@ impl Shares {
             self.sph_only[p] = !self.grid_row[p];
             self.grid_share[p] = 1.0 - self.alpha[p];
         }
+        self.row.clone_from(&self.alpha);
         self.any_sph_share = self.alpha.iter().any(|&a| a > 0.0);
         self.any_grid_share = self.alpha.iter().any(|&a| a < 1.0);
+    }
+
+    /// Give the `held` particles SPH rows: they still move with the grid
+    /// (their α is unchanged), but their strain rate is read from their SPH
+    /// neighbours, as an SPH particle held by a prescribed velocity reads it.
+    pub fn hold(&mut self, held: &[bool]) {
+        for (p, _) in held.iter().enumerate().filter(|(_, h)| **h) {
+            self.row[p] = 1.0;
+            self.sph_row[p] = true;
+        }
     }
 
     /// Mark the shares stale (recomputed at the next evaluation).

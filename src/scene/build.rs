@@ -450,7 +450,11 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let path = format!("traction[{i}]");
         let particles = select(&b, &t.select, &path)?;
         let normal = geometry::vector::<D>(&t.normal, &format!("{path}.normal"))?;
-        b.bcs().tractions.push(Traction { particles, normal, normal_stress: t.stress, ramp: ramp(&t.ramp) });
+        let shear = match &t.shear {
+            Some(s) => geometry::vector::<D>(s, &format!("{path}.shear"))?,
+            None => Vector::<D>::zeros(),
+        };
+        b.bcs().tractions.push(Traction { particles, normal, normal_stress: t.stress, shear, ramp: ramp(&t.ramp) });
     }
     for (i, l) in scene.layer_stress.iter().enumerate() {
         let path = format!("layer_stress[{i}]");

@@ -347,7 +347,12 @@ pub struct TractionSpec {
     /// Outward unit normal along a coordinate axis.
     pub normal: Vec<f64>,
     /// Normal stress at full load (Pa), tension positive.
+    #[serde(default)]
     pub stress: f64,
+    /// Shear stress at full load (Pa): the traction's components along the
+    /// face (the one along `normal` must be 0), e.g. a cantilever's tip load.
+    #[serde(default)]
+    pub shear: Option<Vec<f64>>,
     /// Time factor.
     #[serde(default)]
     pub ramp: RampSpec,

@@ -152,6 +152,21 @@ impl Scene {
             selection(format!("traction[{i}].where"), &t.select)?;
             coords(&format!("traction[{i}].normal"), &t.normal, d)?;
             finite(&format!("traction[{i}].stress"), t.stress)?;
+            if let Some(shear) = &t.shear {
+                let path = format!("traction[{i}].shear");
+                coords(&path, shear, d)?;
+                if let Some(axis) = t.normal.iter().position(|&n| n != 0.0)
+                    && shear[axis] != 0.0
+                {
+                    return Err(Error::invalid(
+                        path,
+                        format!(
+                            "is the traction along the face: its component along the normal (axis {axis}) must be 0, got {}; `stress` is the normal part",
+                            shear[axis]
+                        ),
+                    ));
+                }
+            }
             ramp(&format!("traction[{i}].ramp"), &t.ramp)?;
         }
         for (i, l) in self.layer_stress.iter().enumerate() {

@@ -6,6 +6,7 @@ mod bar_plastic;
 mod bar_reversibility;
 mod biaxial;
 mod biaxial_plastic;
+mod cantilever;
 mod conservation;
 mod coupling;
 mod determinism;

@@ -142,17 +142,44 @@ pub struct BandInput<'a, const D: usize> {
     pub exact_rows: &'a [bool],
     /// The correction reads kinematic velocities w = K v instead of v (see
     /// [`crate::coupling::AdjointForm::grid_kinematics`]): `Some(k)` gives row q
-    /// of K as (r, K_qr); `None` for K = I. Rows keep the linear-exactness in
+    /// of K; `None` for K = I. Rows keep the linear-exactness in
     /// terms of w; columns are constrained in terms of v, through Kᵀ.
-    pub kinematics: Option<&'a (dyn Fn(usize) -> Vec<(u32, f64)> + Sync)>,
+    pub kinematics: Option<&'a (dyn Fn(usize) -> Kinematics<D> + Sync)>,
 }
 
-/// Compute the correction. `rows(p)` must return the entries (q, gₚq) of row
-/// p of the nominal operator, L_p = Σ_q v_q ⊗ gₚq.
-pub fn solve<const D: usize>(
-    inp: &BandInput<'_, D>,
-    rows: impl Fn(usize) -> Vec<(u32, Vector<D>)>,
-) -> BandCorrection<D> {
+/// How the velocity a particle is read at depends on the particle
+/// velocities: w_q = Σ_r K_qr v_r over free particles, plus what prescribed
+/// velocities (held nodes) give.
+#[derive(Clone, Debug)]
+pub struct Kinematics<const D: usize> {
+    /// The entries (r, K_qr) on free particle velocities.
+    pub free: Vec<(u32, f64)>,
+    /// The prescribed part's weight and weighted position, (Σ K, Σ K x): what
+    /// it would read of a linear field were the held nodes to follow it.
+    /// A patch test is about such a field, so rows count this part as
+    /// theirs; no force reaches it, so it is in no column condition.
+    pub prescribed: (f64, Vector<D>),
+}
+
+impl<const D: usize> Kinematics<D> {
+    /// A particle read at its own velocity.
+    pub fn own(q: usize) -> Self {
+        Self { free: vec![(q as u32, 1.0)], prescribed: (0.0, Vector::zeros()) }
+    }
+}
+
+/// Row p of the nominal operator, L_p = Σ_q v_q ⊗ gₚq + (prescribed part).
+#[derive(Clone, Debug)]
+pub struct NominalRow<const D: usize> {
+    /// The entries (q, gₚq) on free particle velocities.
+    pub entries: Vec<(u32, Vector<D>)>,
+    /// The prescribed part's translation Σ g t and moment Σ x ⊗ g (see
+    /// [`Kinematics::prescribed`]).
+    pub prescribed: (Vector<D>, Matrix<D>),
+}
+
+/// Compute the correction. `rows(p)` must return row p of the nominal operator.
+pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> NominalRow<D>) -> BandCorrection<D> {
     let n = inp.x.len();
     let all = vec![true; n];
     let mut nl = NeighborList::default();
@@ -199,14 +226,17 @@ struct Nominal<const D: usize> {
 }
 
 impl<const D: usize> Nominal<D> {
-    fn of(inp: &BandInput<'_, D>, band: &[bool], rows: impl Fn(usize) -> Vec<(u32, Vector<D>)>) -> Self {
+    fn of(inp: &BandInput<'_, D>, band: &[bool], rows: impl Fn(usize) -> NominalRow<D>) -> Self {
         let (n, h) = (inp.x.len(), inp.reach);
         let mut entries: BTreeMap<(u32, u32), Vector<D>> = BTreeMap::new();
         let mut col_sum = vec![Vector::<D>::zeros(); n];
         let mut trans = vec![Vector::<D>::zeros(); n];
         let mut moment = vec![Matrix::<D>::zeros(); n];
         for p in 0..n {
-            for (q, g) in rows(p) {
+            let row = rows(p);
+            trans[p] += row.prescribed.0;
+            moment[p] += row.prescribed.1;
+            for (q, g) in row.entries {
                 let qu = q as usize;
                 if g.amax() * h <= 1e-13 {
                     continue;
@@ -257,25 +287,25 @@ impl<const D: usize> Constraints<D> {
         kcols.sort_unstable();
         kcols.dedup();
         let kcol_index: BTreeMap<u32, usize> = kcols.iter().enumerate().map(|(i, &q)| (q, i)).collect();
-        let krows: Vec<Vec<(u32, f64)>> = kcols
+        let kin: Vec<Kinematics<D>> = kcols
             .iter()
             .map(|&q| match inp.kinematics {
                 Some(k) => k(q as usize),
-                None => vec![(q, 1.0)],
+                None => Kinematics::own(q as usize),
             })
             .collect();
         // Constrained columns r (in terms of v): every particle some K row reaches.
-        let mut cols: Vec<u32> = krows.iter().flat_map(|r| r.iter().map(|e| e.0)).collect();
+        let mut cols: Vec<u32> = kin.iter().flat_map(|k| k.free.iter().map(|e| e.0)).collect();
         cols.sort_unstable();
         cols.dedup();
         let col_index: BTreeMap<u32, usize> = cols.iter().enumerate().map(|(i, &q)| (q, i)).collect();
         let kmap: Vec<Vec<(usize, f64)>> =
-            krows.iter().map(|r| r.iter().map(|&(c, w)| (col_index[&c], w)).collect()).collect();
+            kin.iter().map(|k| k.free.iter().map(|&(c, w)| (col_index[&c], w)).collect()).collect();
         // Kinematic translation and position of each correction column:
         // w of v = Gx + c is G x̄_q + c t_q.
-        let kin: Vec<(f64, Vector<D>)> = krows
+        let kin: Vec<(f64, Vector<D>)> = kin
             .iter()
-            .map(|r| r.iter().fold((0.0, Vector::<D>::zeros()), |(t, x), &(c, w)| (t + w, x + inp.x[c as usize] * w)))
+            .map(|k| k.free.iter().fold(k.prescribed, |(t, x), &(c, w)| (t + w, x + inp.x[c as usize] * w)))
             .collect();
         // Constraint vector layout: per row D (translation) + D² (moment), then per column D.
         let nr = rows.len() * (D + D * D);

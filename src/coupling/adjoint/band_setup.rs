@@ -2,7 +2,7 @@
 //! coupled operator and the column sums it must reach, handed to
 //! [`super::band::solve`].
 
-use super::band::{self, BandCorrection, BandInput};
+use super::band::{self, BandCorrection, BandInput, Kinematics, NominalRow};
 use super::{AdjointForm, AdjointWorkspace, Fields, core};
 use crate::coupling::{Context, GridPass, Shares};
 use crate::error::Error;
@@ -56,6 +56,10 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let mi = gp.grid.mass[i];
         (!bc_node[i] && mi > 0.0 && gp.grid.active[i]).then(|| &list[start[i]..start[i + 1]])
     };
+    // A held node's particles: what its velocity would be, were it free.
+    let held_list = |i: usize| -> Option<&[(u32, f64)]> {
+        (bc_node[i] && gp.grid.mass[i] > 0.0 && gp.grid.active[i]).then(|| &list[start[i]..start[i + 1]])
+    };
     let grid = cx.grid;
     // Kᵢr is m_r times the rule's adjoint weight (the same weights the
     // routing uses), over Mᵢ for the mean.
@@ -66,34 +70,51 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let per_mass = if rule.per_mass() { 1.0 / gp.grid.mass[i] } else { 1.0 };
         pre * mass[r] * rule.weight(&tr, r, i, s, grid.multi(i)) * per_mass
     };
+    // Node i's velocity as (free entries, prescribed part), `pre` times it.
+    let node = |i: usize, pre: f64, free: &mut dyn FnMut(u32, f64), fixed: &mut (f64, Vector<D>)| {
+        if let Some(avg) = node_list(i) {
+            avg.iter().for_each(|&(r, sr)| free(r, node_weight(i, r, sr, pre)));
+        } else if let Some(avg) = held_list(i) {
+            for &(r, sr) in avg {
+                let k = node_weight(i, r, sr, pre);
+                fixed.0 += k;
+                fixed.1 += state.x[r as usize] * k;
+            }
+        }
+    };
     // The velocity SPH rows (and the correction) read for particle q, as
     // weights on the particle velocities: its own, or with grid kinematics
     // α_q of it and (1 − α_q) of its grid velocity Σᵢ Sᵢq Σ_r m_r Sᵢr v_r / Mᵢ.
-    let kin_row = |q: usize| -> Vec<(u32, f64)> {
+    // A held point with an SPH row sits where it is, as SPH's held particles do.
+    let kin_row = |q: usize| -> Kinematics<D> {
         let aq = sh.alpha[q];
         if !(form.grid_kinematics && gp.scatter[q] && aq < 1.0) {
-            return vec![(q as u32, 1.0)];
+            return Kinematics::own(q);
+        }
+        if sh.row[q] > aq {
+            return Kinematics { free: Vec::new(), prescribed: (1.0, state.x[q]) };
         }
         let mut k: BTreeMap<u32, f64> = BTreeMap::new();
+        let mut prescribed = (0.0, Vector::<D>::zeros());
         if aq > 0.0 {
             k.insert(q as u32, aq);
         }
         for (i, wq, _) in gp.stencils[q].iter() {
-            if let Some(avg) = node_list(i) {
-                for &(r, sr) in avg {
-                    *k.entry(r).or_insert(0.0) += node_weight(i, r, sr, (1.0 - aq) * wq);
-                }
-            }
+            node(i, (1.0 - aq) * wq, &mut |r, w| *k.entry(r).or_insert(0.0) += w, &mut prescribed);
         }
-        k.into_iter().collect()
+        Kinematics { free: k.into_iter().collect(), prescribed }
     };
-    let rows = |p: usize| -> Vec<(u32, Vector<D>)> {
+    let rows = |p: usize| -> NominalRow<D> {
         let mut row: BTreeMap<u32, Vector<D>> = BTreeMap::new();
-        let a = sh.alpha[p];
-        let seen = |q: usize, g: Vector<D>, row: &mut BTreeMap<u32, Vector<D>>| {
-            for (r, k) in kin_row(q) {
-                *row.entry(r).or_insert_with(Vector::zeros) += g * k;
+        let (mut trans, mut moment) = (Vector::<D>::zeros(), Matrix::<D>::zeros());
+        let a = sh.row[p];
+        let mut seen = |q: usize, g: Vector<D>, row: &mut BTreeMap<u32, Vector<D>>| {
+            let k = kin_row(q);
+            for (r, w) in k.free {
+                *row.entry(r).or_insert_with(Vector::zeros) += g * w;
             }
+            trans += g * k.prescribed.0;
+            moment += k.prescribed.1 * g.transpose();
         };
         if a > 0.0 {
             let mt = ws.m_inv[p].transpose();
@@ -108,19 +129,18 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         }
         if a < 1.0 {
             for (i, _, gip) in gp.stencils[p].iter() {
-                if let Some(avg) = node_list(i) {
-                    for &(q, s) in avg {
-                        *row.entry(q).or_insert_with(Vector::zeros) += gip * node_weight(i, q, s, 1.0 - a);
-                    }
-                }
+                let mut fixed = (0.0, Vector::<D>::zeros());
+                node(i, 1.0 - a, &mut |q, w| *row.entry(q).or_insert_with(Vector::zeros) += gip * w, &mut fixed);
+                trans += gip * fixed.0;
+                moment += fixed.1 * gip.transpose();
             }
         }
-        row.into_iter().collect()
+        NominalRow { entries: row.into_iter().collect(), prescribed: (trans, moment) }
     };
     let lp = cx.particles.half_size.iter().map(|l| l.amax()).fold(0.0, f64::max);
     let volume: Vec<f64> = (0..n).map(|p| mass[p] / state.density[p]).collect();
     let column_target = column_targets(cx, gp, sh, state, form, &bc_node, &volume);
-    let exact_rows: Vec<bool> = sh.alpha.iter().map(|&a| a > 0.0).collect();
+    let exact_rows: Vec<bool> = sh.row.iter().map(|&a| a > 0.0).collect();
     let inp = BandInput {
         column_target: &column_target,
         exact_rows: &exact_rows,

@@ -11,7 +11,7 @@ pub mod band;
 mod band_setup;
 pub mod operator;
 
-pub use band::{BandCorrection, CorrectionReport};
+pub use band::{BandCorrection, CorrectionReport, Kinematics, NominalRow};
 pub use operator::Hourglass;
 
 use super::grid_pass::ViscousInput;
@@ -22,6 +22,7 @@ use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
 use crate::mpm::{self, G2pOutput, GridState, P2gInput, RouteWork};
 use crate::shape::ShapeFn;
+use crate::shape::Stencil;
 use crate::sim::StageClock;
 use crate::sph::TensionTensors;
 use crate::sph::neighbors::NeighborList;
@@ -209,8 +210,51 @@ fn prepare<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     if ws.base.shares.stale(x.len()) {
         ws.rebuilt = true;
         ws.base.shares.compute(x, &cx.particles.scheme, form.blend_cells * cx.h(), cx.spacing);
+        let held = held_points(cx, x, &ws.base.shares);
+        ws.base.shares.hold(&held);
     }
     ws.shares().any_sph_share || cx.any_sph()
+}
+
+/// Material points the grid holds next to SPH particles: every node their
+/// shape function reaches has every velocity component prescribed, and an
+/// SPH row reaches them. Their grid rows read no free velocity, so they
+/// would not strain however their SPH neighbours move: a clamp would carry
+/// no stress into the SPH body beside it and hold it like a hinge. With
+/// SPH rows (see [`Shares::hold`]) they strain as SPH's own held particles
+/// do, and the reaction of that stress, the rows' adjoint, holds the body.
+fn held_points<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    cx: &Context<'_, D, K, S>,
+    x: &[Vector<D>],
+    shares: &Shares,
+) -> Vec<bool> {
+    let n = x.len();
+    if cx.node_bcs.is_empty() || !shares.any_sph_share {
+        return vec![false; n];
+    }
+    let mut axes = vec![0u32; cx.grid.num_nodes()];
+    for bc in cx.node_bcs {
+        for &i in &bc.nodes {
+            axes[i] |= 1 << bc.axis;
+        }
+    }
+    let every = (1u32 << D) - 1;
+    let (alpha, half_size) = (&shares.alpha, &cx.particles.half_size);
+    let held: Vec<bool> = (0..n)
+        .into_par_iter()
+        .with_min_len(crate::PAR_MIN_LEN)
+        .map_init(Stencil::default, |st, p| {
+            alpha[p] < 1.0
+                && cx.shape.stencil(cx.grid, &x[p], &half_size[p], st)
+                && st.iter().all(|(i, w, _)| w <= 1e-12 || axes[i] == every)
+        })
+        .collect();
+    if !held.contains(&true) {
+        return held;
+    }
+    let mut near = NeighborList::default();
+    near.build(x, &held, &shares.sph_row, cx.h());
+    (0..n).map(|p| held[p] && !near.of(p).is_empty()).collect()
 }
 
 /// Rebuild the shares and the band correction from `state` (re-typing).
@@ -344,7 +388,7 @@ macro_rules! sph_rows {
             v: $v,
             density: $rho,
             mass: &$cx.particles.mass,
-            alpha: &$ws.base.shares.alpha,
+            alpha: &$ws.base.shares.row,
             neighbors: &$ws.neighbors,
             grad_w: &$ws.pair_grad,
             h: $cx.h(),
@@ -370,7 +414,7 @@ fn rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     });
     let rows = sph_rows!(ws, cx, f.x, if form.grid_kinematics { &ws.w_kin } else { f.v }, f.rho);
     operator::gradients(&rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
-    let (alpha, l_sph, l_grid) = (&ws.base.shares.alpha, &ws.l_sph, &ws.l_grid);
+    let (alpha, l_sph, l_grid) = (&ws.base.shares.row, &ws.l_sph, &ws.l_grid);
     vel_grad.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, l)| {
         let a = alpha[p];
         *l = l_sph[p] * a + if a < 1.0 { l_grid[p] * (1.0 - a) } else { Matrix::zeros() };
@@ -409,7 +453,7 @@ fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     if let Some(band) = &ws.band {
         band.add_velocity_gradient(kin, vel_grad);
     }
-    let (alpha, m_inv) = (&ws.base.shares.alpha, &ws.m_inv);
+    let (alpha, m_inv) = (&ws.base.shares.row, &ws.m_inv);
     ws.p_stress.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, ps)| {
         let a = alpha[p];
         let rho = state.density[p];
@@ -454,7 +498,7 @@ fn forces<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     clock: &mut StageClock,
 ) {
     if let Some(a) = cx.artificial_stress {
-        ws.tension.compute(a, &ws.base.shares.alpha, &state.stress, &state.density, cx.positive_part);
+        ws.tension.compute(a, &ws.base.shares.row, &state.stress, &state.density, cx.positive_part);
     }
     let elastic_hg = cx.hourglass.is_some_and(|h| h.stiffness > 0.0);
     if elastic_hg {
