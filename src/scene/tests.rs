@@ -131,6 +131,13 @@ fn impossible_scenes_are_refused_when_built() {
     s.bodies.push(s.bodies[0].clone());
     let e = s.build().err().unwrap().to_string();
     assert!(e.contains("bodies[1]") && e.contains("overlaps bodies[0]"), "{e}");
+    // A shear traction with a component along its normal.
+    let mut s = base.clone();
+    let select = s.particle_velocity[0].select.clone();
+    let ramp = RampSpec::default();
+    s.traction.push(TractionSpec { select, normal: vec![0.0, 1.0], stress: 0.0, shear: Some(vec![1.0, 2.0]), ramp });
+    let e = s.build().err().unwrap().to_string();
+    assert!(e.contains("traction[0].shear") && e.contains("along the normal"), "{e}");
     // Coordinates of the wrong dimension.
     let mut s = base;
     s.effects.gravity = Some(vec![0.0, -9.8, 0.0]);
