@@ -97,13 +97,13 @@ where
 
 /// Material points every node of which is held are a rigid clamp; beside
 /// SPH particles they take SPH rows, so they hold the body exactly as SPH's
-/// held particles do: the free length moves the same, to round-off in 1-
-/// and 2-D.
+/// held particles do: the free length moves the same, to round-off, in 1-,
+/// 2- and 3-D.
 /// (Before, their grid rows read only held nodes, so they never strained:
 /// the clamp carried no stress and held the body like a hinge.)
 #[test]
 fn a_clamp_of_held_nodes_holds_an_sph_body_as_held_sph_particles_do() {
-    fn check<const D: usize>(cell: f64, steps: u64, bound: f64)
+    fn check<const D: usize>(cell: f64, steps: u64)
     where
         nalgebra::Const<D>: mpmsph::math::Dim<D>,
     {
@@ -114,17 +114,11 @@ fn a_clamp_of_held_nodes_holds_an_sph_body_as_held_sph_particles_do() {
         let diff = sph.iter().zip(&nodes).fold(0.0f64, |a, (s, n)| a.max((s - n).abs()));
         eprintln!("{D}-D: largest displacement {scale:.3e} m, largest difference {diff:.3e} m");
         assert!(scale > 0.0, "{D}-D: the load moved nothing");
-        assert!(
-            diff <= bound * scale,
-            "{D}-D: the node clamp differs from SPH's by {:.2e} of the motion",
-            diff / scale
-        );
+        assert!(diff <= 1e-9 * scale, "{D}-D: the node clamp differs from SPH's by {:.2e} of the motion", diff / scale);
     }
-    check::<1>(0.02, 2000, 1e-9);
-    check::<2>(0.02, 1500, 1e-9);
-    // In 3-D the two agree to 1.3e-3 of the motion, not to round-off (the
-    // cause is not found); a hinge differs by the motion itself.
-    check::<3>(0.05, 300, 1e-2);
+    check::<1>(0.02, 2000);
+    check::<2>(0.02, 1500);
+    check::<3>(0.05, 300);
 }
 
 /// The validation case: tip deflection against Timoshenko at cell 0.02 m

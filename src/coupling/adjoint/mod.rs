@@ -218,11 +218,12 @@ fn prepare<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
 
 /// Material points the grid holds next to SPH particles: every node their
 /// shape function reaches has every velocity component prescribed, and an
-/// SPH row reaches them. Their grid rows read no free velocity, so they
-/// would not strain however their SPH neighbours move: a clamp would carry
-/// no stress into the SPH body beside it and hold it like a hinge. With
-/// SPH rows (see [`Shares::hold`]) they strain as SPH's own held particles
-/// do, and the reaction of that stress, the rows' adjoint, holds the body.
+/// SPH particle lies within two supports (its row reads them, or the rows
+/// of their neighbours do, which read theirs). Their grid rows read no free
+/// velocity, so they would not strain however their SPH neighbours move: a
+/// clamp would carry no stress into the SPH body beside it and hold it like
+/// a hinge. With SPH rows (see [`Shares::hold`]) they are SPH's own held
+/// particles, and the reaction of their stress, the rows' adjoint, holds the body.
 fn held_points<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     cx: &Context<'_, D, K, S>,
     x: &[Vector<D>],
@@ -253,7 +254,7 @@ fn held_points<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         return held;
     }
     let mut near = NeighborList::default();
-    near.build(x, &held, &shares.sph_row, cx.h());
+    near.build(x, &held, &shares.sph_row, 2.0 * cx.h());
     (0..n).map(|p| held[p] && !near.of(p).is_empty()).collect()
 }
 
