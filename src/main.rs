@@ -151,7 +151,10 @@ fn command(cli: Cli) -> Result<(), Error> {
     match cli.command {
         None => {
             let options = scene::RunOptions { interrupt: Some(interrupt_flag()?), ..Default::default() };
-            run_scene(scene::default_scene().build()?, cli.out, &options)
+            let s = scene::default_scene();
+            let mut r = s.build()?;
+            run_scene(&mut *r, cli.out, &options)?;
+            default_accuracy(&s, &*r)
         }
         Some(Command::Run { scene, checkpoint_every, until_step, resume }) => {
             let out = match (&resume, cli.out) {
@@ -170,8 +173,8 @@ fn command(cli: Cli) -> Result<(), Error> {
                 resume: resume.is_some(),
                 interrupt: Some(interrupt_flag()?),
             };
-            let (_, runner) = Scene::build_file(&scene)?;
-            run_scene(runner, out, &options)
+            let (_, mut runner) = Scene::build_file(&scene)?;
+            run_scene(&mut *runner, out, &options)
         }
         Some(Command::Check { scene }) => {
             let (_, r) = Scene::build_file(&scene)?;
@@ -277,16 +280,35 @@ fn describe(r: &dyn Runner) {
     }
 }
 
-fn run_scene(mut r: Box<dyn Runner>, out: Option<PathBuf>, options: &scene::RunOptions) -> Result<(), Error> {
-    describe(&*r);
-    let out = out.unwrap_or_else(|| scene::execute::default_out(&*r));
+/// What the default scene's resolution gives: the stress concentration at
+/// the hole's edge against Howland's, measured on the final state.
+fn default_accuracy(s: &Scene, r: &dyn Runner) -> Result<(), Error> {
+    use mpmsph::cases::plate_hole;
+    let spec = plate_hole::PlateSpec::of(s)?;
+    let mut sim = plate_hole::build(s)?;
+    sim.restore(&r.checkpoint())?;
+    let m = plate_hole::measure(&sim, &spec);
+    say!(
+        "accuracy: stress concentration {:.2} against Howland's {:.2}, {:.1} % off at {:.0} particles per hole radius",
+        m.scf,
+        m.scf_reference,
+        100.0 * m.scf_error_rel,
+        spec.radius / spec.spacing
+    );
+    say!("  (it falls with refinement: scenes/plate_hole.toml has 20, see the book's 2-D validation)");
+    Ok(())
+}
+
+fn run_scene(r: &mut dyn Runner, out: Option<PathBuf>, options: &scene::RunOptions) -> Result<(), Error> {
+    describe(r);
+    let out = out.unwrap_or_else(|| scene::execute::default_out(r));
     let bar = indicatif::ProgressBar::new(r.total_steps());
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {msg}  {per_sec}  ETA {eta}")
             .expect("valid progress template"),
     );
     let dt = r.dt();
-    let summary = scene::execute(&mut *r, &out, options, |step, _| {
+    let summary = scene::execute(r, &out, options, |step, _| {
         bar.set_position(step);
         bar.set_message(format!("t = {:.3e} s", step as f64 * dt));
     });

@@ -61,6 +61,15 @@ fn the_default_scene_writes_complete_results() {
     let (ok, out, err) = mpmsph(&["--out", dir.to_str().unwrap(), "--threads", "2"]);
     assert!(ok, "{err}");
     assert!(out.contains("time by stage") && out.contains("particles.pvd"), "{out}");
+    // It says what accuracy its resolution has: at 5 particles per hole
+    // radius the stress concentration is within 10 % of Howland's 3.14.
+    let scf: f64 = out
+        .split("stress concentration ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no accuracy line: {out}"));
+    assert!((scf / mpmsph::cases::plate_hole::SCF_HOWLAND - 1.0).abs() < 0.1, "stress concentration {scf}");
     // summary.json parses and says what ran.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
