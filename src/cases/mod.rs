@@ -8,6 +8,7 @@ pub mod cantilever;
 pub mod cell_crossing;
 pub mod coupling;
 pub mod plate_hole;
+pub mod reflection;
 pub mod rotation;
 pub mod shock;
 pub mod spin;

@@ -16,6 +16,7 @@ mod kick;
 mod objective;
 mod patch;
 mod plate;
+mod reflection;
 mod shock;
 mod spin;
 mod translation;
