@@ -177,8 +177,13 @@ fn node_clamp() -> String {
 
 /// Load the cantilever and let it come to rest.
 pub fn run(beam: &Beam) -> Result<Deflection, Error> {
-    let s = scene(beam)?;
-    let mut sim = crate::scene::simulation::<2, _, _>(&s, CubicSpline, s.numerics.shape_function)?;
+    run_scene(beam, &scene(beam)?)
+}
+
+/// [`run`] on the beam's scene `s` as edited by the caller (its numerics or
+/// effects; its geometry must stay the beam's).
+pub fn run_scene(beam: &Beam, s: &Scene) -> Result<Deflection, Error> {
+    let mut sim = crate::scene::simulation::<2, _, _>(s, CubicSpline, s.numerics.shape_function)?;
     let x0 = sim.state().x.clone();
     let dp = beam.cell / 2.0;
     let tip: Vec<usize> = (0..x0.len()).filter(|&p| x0[p][0] > LENGTH - dp).collect();
