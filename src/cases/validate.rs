@@ -354,6 +354,9 @@ fn cantilever() -> Result<Vec<Measure>, Error> {
             sph.error.abs() * (1.0 + 1e-6),
         ));
         out.push(Measure::at_most(format!("{label}: tip drift over the last half period"), r.drift, 1e-2));
+        // Finite and of the beam's scale: the clamp's corners concentrate
+        // the root stress, but not beyond twice the beam's.
+        out.push(Measure::at_most(format!("{label}: largest stress over 6PL/H²"), r.root_stress, 2.0));
     }
     Ok(out)
 }
