@@ -17,3 +17,11 @@ pub mod study;
 pub mod tension;
 pub mod validate;
 pub mod vibration;
+
+/// A point of a D-dimensional scene as TOML text: `x` on the first axis and
+/// `rest` on the others (`[0.3, -1.0, -1.0]` for D = 3).
+pub fn coordinates(d: usize, x: f64, rest: f64) -> String {
+    let mut v = vec![format!("{x:?}")];
+    v.extend((1..d).map(|_| format!("{rest:?}")));
+    format!("[{}]", v.join(", "))
+}

@@ -8,14 +8,11 @@
 //! waves at every particle: the reflection is the largest |w₋| on the
 //! incident side once the pulse has passed, over V.
 
+use crate::cases::bar::{DENSITY as RHO, YOUNG as E};
 use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::scene::Scene;
 
-/// Young's modulus (Pa).
-pub const E: f64 = 1.28e11;
-/// Density (kg/m³).
-pub const RHO: f64 = 8960.0;
 /// The interface (m).
 pub const INTERFACE: f64 = 1.0;
 

@@ -7,6 +7,7 @@
 //! instability shows as the energy growing and the particles pairing; the
 //! default hourglass control of SPH pairs is what should prevent it.
 
+use crate::cases::bar::{DENSITY as RHO, YOUNG as E};
 use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::Dim;
@@ -15,10 +16,6 @@ use crate::scene::Scene;
 use crate::sph::neighbors::nearest_neighbour_ratio;
 use nalgebra::Const;
 
-/// Young's modulus (Pa).
-pub const E: f64 = 1.28e11;
-/// Density (kg/m³).
-pub const RHO: f64 = 8960.0;
 /// Strain amplitude of the mode.
 pub const STRAIN: f64 = 0.01;
 /// Periods run.
@@ -62,11 +59,7 @@ pub fn scene(bar: &Bar) -> Result<Scene, Error> {
     }
     let c = (E / RHO).sqrt();
     let thick = 4.0 * bar.cell;
-    let list = |x: f64, rest: f64| {
-        let mut v = vec![format!("{x:?}")];
-        v.extend((1..d).map(|_| format!("{rest:?}")));
-        format!("[{}]", v.join(", "))
-    };
+    let list = |x: f64, rest: f64| super::coordinates(d, x, rest);
     let (idealisation, poisson) = if d == 1 { ("idealisation = \"bar\"", "") } else { ("", "poisson = 0.0") };
     let regions = if bar.pure_sph {
         String::new()

@@ -14,11 +14,7 @@ fn clamped<const D: usize>(cell: f64, nodes: bool) -> Scene
 where
     nalgebra::Const<D>: mpmsph::math::Dim<D>,
 {
-    let list = |x: f64, rest: f64| {
-        let mut v = vec![format!("{x:?}")];
-        v.extend((1..D).map(|_| format!("{rest:?}")));
-        format!("[{}]", v.join(", "))
-    };
+    let list = |x: f64, rest: f64| mpmsph::cases::coordinates(D, x, rest);
     let clamp = if nodes {
         let mut s = "[[regions]]\nscheme = \"sph\"\nshape = { box = { lo = ".to_string();
         s += &format!("{}, hi = {} }} }}\n", list(0.0, -1.0), list(2.0, 2.0));
