@@ -91,7 +91,7 @@ pub const CASES: &[Case] = &[
     },
     Case {
         name: "spin-disc",
-        about: "free disc (3-D ball) spinning a full turn, MPM with APIC (quadratic, cubic B-splines) and SPH: angular momentum, stress against the centripetal scale ρv², kinetic energy",
+        about: "free disc (3-D ball) spinning a full turn, MPM with APIC (quadratic, cubic B-splines), SPH, and half of each (consistent coupling, APIC): angular momentum, stress against the centripetal scale ρv², kinetic energy",
         figures: "cargo test --release --test physics spin -- --nocapture",
         run: spin_disc,
     },
@@ -300,11 +300,12 @@ fn plate_hole_coarse() -> Result<Vec<Measure>, Error> {
 fn spin_disc() -> Result<Vec<Measure>, Error> {
     use crate::cases::spin::{self, STRESS_BOUND, Sph};
     let mut out = Vec::new();
-    let runs: [(&str, usize, f64, &str, Sph, &str); 4] = [
+    let runs: [(&str, usize, f64, &str, Sph, &str); 5] = [
         ("2-D MPM quadratic B-spline APIC", 2, 0.1, "quadratic_bspline", Sph::Nowhere, "apic"),
         ("2-D MPM cubic B-spline APIC", 2, 0.1, "cubic_bspline", Sph::Nowhere, "apic"),
         ("3-D MPM quadratic B-spline APIC", 3, 0.2, "quadratic_bspline", Sph::Nowhere, "apic"),
         ("2-D SPH", 2, 0.1, "gimp", Sph::Everywhere, "flip"),
+        ("2-D coupled (SPH x < 0) cubic B-spline APIC", 2, 0.1, "cubic_bspline", Sph::LeftHalf("consistent"), "apic"),
     ];
     for (label, d, cell, shape, sph, transfer) in runs {
         let scene = spin::scene(d, cell, shape, sph, transfer)?;

@@ -226,6 +226,13 @@ pub trait Coupling<const D: usize>: Send + Sync + 'static {
     fn supports_hourglass(&self) -> bool {
         false
     }
+    /// Whether the affine transfer ([`crate::mpm::affine`]) can run with an
+    /// SPH share: the coupling then fuses the kick of material points into
+    /// the grid in a kick-first step. True by default (a one-way pass fuses
+    /// its MPM kick whatever SPH does).
+    fn affine_with_sph(&self) -> bool {
+        true
+    }
     /// Figures of a band correction, once computed.
     fn band_report(&self, _ws: &Self::Workspace) -> Option<adjoint::CorrectionReport> {
         None
@@ -271,6 +278,8 @@ pub trait CouplingPass<const D: usize, K: Kernel<D>, S: ShapeFn<D>>: Send + Sync
     fn sph_reads_grid(&self) -> bool;
     /// [`Coupling::supports_hourglass`].
     fn supports_hourglass(&self) -> bool;
+    /// [`Coupling::affine_with_sph`].
+    fn affine_with_sph(&self) -> bool;
     /// [`Coupling::band_report`].
     fn band_report(&self) -> Option<adjoint::CorrectionReport>;
     /// [`Coupling::grid_state`].
@@ -329,6 +338,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>, C: Coupling<D>> CouplingPass<D
     }
     fn supports_hourglass(&self) -> bool {
         self.coupling.supports_hourglass()
+    }
+    fn affine_with_sph(&self) -> bool {
+        self.coupling.affine_with_sph()
     }
     fn band_report(&self) -> Option<adjoint::CorrectionReport> {
         self.coupling.band_report(&self.ws)

@@ -312,7 +312,7 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
             stencils: &gp.stencils,
             body_accel: cx.gravity,
             grid_share: None,
-            affine: affine_input(cx, state)?,
+            affine: affine_input(cx, &state.x, &state.affine)?,
         },
     );
     loads::through_grid(cx, &state.x, t, &shares.grid_share, &mut gp.grid.force);
@@ -358,21 +358,18 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
     Ok(())
 }
 
-/// The affine part of P2G under the affine transfer (`None` for FLIP).
-fn affine_input<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+/// The affine part of P2G under the affine transfer for particles at `x`
+/// with affine moments `moments` (`None` for FLIP).
+pub(crate) fn affine_input<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     cx: &Context<'a, D, K, S>,
-    state: &'a State<D>,
+    x: &'a [Vector<D>],
+    moments: &'a [Matrix<D>],
 ) -> Result<Option<AffineInput<'a, D>>, Error> {
     if cx.transfer != VelocityTransfer::Apic {
         return Ok(None);
     }
     let inertia = cx.shape.inertia().ok_or_else(|| apic_needs_constant_inertia(cx.shape.name()))?;
-    Ok(Some(AffineInput {
-        x: &state.x,
-        moments: &state.affine,
-        inv_inertia: 1.0 / (inertia * cx.grid.dx * cx.grid.dx),
-        grid: cx.grid,
-    }))
+    Ok(Some(AffineInput { x, moments, inv_inertia: 1.0 / (inertia * cx.grid.dx * cx.grid.dx), grid: cx.grid }))
 }
 
 /// The error of an affine transfer on a shape function of varying inertia.
@@ -389,7 +386,7 @@ pub(crate) fn apic_needs_constant_inertia(shape: &str) -> Error {
 pub(crate) fn apic_needs_a_fused_kick() -> Error {
     Error::invalid(
         "numerics.transfer",
-        "`apic` runs in the kick-first step (`integrator = \"symplectic-euler\"`) with mass-weighted nodal velocities and no SPH share under an adjoint coupling (use `paper` to couple SPH)",
+        "`apic` runs in the kick-first step (`integrator = \"symplectic-euler\"`) with mass-weighted nodal velocities, and with an SPH share only under a coupling with a sharp band (`consistent`, `paper`; not `blended`)",
     )
 }
 

@@ -403,6 +403,27 @@ pub fn route<const D: usize, R: NodalVelocities<D> + ?Sized>(
     });
 }
 
+/// The kick of nodal velocities that material points take whole (the
+/// affine transfer): forces `force[p]` on the particles `tr` scatters reach
+/// the nodes as in [`route`], and every node's velocity takes
+/// vᵢ += Δt (aᵢ + fᵢ/Mᵢ), with aᵢ the acceleration `rule`'s solve left in
+/// `grid` (a prescribed component moves at its rate, its routed part is zero).
+pub fn kick_nodes<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &R,
+    grid: &mut GridState<D>,
+    tr: &Transfer<'_, D>,
+    force: &[Vector<D>],
+    work: &mut RouteWork<D>,
+    dt: f64,
+) {
+    let scatter = tr.scatter;
+    routed_accelerations(rule, grid, tr, work, |p| scatter[p].then(|| force[p]), |f, w, _| f * w);
+    let (accel, routed) = (&grid.accel, &work.node_accel);
+    grid.velocity.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(n, v)| {
+        *v += (accel[n] + routed[n]) * dt;
+    });
+}
+
 /// A pressure qₚ on each particle `tr` scatters, given as `pressure_volume`
 /// Vₚ qₚ, passed through the grid as the internal force passes the stress
 /// −qₚ I: nodal fᵢ = Σₚ Vₚ qₚ ∇Sᵢₚ, the node's acceleration by `rule` (as

@@ -386,8 +386,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             if self.shape.inertia().is_none() {
                 return Err(crate::coupling::one_way::apic_needs_constant_inertia(self.shape.name()));
             }
-            // An adjoint coupling with an SPH share does not fuse its kick.
-            if self.coupling.supports_hourglass() && self.particles.scheme.contains(&Scheme::Sph) {
+            if !self.coupling.affine_with_sph() && self.particles.scheme.contains(&Scheme::Sph) {
                 return Err(crate::coupling::one_way::apic_needs_a_fused_kick());
             }
             let scheme = &self.particles.scheme;
@@ -458,8 +457,12 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             state.affine = vec![Matrix::zeros(); n];
             if moving {
                 self.v_grad.resize(n, Matrix::zeros());
-                for (b, g) in state.affine.iter_mut().zip(&self.v_grad) {
-                    *b = g * inertia;
+                // SPH particles take no velocity from the grid: no moment.
+                let points = self.particles.scheme.iter().map(|&s| s == Scheme::Mpm);
+                for ((b, g), point) in state.affine.iter_mut().zip(&self.v_grad).zip(points) {
+                    if point {
+                        *b = g * inertia;
+                    }
                 }
             }
         }

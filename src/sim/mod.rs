@@ -118,9 +118,13 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         let inertia = self.model.shape.inertia().unwrap_or(0.0) * self.model.grid.dx * self.model.grid.dx;
         let step = 1e-3 * self.model.grid.dx;
         let State { x, v, affine, .. } = &mut self.state;
+        let scheme = &self.model.particles.scheme;
         for (p, x) in x.iter().enumerate() {
             v[p] = velocity(x);
-            if let Some(b) = affine.get_mut(p) {
+            // SPH particles take no velocity from the grid: no moment.
+            if let Some(b) = affine.get_mut(p)
+                && scheme[p] == Scheme::Mpm
+            {
                 *b = crate::mpm::affine::moment_of(&velocity, x, step, inertia);
             }
         }

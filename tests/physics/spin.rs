@@ -27,6 +27,23 @@ fn a_spinning_disc_keeps_its_angular_momentum_for_a_turn() {
     assert_turn("2-D MPM, quadratic_bspline, cell 0.05", &t);
 }
 
+/// A disc half SPH and half MPM under the consistent coupling and the
+/// affine transfer (the validation case has it over a full turn with the
+/// default hourglass control): its band reads a rigid spin exactly at every
+/// angle, so the coupling itself exerts no torque. With hourglass control
+/// off, whose viscous force is not central, angular momentum is kept to
+/// round-off over half a turn, for both B-splines.
+#[test]
+fn a_coupled_band_exerts_no_torque_on_a_spinning_disc() {
+    for shape in ["quadratic_bspline", "cubic_bspline"] {
+        let mut s = scene(2, 0.1, shape, Sph::LeftHalf("consistent"), "apic").unwrap();
+        s.effects.hourglass = Some(mpmsph::scene::HourglassSpec::Default(false));
+        let t = spin::<2>(&s, 0.5).unwrap();
+        eprintln!("2-D coupled, {shape}, no hourglass control: |ΔJ|/J {:.2e}, stress {:.3} ρv²", t.angular, t.stress);
+        assert!(t.angular < 1e-9, "{shape}: the band exerts a torque: |ΔJ|/J {:.2e}", t.angular);
+    }
+}
+
 /// The affine transfer's conditions are named by their scene path, and a
 /// run under it continues bit for bit from a checkpoint.
 #[test]
@@ -38,7 +55,7 @@ fn apic_is_refused_where_it_cannot_run_and_resumes_from_a_checkpoint_exactly() {
     s.numerics.integrator = IntegratorKind::Leapfrog;
     let e = err(s);
     assert!(e.contains("numerics.transfer") && e.contains("symplectic-euler"), "{e}");
-    let e = err(scene(2, 0.1, "quadratic_bspline", Sph::LeftHalf("consistent"), "apic").unwrap());
+    let e = err(scene(2, 0.1, "quadratic_bspline", Sph::LeftHalf("blended"), "apic").unwrap());
     assert!(e.contains("numerics.transfer") && e.contains("SPH share"), "{e}");
 
     let s = scene(2, 0.1, "cubic_bspline", Sph::Nowhere, "apic").unwrap();

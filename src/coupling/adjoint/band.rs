@@ -40,6 +40,14 @@ pub struct BandCorrection<const D: usize> {
     rows: Compressed<D>,
     /// The same entries by column q.
     cols: Compressed<D>,
+    /// The entries as the solve left them, by row (see [`BandCorrection::follow`]).
+    solved: Vec<Vector<D>>,
+    /// Each row entry's place among the column entries.
+    to_col: Vec<usize>,
+    /// The length the moment arms are measured in (m).
+    reach: f64,
+    /// The positions the solve saw.
+    x0: Vec<Vector<D>>,
     /// What the solve achieved.
     pub report: CorrectionReport,
 }
@@ -96,6 +104,58 @@ pub struct CorrectionReport {
 }
 
 impl<const D: usize> BandCorrection<D> {
+    /// Carry the correction to the configuration `x`. Each row's entries
+    /// are gradients: they turn and stretch with the row's neighbourhood,
+    /// δgₚq = Fₚ⁻ᵀ δgₚq(solved), with Fₚ the least-squares deformation
+    /// gradient of the row's particles from the solve's configuration (so a
+    /// row's column sums turn as the surface elements they balance do, and
+    /// a rotated body meets no ghost force). Then each row is made
+    /// moment-free in `x`, Σ_q δgₚq = 0 and Σ_q (x_q − xₚ) ⊗ δgₚq = 0, by the
+    /// smallest change: for a nominal operator that reads linear fields
+    /// exactly in every configuration (the affine transfer's) this is what
+    /// the solve asked of the rows, kept as the body moves, so the band
+    /// strains nothing under a rigid or linear motion and its forces exert
+    /// no torque.
+    pub fn follow(&mut self, x: &[Vector<D>]) {
+        if self.solved.is_empty() {
+            return;
+        }
+        let (rows, solved, reach, x0) = (&self.rows, &self.solved, self.reach, &self.x0);
+        let n = rows.start.len() - 1;
+        let fixes: Vec<Vec<Vector<D>>> = (0..n)
+            .into_par_iter()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .map(|p| {
+                let es = rows.start[p]..rows.start[p + 1];
+                if es.is_empty() {
+                    return Vec::new();
+                }
+                let (mut a, mut b) = (Matrix::<D>::zeros(), Matrix::<D>::zeros());
+                for e in es.clone() {
+                    let q = rows.other[e] as usize;
+                    let d0 = x0[q] - x0[p];
+                    a += d0 * d0.transpose();
+                    b += (x[q] - x[p]) * d0.transpose();
+                }
+                let turn = a
+                    .try_inverse()
+                    .and_then(|ai| (b * ai).try_inverse())
+                    .map(|fi| fi.transpose())
+                    .filter(|m| m.iter().all(|c| c.is_finite()))
+                    .unwrap_or_else(Matrix::identity);
+                let carried: Vec<Vector<D>> = es.clone().map(|e| turn * solved[e]).collect();
+                let arm = |e: usize| (1.0, (x[rows.other[e] as usize] - x[p]) / reach);
+                let gram = row_gram(es.clone().map(arm));
+                let fix = least_change(&gram, es.map(arm), carried.iter().copied(), &RowTarget::<D>::zeros());
+                carried.iter().zip(fix).map(|(c, f)| c + f).collect()
+            })
+            .collect();
+        for (e, g) in fixes.into_iter().flatten().enumerate() {
+            self.rows.g[e] = g;
+            self.cols.g[self.to_col[e]] = g;
+        }
+    }
+
     /// L_p += Σ_q v_q ⊗ δgₚq.
     pub fn add_velocity_gradient(&self, v: &[Vector<D>], l: &mut [Matrix<D>]) {
         if self.rows.g.is_empty() {
@@ -191,8 +251,7 @@ pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> Nom
     let h = inp.reach;
     let sys = Constraints::assemble(inp, &Nominal::of(inp, &band, rows));
     let residual_before = sys.rhs.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    let (mut u, iterations) = sys.cgls();
-    sys.restore_translations(&mut u);
+    let (u, iterations) = sys.solve();
     let (keys, m, rhs) = (&sys.keys, sys.m, &sys.rhs);
     let mut check = vec![0.0; m];
     sys.apply_a(&u, &mut check);
@@ -200,11 +259,19 @@ pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> Nom
     let mut by_row: Vec<(u32, u32, Vector<D>)> =
         keys.iter().zip(&u).filter(|(_, u)| u.amax() > 0.0).map(|(&(p, q), u)| (p, q, u / h)).collect();
     by_row.sort_by_key(|e| (e.0, e.1));
-    let mut by_col = by_row.clone();
-    by_col.sort_by_key(|e| (e.1, e.0));
+    let mut order: Vec<usize> = (0..by_row.len()).collect();
+    order.sort_by_key(|&e| (by_row[e].1, by_row[e].0));
+    let mut to_col = vec![0; order.len()];
+    for (k, &e) in order.iter().enumerate() {
+        to_col[e] = k;
+    }
     BandCorrection {
         rows: Compressed::new(n, by_row.iter().copied()),
-        cols: Compressed::new(n, by_col.iter().map(|&(p, q, g)| (q, p, g))),
+        cols: Compressed::new(n, order.iter().map(|&e| (by_row[e].1, by_row[e].0, by_row[e].2))),
+        solved: by_row.iter().map(|e| e.2).collect(),
+        to_col,
+        reach: h,
+        x0: inp.x.to_vec(),
         report: CorrectionReport {
             band: band.iter().filter(|&&b| b).count(),
             entries: by_row.len(),
@@ -435,90 +502,165 @@ impl<const D: usize> Constraints<D> {
         });
     }
 
-    /// CGLS on the constraints: the entries δg and the iterations taken.
-    fn cgls(&self) -> (Vec<Vector<D>>, usize) {
-        let (m, rhs) = (self.m, &self.rhs);
-        // CGLS: conjugate gradients on the normal equations AᵀA δ = Aᵀr, started
-        // from zero. For consistent constraints it converges to the least-norm δ
-        // that satisfies them all; for inconsistent ones (a band crowded by free
-        // surfaces) to the least-squares compromise, and never diverges.
-        let ne = self.keys.len();
-        let mut u = vec![Vector::<D>::zeros(); ne];
-        let mut r = rhs.clone();
-        let mut sdir = vec![Vector::<D>::zeros(); ne];
-        self.apply_at(&r, &mut sdir);
-        let mut pdir = sdir.clone();
-        let norm2 = |v: &[Vector<D>]| v.iter().map(|x| x.norm_squared()).sum::<f64>();
-        let mut gamma = norm2(&sdir);
-        let g0 = gamma.sqrt().max(f64::MIN_POSITIVE);
-        let mut q = vec![0.0; m];
-        let mut iterations = 0;
-        // ‖r‖² falls monotonically. Constraints that cannot all be met leave it
-        // on a plateau, the least-squares misfit, which the normal residual
-        // approaches only slowly: stop when a window of iterations has lowered
-        // it by less than a part in 10⁶.
-        const WINDOW: usize = 100;
-        let mut rr_window = f64::INFINITY;
-        for it in 0..(20 * m).max(200) {
-            if gamma.sqrt() <= 1e-14 * g0 {
-                break;
-            }
-            if it % WINDOW == 0 {
-                let rr: f64 = r.iter().map(|x| x * x).sum();
-                if rr > (1.0 - 1e-6) * rr_window {
-                    break;
-                }
-                rr_window = rr;
-            }
-            self.apply_a(&pdir, &mut q);
-            let qq: f64 = q.iter().map(|x| x * x).sum();
-            if qq <= 0.0 {
-                break;
-            }
-            let alpha = gamma / qq;
-            for e in 0..ne {
-                u[e] += pdir[e] * alpha;
-            }
-            for i in 0..m {
-                r[i] -= alpha * q[i];
-            }
-            self.apply_at(&r, &mut sdir);
-            let gamma_new = norm2(&sdir);
-            let beta = gamma_new / gamma;
-            for e in 0..ne {
-                pdir[e] = sdir[e] + pdir[e] * beta;
-            }
-            gamma = gamma_new;
-            iterations = it + 1;
-        }
+    /// The entries δg and the iterations taken: the least-squares fit of
+    /// every condition (CGLS from zero: the least-norm δg that meets them
+    /// all, when they can be), then each row's conditions restored exactly
+    /// by the smallest change of that row (a no-op, to round-off, when the
+    /// fit met them). A rigid or linear motion must strain the band as it
+    /// strains the body whether or not every column condition can be met
+    /// too (a free surface crossing the band, a region thinner than the band
+    /// as re-typing leaves behind): left in the compromise, the misfit would
+    /// strain a uniformly moving body at a rate ~ misfit · |v| / h and let
+    /// the forces on a turning body exert a torque.
+    fn solve(&self) -> (Vec<Vector<D>>, usize) {
+        let apply = |y: &[Vector<D>], out: &mut [f64]| self.apply_a(y, out);
+        let apply_t = |r: &[f64], out: &mut [Vector<D>]| self.apply_at(r, out);
+        let (mut u, iterations) = cgls(self.keys.len(), &self.rhs, apply, apply_t);
+        self.meet_rows(&self.row_grams(), &mut u);
         (u, iterations)
     }
 
-    /// Restore each row's translation condition exactly (see below).
-    fn restore_translations(&self, u: &mut [Vector<D>]) {
-        let (rows, row_start, coef, rhs, per) = (&self.rows, &self.row_start, &self.coef, &self.rhs, self.per);
-        // A translation must strain nothing and the forces must sum to zero,
-        // whether or not every constraint could be met: when they cannot (a
-        // region thinner than the band, as re-typing leaves behind) the
-        // compromise spreads its misfit over the row sums too, and a uniform
-        // motion then strains the body at a rate ~ misfit · |v| / h. So each
-        // row's translation condition is restored exactly, by the smallest change
-        // of that row (a no-op, to round-off, when the solve converged).
-        for ri in 0..rows.len() {
-            let es = row_start[ri]..row_start[ri + 1];
-            let (mut sum, mut tt) = (Vector::<D>::zeros(), 0.0);
-            for e in es.clone() {
-                sum += u[e] * coef[e].1;
-                tt += coef[e].1 * coef[e].1;
-            }
-            if tt > 0.0 {
-                // The row's translation target (zero for rows that keep their moments).
-                let target = Vector::<D>::from_fn(|j, _| rhs[ri * per + j]);
-                let fix = (sum - target) / tt;
-                for e in es {
-                    u[e] -= fix * coef[e].1;
+    /// The pseudo-inverse of every row's Gram matrix (see [`least_change`]).
+    fn row_grams(&self) -> Vec<nalgebra::Matrix4<f64>> {
+        (0..self.rows.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|ri| row_gram((self.row_start[ri]..self.row_start[ri + 1]).map(|e| (self.coef[e].1, self.coef[e].2))))
+            .collect()
+    }
+
+    /// Change every row's entries `u` by the smallest amount that meets its
+    /// conditions.
+    fn meet_rows(&self, grams: &[nalgebra::Matrix4<f64>], u: &mut [Vector<D>]) {
+        let (row_start, coef, rhs, per) = (&self.row_start, &self.coef, &self.rhs, self.per);
+        let fixes: Vec<Vec<Vector<D>>> = (0..self.rows.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|ri| {
+                let es = row_start[ri]..row_start[ri + 1];
+                let mut target = RowTarget::<D>::zeros();
+                for j in 0..D {
+                    target[(0, j)] = rhs[ri * per + j];
+                    for d in 0..D {
+                        target[(1 + d, j)] = rhs[ri * per + D + d * D + j];
+                    }
                 }
+                let arms = es.clone().map(|e| (coef[e].1, coef[e].2));
+                least_change(&grams[ri], arms, es.map(|e| u[e]), &target)
+            })
+            .collect();
+        for (ri, fix) in fixes.into_iter().enumerate() {
+            for (e, f) in (row_start[ri]..row_start[ri + 1]).zip(fix) {
+                u[e] += f;
             }
         }
     }
+}
+
+/// CGLS (conjugate gradients on the normal equations AᵀA y = Aᵀr, from zero)
+/// for `n` unknowns, A by `apply` and Aᵀ by `apply_t`: the least-norm y that
+/// meets consistent equations, or the least-squares compromise of
+/// inconsistent ones (never diverging). The solution and the iterations taken.
+fn cgls<const D: usize>(
+    n: usize,
+    rhs: &[f64],
+    apply: impl Fn(&[Vector<D>], &mut [f64]),
+    apply_t: impl Fn(&[f64], &mut [Vector<D>]),
+) -> (Vec<Vector<D>>, usize) {
+    let m = rhs.len();
+    let mut u = vec![Vector::<D>::zeros(); n];
+    let mut r = rhs.to_vec();
+    let mut sdir = vec![Vector::<D>::zeros(); n];
+    apply_t(&r, &mut sdir);
+    let mut pdir = sdir.clone();
+    let norm2 = |v: &[Vector<D>]| v.iter().map(|x| x.norm_squared()).sum::<f64>();
+    let mut gamma = norm2(&sdir);
+    let g0 = gamma.sqrt().max(f64::MIN_POSITIVE);
+    let mut q = vec![0.0; m];
+    let mut iterations = 0;
+    // ‖r‖² falls monotonically. Equations that cannot all be met leave it
+    // on a plateau, the least-squares misfit, which the normal residual
+    // approaches only slowly: stop when a window of iterations has lowered
+    // it by less than a part in 10⁶.
+    const WINDOW: usize = 100;
+    let mut rr_window = f64::INFINITY;
+    for it in 0..(20 * m).max(200) {
+        if gamma.sqrt() <= 1e-14 * g0 {
+            break;
+        }
+        if it % WINDOW == 0 {
+            let rr: f64 = r.iter().map(|x| x * x).sum();
+            if rr > (1.0 - 1e-6) * rr_window {
+                break;
+            }
+            rr_window = rr;
+        }
+        apply(&pdir, &mut q);
+        let qq: f64 = q.iter().map(|x| x * x).sum();
+        if qq <= 0.0 {
+            break;
+        }
+        let alpha = gamma / qq;
+        for e in 0..n {
+            u[e] += pdir[e] * alpha;
+        }
+        for i in 0..m {
+            r[i] -= alpha * q[i];
+        }
+        apply_t(&r, &mut sdir);
+        let gamma_new = norm2(&sdir);
+        let beta = gamma_new / gamma;
+        for e in 0..n {
+            pdir[e] = sdir[e] + pdir[e] * beta;
+        }
+        gamma = gamma_new;
+        iterations = it + 1;
+    }
+    (u, iterations)
+}
+
+/// A row's targets: translation (row 0) and moment (rows 1..=D) by component.
+type RowTarget<const D: usize> = nalgebra::SMatrix<f64, 4, D>;
+
+/// The row vectors a_e = (t_e, dx_e) of a row's conditions, padded to four.
+fn arm_vector<const D: usize>((t, dx): (f64, Vector<D>)) -> nalgebra::Vector4<f64> {
+    nalgebra::Vector4::from_fn(|k, _| {
+        if k == 0 {
+            t
+        } else if k <= D {
+            dx[k - 1]
+        } else {
+            0.0
+        }
+    })
+}
+
+/// The pseudo-inverse of Σ_e a_e a_eᵀ over a row's arms (zero for a row
+/// without weight; directions the arms do not span are left out).
+fn row_gram<const D: usize>(arms: impl Iterator<Item = (f64, Vector<D>)>) -> nalgebra::Matrix4<f64> {
+    let mut gram = nalgebra::Matrix4::<f64>::zeros();
+    for arm in arms {
+        let ae = arm_vector(arm);
+        gram += ae * ae.transpose();
+    }
+    let scale = gram.amax();
+    (scale > 0.0).then(|| gram.pseudo_inverse(1e-12 * scale).ok()).flatten().unwrap_or_else(nalgebra::Matrix4::zeros)
+}
+
+/// The smallest change of a row's entries u_e (weights t_e, moment arms
+/// dx_e) after which Σ_e t_e u_e is `target` row 0 and Σ_e dx_e ⊗ u_e its
+/// rows 1..=D: component j changes by a_e · λ_j, a_e = (t_e, dx_e), with
+/// λ_j = `gram` (the pseudo-inverse of Σ_e a_e a_eᵀ, [`row_gram`]) times the misfit.
+fn least_change<const D: usize>(
+    gram: &nalgebra::Matrix4<f64>,
+    arms: impl Iterator<Item = (f64, Vector<D>)> + Clone,
+    u: impl Iterator<Item = Vector<D>>,
+    target: &RowTarget<D>,
+) -> Vec<Vector<D>> {
+    let mut misfit = *target;
+    for (arm, ue) in arms.clone().zip(u) {
+        misfit -= arm_vector(arm) * ue.transpose();
+    }
+    let lambda = gram * misfit;
+    arms.map(|arm| lambda.transpose() * arm_vector(arm)).collect()
 }

@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
 use crate::mpm;
-use crate::mpm::NodalRule;
+use crate::mpm::{NodalRule, VelocityTransfer};
 use crate::shape::{ShapeFn, Stencil};
 use crate::sim::StageClock;
 use crate::sph::neighbors::NeighborList;
@@ -33,7 +33,7 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let zeros_v = vec![Vector::<D>::zeros(); n];
     let zeros_s = vec![Matrix::<D>::zeros(); n];
     let mut vel_grad = vec![Matrix::<D>::zeros(); n];
-    let f = Fields { x: &state.x, v: &zeros_v, rho: &state.density, stress: &zeros_s, t: 0.0 };
+    let f = Fields { x: &state.x, v: &zeros_v, rho: &state.density, stress: &zeros_s, affine: &zeros_s, t: 0.0 };
     core(ws, cx, &f, form, &mut vel_grad, clock)?;
     let ws = &*ws;
     let (gp, sh) = (&ws.base.grid, &ws.base.shares);
@@ -70,10 +70,25 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let per_mass = if rule.per_mass() { 1.0 / gp.grid.mass[i] } else { 1.0 };
         pre * mass[r] * rule.weight(&tr, r, i, s, grid.multi(i)) * per_mass
     };
+    // Under the affine transfer a node reads a linear field at its own
+    // position: the moments carry the difference from its particles' mean,
+    // a part of the patch test's field that no force reaches.
+    let affine = cx.transfer == VelocityTransfer::Apic;
     // Node i's velocity as (free entries, prescribed part), `pre` times it.
     let node = |i: usize, pre: f64, free: &mut dyn FnMut(u32, f64), fixed: &mut (f64, Vector<D>)| {
         if let Some(avg) = node_list(i) {
-            avg.iter().for_each(|&(r, sr)| free(r, node_weight(i, r, sr, pre)));
+            let mut mean = Vector::<D>::zeros();
+            for &(r, sr) in avg {
+                let k = node_weight(i, r, sr, pre);
+                mean += state.x[r as usize] * k;
+                free(r, k);
+            }
+            if affine {
+                fixed.1 += grid.node_position(i) * pre - mean;
+            }
+        } else if affine && held_list(i).is_some() {
+            fixed.0 += pre;
+            fixed.1 += grid.node_position(i) * pre;
         } else if let Some(avg) = held_list(i) {
             for &(r, sr) in avg {
                 let k = node_weight(i, r, sr, pre);

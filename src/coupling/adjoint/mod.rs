@@ -6,7 +6,10 @@
 //! with a grid share ([`GridPass`]), the SPH rows from [`operator`]. The
 //! consistent coupling adds the band correction ([`band`], set up by
 //! `band_setup`), a fixed sparse operator that restores the patch test.
+//! Under the affine transfer the material points take the grid's velocity
+//! whole in a fused kick ([`affine`]).
 
+mod affine;
 pub mod band;
 mod band_setup;
 pub mod operator;
@@ -20,7 +23,7 @@ use super::{Context, Coupling, GridPass, Output, Shares, loads};
 use crate::error::Error;
 use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
-use crate::mpm::{self, G2pOutput, GridState, P2gInput, RouteWork};
+use crate::mpm::{self, G2pOutput, GridState, P2gInput, RouteWork, VelocityTransfer};
 use crate::shape::ShapeFn;
 use crate::shape::Stencil;
 use crate::sim::StageClock;
@@ -157,12 +160,32 @@ macro_rules! adjoint_coupling {
                 out: Output<'_, D>,
                 kick: Option<f64>,
             ) -> Result<(), Error> {
-                rates(ws, cx, state, t, out, kick, Self::FORM)
+                match kick {
+                    Some(dt) if affine::fused(ws, cx) => affine::kicked_rates(ws, cx, state, t, out, dt, Self::FORM),
+                    _ => rates(ws, cx, state, t, out, kick, Self::FORM),
+                }
+            }
+            fn after_kick<K: Kernel<D>, S: ShapeFn<D>>(
+                &self,
+                ws: &mut Self::Workspace,
+                cx: &Context<'_, D, K, S>,
+                state: &State<D>,
+                dt: f64,
+                out: Output<'_, D>,
+            ) {
+                if affine::fused(ws, cx) {
+                    affine::after_kick(ws, cx, state, dt, out, Self::FORM);
+                }
             }
             fn fuses_kick<K: Kernel<D>, S: ShapeFn<D>>(&self, ws: &Self::Workspace, cx: &Context<'_, D, K, S>) -> bool {
                 // The pass couples every velocity to every other through the
-                // band: only the plain MPM pass (no SPH share) fuses a kick.
-                !ws.shares().any_sph_share && ws.base.grid.nodal.get(cx.nodal_velocity).fuses_kick()
+                // band: with an SPH share only the affine transfer, whose
+                // points take the kicked grid whole, fuses a kick.
+                if ws.shares().any_sph_share {
+                    affine::fused(ws, cx)
+                } else {
+                    ws.base.grid.nodal.get(cx.nodal_velocity).fuses_kick()
+                }
             }
             fn schemes_changed(&self, ws: &mut Self::Workspace) {
                 ws.base.shares.clear();
@@ -183,6 +206,10 @@ macro_rules! adjoint_coupling {
             }
             fn supports_hourglass(&self) -> bool {
                 true
+            }
+            fn affine_with_sph(&self) -> bool {
+                // A point with a share of an SPH row would be two things at once.
+                Self::FORM.blend_cells == 0.0
             }
             fn band_report(&self, ws: &Self::Workspace) -> Option<CorrectionReport> {
                 ws.band.as_ref().map(|b| b.report)
@@ -300,6 +327,10 @@ fn stencils<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     // Pure SPH particles (α = 1) need a stencil only if they reach an
     // active node: most of an SPH region never computes its weights.
     mpm::stencils_near_active(cx.shape, cx.grid, &gp.grid, x, half_size, &shares.sph_only, &mut gp.stencils);
+    // Under the affine transfer a node's velocity is exact for linear
+    // fields from its material points alone, and only they take it back:
+    // nodal momentum is theirs, which keeps the transfers conservative.
+    let points_only = cx.transfer == VelocityTransfer::Apic;
     let (grid, stencils, alpha, marked) = (&gp.grid, &gp.stencils, &shares.alpha, &shares.grid_row);
     gp.scatter
         .par_iter_mut()
@@ -307,7 +338,7 @@ fn stencils<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         .enumerate()
         .with_min_len(crate::PAR_MIN_LEN)
         .for_each(|(p, (sc, share))| {
-            *sc = mpm::touches_active_as(grid, &stencils[p], marked[p]);
+            *sc = if points_only { marked[p] } else { mpm::touches_active_as(grid, &stencils[p], marked[p]) };
             *share = if *sc { 1.0 - alpha[p] } else { 0.0 };
         });
     Ok(())
@@ -320,6 +351,8 @@ struct Fields<'a, const D: usize> {
     rho: &'a [f64],
     /// Pushed to the grid (zero when only L is wanted).
     stress: &'a [Matrix<D>],
+    /// The affine moments under the affine transfer (empty otherwise).
+    affine: &'a [Matrix<D>],
     t: f64,
 }
 
@@ -344,7 +377,7 @@ fn core<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     operator::pair_gradients(cx.kernel, f.x, &ws.neighbors, cx.h(), &mut ws.pair_grad);
     clock.lap("neighbour search and kernel gradients");
     if ws.shares().any_grid_share {
-        grid(ws, cx, f);
+        grid(ws, cx, f)?;
         clock.lap("grid transfer (P2G, nodes, G2P)");
     }
     rows(ws, cx, f, form, vel_grad);
@@ -358,7 +391,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     ws: &mut AdjointWorkspace<D>,
     cx: &Context<'_, D, K, S>,
     f: &Fields<'_, D>,
-) {
+) -> Result<(), Error> {
     let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
     let inp = P2gInput {
         v: f.v,
@@ -369,7 +402,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         stencils: &gp.stencils,
         body_accel: cx.gravity,
         grid_share: Some(&shares.grid_share),
-        affine: None,
+        affine: one_way::affine_input(cx, f.x, f.affine)?,
     };
     mpm::p2g(&mut gp.grid, &inp);
     loads::through_grid(cx, f.x, f.t, &shares.grid_share, &mut gp.grid.force);
@@ -378,6 +411,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
     rule.solve(&mut gp.grid, &tr, f.v, &cx.particles.mass, None);
     rule.g2p(&gp.grid, &tr, &gp.scatter, out);
+    Ok(())
 }
 
 /// The SPH rows' inputs, reading velocities `v`.
@@ -413,7 +447,21 @@ fn rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let a = alpha[p];
         *w = if scatter[p] && a < 1.0 { v[p] * a + v_grid[p] * (1.0 - a) } else { v[p] };
     });
-    let rows = sph_rows!(ws, cx, f.x, if form.grid_kinematics { &ws.w_kin } else { f.v }, f.rho);
+    blended_rows(ws, cx, f.x, (!form.grid_kinematics).then_some(f.v), f.rho, form, vel_grad);
+}
+
+/// The SPH rows reading velocities `v` (the kinematic velocities of the
+/// workspace if `None`), blended with the grid rows into `vel_grad`.
+fn blended_rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    x: &[Vector<D>],
+    v: Option<&[Vector<D>]>,
+    rho: &[f64],
+    form: AdjointForm,
+    vel_grad: &mut [Matrix<D>],
+) {
+    let rows = sph_rows!(ws, cx, x, v.unwrap_or(&ws.w_kin), rho);
     operator::gradients(&rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
     let (alpha, l_sph, l_grid) = (&ws.base.shares.row, &ws.l_sph, &ws.l_grid);
     vel_grad.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, l)| {
@@ -439,29 +487,12 @@ fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     if !ws.shares().any_sph_share {
         return one_way::rates(Paper, &mut ws.base, cx, state, t, out, kick);
     }
-    if cx.transfer == crate::mpm::VelocityTransfer::Apic {
+    if cx.transfer == VelocityTransfer::Apic && form.blend_cells > 0.0 {
         return Err(one_way::apic_needs_a_fused_kick());
     }
+    let mut out = out;
+    nominal_and_forces(ws, cx, state, t, form, &mut out)?;
     let Output { rates: out, vel_grad, clock } = out;
-    if form.band_correction && ws.band.is_none() {
-        clock.lap("wave speeds and volumes");
-        ws.band = Some(band_setup::solve(ws, cx, state, form, clock)?);
-        clock.lap("band correction solve (once)");
-    }
-    let f = Fields { x: &state.x, v: &state.v, rho: &state.density, stress: &state.stress, t };
-    core(ws, cx, &f, form, vel_grad, clock)?;
-    let kin = if form.grid_kinematics { &ws.w_kin } else { &state.v };
-    if let Some(band) = &ws.band {
-        band.add_velocity_gradient(kin, vel_grad);
-    }
-    let (alpha, m_inv) = (&ws.base.shares.row, &ws.m_inv);
-    ws.p_stress.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, ps)| {
-        let a = alpha[p];
-        let rho = state.density[p];
-        *ps = if a > 0.0 { state.stress[p] * m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
-    });
-    clock.lap("band correction");
-    forces(ws, cx, state, form, vel_grad, &mut out.v, clock);
     route_and_gather(ws, cx, state, form, &mut out.v, clock);
     if let Some(bv) = &cx.bulk_viscosity
         && ws.shares().any_grid_share
@@ -484,6 +515,46 @@ fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         *d = -state.density[p] * vel_grad[p].trace();
     });
     loads::on_particles(cx, &ws.base.shares.alpha, ws.shares().any_sph_share, t, out);
+    Ok(())
+}
+
+/// The coupled velocity gradient of `state` into `out.vel_grad` (with the
+/// band correction, set up first if it is due) and its adjoint forces into
+/// the accelerations `out.rates.v`: the SPH forces and the band
+/// correction's, with the grid's internal forces left on the nodes.
+fn nominal_and_forces<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    t: f64,
+    form: AdjointForm,
+    out: &mut Output<'_, D>,
+) -> Result<(), Error> {
+    let Output { rates, vel_grad, clock } = out;
+    if form.band_correction && ws.band.is_none() {
+        clock.lap("wave speeds and volumes");
+        ws.band = Some(band_setup::solve(ws, cx, state, form, clock)?);
+        clock.lap("band correction solve (once)");
+    }
+    if cx.transfer == VelocityTransfer::Apic
+        && let Some(band) = &mut ws.band
+    {
+        band.follow(&state.x);
+    }
+    let f = Fields { x: &state.x, v: &state.v, rho: &state.density, stress: &state.stress, affine: &state.affine, t };
+    core(ws, cx, &f, form, vel_grad, clock)?;
+    let kin = if form.grid_kinematics { &ws.w_kin } else { &state.v };
+    if let Some(band) = &ws.band {
+        band.add_velocity_gradient(kin, vel_grad);
+    }
+    let (alpha, m_inv) = (&ws.base.shares.row, &ws.m_inv);
+    ws.p_stress.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, ps)| {
+        let a = alpha[p];
+        let rho = state.density[p];
+        *ps = if a > 0.0 { state.stress[p] * m_inv[p].transpose() * (a / (rho * rho)) } else { Matrix::zeros() };
+    });
+    clock.lap("band correction");
+    forces(ws, cx, state, form, vel_grad, &mut rates.v, clock);
     Ok(())
 }
 
