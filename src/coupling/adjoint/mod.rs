@@ -7,7 +7,7 @@
 //! consistent coupling adds the band correction ([`band`], set up by
 //! `band_setup`), a fixed sparse operator that restores the patch test.
 //! Under the affine transfer the material points take the grid's velocity
-//! whole in a fused kick ([`affine`]).
+//! whole in a fused kick (`affine.rs`).
 
 mod affine;
 pub mod band;
