@@ -50,6 +50,15 @@ use crate::sph::{ArtificialStress, ArtificialViscosity};
 use crate::state::{Rates, State};
 use adjoint::Hourglass;
 
+/// The kicked velocities v + Δt·a of a kick-first step into `out`, for the
+/// sums that read every particle at the end of its kick.
+fn kicked_velocities<const D: usize>(v: &[Vector<D>], accel: &[Vector<D>], dt: f64, out: &mut [Vector<D>]) {
+    use rayon::prelude::*;
+    out.par_iter_mut().zip(v.par_iter().zip(accel)).with_min_len(crate::PAR_MIN_LEN).for_each(|(k, (v, a))| {
+        *k = v + a * dt;
+    });
+}
+
 /// What a coupling reads: the model's static data and the fields of this
 /// evaluation that the model computed before calling it.
 pub struct Context<'a, const D: usize, K: Kernel<D>, S: ShapeFn<D>> {

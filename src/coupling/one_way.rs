@@ -404,11 +404,7 @@ fn sph_kinematics<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         return;
     }
     let Output { rates: out, vel_grad, clock } = out;
-    sb.v_kick
-        .par_iter_mut()
-        .zip(state.v.par_iter().zip(&out.v))
-        .with_min_len(crate::PAR_MIN_LEN)
-        .for_each(|(k, (v, a))| *k = v + a * dt);
+    super::kicked_velocities(&state.v, &out.v, dt, &mut sb.v_kick);
     let inp = SphInput {
         x: &state.x,
         v: &sb.v_kick,

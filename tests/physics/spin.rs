@@ -74,3 +74,27 @@ fn apic_is_refused_where_it_cannot_run_and_resumes_from_a_checkpoint_exactly() {
     assert!(a.state().affine.iter().any(|m| m.amax() > 0.0), "the moments are carried");
     assert_eq!(a.state(), b.state(), "the resumed run differs");
 }
+
+/// Where a free surface crosses the band (the half-SPH disc) the band
+/// solve cannot meet every column condition, but it still meets every row
+/// condition: under the affine transfer, whose nominal rows read linear
+/// fields exactly, a linear velocity field gives its uniform strain rate at
+/// every particle, rim and band included.
+#[test]
+fn a_band_crossing_a_free_surface_still_reads_linear_fields_exactly() {
+    let s = scene(2, 0.1, "cubic_bspline", Sph::LeftHalf("consistent"), "apic").unwrap();
+    let mut sim = mpmsph::scene::simulation::<2, _, _>(&s, CubicSpline, s.numerics.shape_function).unwrap();
+    let grad = mpmsph::math::Matrix::<2>::new(0.3, -1.1, 0.7, -0.2);
+    sim.set_velocity_field(|x| grad * x + Vector::<2>::new(0.4, -0.9));
+    let r = sim.rates().unwrap();
+    let band = sim.model.band_report().expect("a band");
+    let rate = (grad + grad.transpose()) * 0.5;
+    let error = r.strain.iter().map(|e| (e - rate).amax()).fold(0.0, f64::max) / rate.amax();
+    eprintln!("band residual after the solve {:.2e}; strain-rate error {error:.2e}", band.residual_after);
+    assert!(
+        band.residual_after > 1e-6,
+        "the columns could all be met ({:e}): not the case under test",
+        band.residual_after
+    );
+    assert!(error < 1e-10, "a linear field's strain rate is off by {error:.2e} of itself");
+}

@@ -100,11 +100,7 @@ pub(super) fn after_kick<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     form: AdjointForm,
 ) {
     let Output { rates: out, vel_grad, clock } = out;
-    ws.w_kin
-        .par_iter_mut()
-        .zip(state.v.par_iter().zip(&out.v))
-        .with_min_len(crate::PAR_MIN_LEN)
-        .for_each(|(w, (v, a))| *w = v + a * dt);
+    crate::coupling::kicked_velocities(&state.v, &out.v, dt, &mut ws.w_kin);
     blended_rows(ws, cx, &state.x, None, &state.density, form, vel_grad);
     if let Some(band) = &ws.band {
         band.add_velocity_gradient(&ws.w_kin, vel_grad);

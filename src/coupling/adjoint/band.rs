@@ -42,8 +42,14 @@ pub struct BandCorrection<const D: usize> {
     cols: Compressed<D>,
     /// The entries as the solve left them, by row (see [`BandCorrection::follow`]).
     solved: Vec<Vector<D>>,
-    /// Each row entry's place among the column entries.
-    to_col: Vec<usize>,
+    /// Each column entry's place among the row entries.
+    from_row: Vec<usize>,
+    /// The rows with entries, and each row entry's index among them.
+    rows_with_entries: Vec<u32>,
+    row_of: Vec<u32>,
+    /// Per row with entries: how [`BandCorrection::follow`] maps its solved
+    /// entries (the turn Fₚ⁻ᵀ and the moment fix λ).
+    maps: Vec<(Matrix<D>, RowTarget<D>)>,
     /// The length the moment arms are measured in (m).
     reach: f64,
     /// The positions the solve saw.
@@ -120,40 +126,37 @@ impl<const D: usize> BandCorrection<D> {
         if self.solved.is_empty() {
             return;
         }
-        let (rows, solved, reach, x0) = (&self.rows, &self.solved, self.reach, &self.x0);
-        let n = rows.start.len() - 1;
-        let fixes: Vec<Vec<Vector<D>>> = (0..n)
-            .into_par_iter()
-            .with_min_len(crate::PAR_MIN_LEN)
-            .map(|p| {
-                let es = rows.start[p]..rows.start[p + 1];
-                if es.is_empty() {
-                    return Vec::new();
-                }
-                let (mut a, mut b) = (Matrix::<D>::zeros(), Matrix::<D>::zeros());
-                for e in es.clone() {
-                    let q = rows.other[e] as usize;
-                    let d0 = x0[q] - x0[p];
-                    a += d0 * d0.transpose();
-                    b += (x[q] - x[p]) * d0.transpose();
-                }
-                let turn = a
-                    .try_inverse()
-                    .and_then(|ai| (b * ai).try_inverse())
-                    .map(|fi| fi.transpose())
-                    .filter(|m| m.iter().all(|c| c.is_finite()))
-                    .unwrap_or_else(Matrix::identity);
-                let carried: Vec<Vector<D>> = es.clone().map(|e| turn * solved[e]).collect();
-                let arm = |e: usize| (1.0, (x[rows.other[e] as usize] - x[p]) / reach);
-                let gram = row_gram(es.clone().map(arm));
-                let fix = least_change(&gram, es.map(arm), carried.iter().copied(), &RowTarget::<D>::zeros());
-                carried.iter().zip(fix).map(|(c, f)| c + f).collect()
-            })
-            .collect();
-        for (e, g) in fixes.into_iter().flatten().enumerate() {
-            self.rows.g[e] = g;
-            self.cols.g[self.to_col[e]] = g;
-        }
+        let (start, other, solved, reach, x0) =
+            (&self.rows.start, &self.rows.other, &self.solved, self.reach, &self.x0);
+        let arm = |p: usize, e: usize| (1.0, (x[other[e] as usize] - x[p]) / reach);
+        self.maps.resize(self.rows_with_entries.len(), (Matrix::zeros(), RowTarget::zeros()));
+        self.maps.par_iter_mut().zip(&self.rows_with_entries).with_min_len(64).for_each(|(map, &p)| {
+            let p = p as usize;
+            let es = start[p]..start[p + 1];
+            let (mut a, mut b) = (Matrix::<D>::zeros(), Matrix::<D>::zeros());
+            for e in es.clone() {
+                let q = other[e] as usize;
+                let d0 = x0[q] - x0[p];
+                a += d0 * d0.transpose();
+                b += (x[q] - x[p]) * d0.transpose();
+            }
+            let turn = a
+                .try_inverse()
+                .and_then(|ai| (b * ai).try_inverse())
+                .map(|fi| fi.transpose())
+                .filter(|m| m.iter().all(|c| c.is_finite()))
+                .unwrap_or_else(Matrix::identity);
+            let gram = row_gram(es.clone().map(|e| arm(p, e)));
+            let carried = es.clone().map(|e| turn * solved[e]);
+            *map = (turn, row_lambda(&gram, es.map(|e| arm(p, e)), carried, &RowTarget::<D>::zeros()));
+        });
+        let (maps, row_of, with) = (&self.maps, &self.row_of, &self.rows_with_entries);
+        self.rows.g.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(e, g)| {
+            let (turn, lambda) = &maps[row_of[e] as usize];
+            *g = turn * solved[e] + lambda.transpose() * arm_vector(arm(with[row_of[e] as usize] as usize, e));
+        });
+        let (from_row, g) = (&self.from_row, &self.rows.g);
+        self.cols.g.par_iter_mut().zip(from_row).with_min_len(crate::PAR_MIN_LEN).for_each(|(c, &e)| *c = g[e]);
     }
 
     /// L_p += Σ_q v_q ⊗ δgₚq.
@@ -261,15 +264,17 @@ pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> Nom
     by_row.sort_by_key(|e| (e.0, e.1));
     let mut order: Vec<usize> = (0..by_row.len()).collect();
     order.sort_by_key(|&e| (by_row[e].1, by_row[e].0));
-    let mut to_col = vec![0; order.len()];
-    for (k, &e) in order.iter().enumerate() {
-        to_col[e] = k;
-    }
+    let mut rows_with_entries: Vec<u32> = by_row.iter().map(|e| e.0).collect();
+    rows_with_entries.dedup();
+    let row_of = by_row.iter().map(|e| rows_with_entries.partition_point(|&p| p < e.0) as u32).collect();
     BandCorrection {
         rows: Compressed::new(n, by_row.iter().copied()),
         cols: Compressed::new(n, order.iter().map(|&e| (by_row[e].1, by_row[e].0, by_row[e].2))),
         solved: by_row.iter().map(|e| e.2).collect(),
-        to_col,
+        from_row: order,
+        rows_with_entries,
+        row_of,
+        maps: Vec::new(),
         reach: h,
         x0: inp.x.to_vec(),
         report: CorrectionReport {
@@ -657,10 +662,20 @@ fn least_change<const D: usize>(
     u: impl Iterator<Item = Vector<D>>,
     target: &RowTarget<D>,
 ) -> Vec<Vector<D>> {
+    let lambda = row_lambda(gram, arms.clone(), u, target);
+    arms.map(|arm| lambda.transpose() * arm_vector(arm)).collect()
+}
+
+/// The λ of [`least_change`] (one column per velocity component).
+fn row_lambda<const D: usize>(
+    gram: &nalgebra::Matrix4<f64>,
+    arms: impl Iterator<Item = (f64, Vector<D>)>,
+    u: impl Iterator<Item = Vector<D>>,
+    target: &RowTarget<D>,
+) -> RowTarget<D> {
     let mut misfit = *target;
-    for (arm, ue) in arms.clone().zip(u) {
+    for (arm, ue) in arms.zip(u) {
         misfit -= arm_vector(arm) * ue.transpose();
     }
-    let lambda = gram * misfit;
-    arms.map(|arm| lambda.transpose() * arm_vector(arm)).collect()
+    gram * misfit
 }
