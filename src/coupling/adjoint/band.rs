@@ -17,9 +17,10 @@
 //! The correction is the smallest change δg (least squares), restricted to the
 //! entries that touch the band, that restores every row and column condition
 //! there. It is one sparse linear solve (conjugate gradients on the normal
-//! equations) in the initial configuration, and works for any dimension and
-//! interface shape. The result is a fixed sparse operator added to the nominal
-//! one at every evaluation, so forces stay its exact adjoint.
+//! equations, preconditioned by a sparse Cholesky factor of the conditions'
+//! Gram matrix) in the initial configuration, and works for any dimension
+//! and interface shape. The result is a fixed sparse operator added to the
+//! nominal one at every evaluation, so forces stay its exact adjoint.
 //!
 //! With grid kinematics the correction reads the velocities particles move
 //! with, w = K v (a material point's grid velocity), so it cannot see MPM's
@@ -27,6 +28,7 @@
 //! which are about forces on particles, are imposed on the routed operator
 //! δg K (columns through Kᵀ).
 
+use super::band_solver::{BandSystem, Csr};
 use crate::math::{Matrix, Vector};
 use crate::particles::Scheme;
 use crate::sph::neighbors::NeighborList;
@@ -343,6 +345,8 @@ struct Constraints<const D: usize> {
     by_k: Vec<Vec<usize>>,
     kmap: Vec<Vec<(usize, f64)>>,
     kmap_t: Vec<Vec<(usize, f64)>>,
+    /// The scalar constraint matrix and its preconditioner.
+    system: BandSystem,
 }
 
 impl<const D: usize> Constraints<D> {
@@ -442,7 +446,8 @@ impl<const D: usize> Constraints<D> {
                 kmap_t[ci].push((k, w));
             }
         }
-        Self { keys, rows, nr, m, rhs, coef, per, row_start, by_k, kmap, kmap_t }
+        let system = scalar_system(rows.len(), &coef, &row_start, &by_k, &kmap, &kmap_t);
+        Self { keys, rows, nr, m, rhs, coef, per, row_start, by_k, kmap, kmap_t, system }
     }
 
     /// A: entries → constraints. A and Aᵀ are gathers (each output summed by
@@ -508,21 +513,48 @@ impl<const D: usize> Constraints<D> {
     }
 
     /// The entries δg and the iterations taken: the least-squares fit of
-    /// every condition (CGLS from zero: the least-norm δg that meets them
-    /// all, when they can be), then each row's conditions restored exactly
-    /// by the smallest change of that row (a no-op, to round-off, when the
+    /// every condition, then each row's conditions restored exactly by the
+    /// smallest change of that row (a no-op, to round-off, when the
     /// fit met them). A rigid or linear motion must strain the band as it
     /// strains the body whether or not every column condition can be met
     /// too (a free surface crossing the band, a region thinner than the band
     /// as re-typing leaves behind): left in the compromise, the misfit would
     /// strain a uniformly moving body at a rate ~ misfit · |v| / h and let
     /// the forces on a turning body exert a torque.
+    ///
+    /// The fit is the least-norm δg that meets every condition, found by
+    /// the preconditioned solve ([`BandSystem::solve`]). Where the
+    /// conditions cannot all be met, the least-squares solution of the
+    /// nearly dependent ones has large entries; there the fit is CGLS from
+    /// zero stopped where the misfit stops falling, which fits only the
+    /// well-determined combinations.
     fn solve(&self) -> (Vec<Vector<D>>, usize) {
-        let apply = |y: &[Vector<D>], out: &mut [f64]| self.apply_a(y, out);
-        let apply_t = |r: &[f64], out: &mut [Vector<D>]| self.apply_at(r, out);
-        let (mut u, iterations) = cgls(self.keys.len(), &self.rhs, apply, apply_t);
+        let (mut u, iterations) = match self.system.solve::<D>(&self.scalar_rhs()) {
+            Some(met) => met,
+            None => {
+                let apply = |y: &[Vector<D>], out: &mut [f64]| self.apply_a(y, out);
+                let apply_t = |r: &[f64], out: &mut [Vector<D>]| self.apply_at(r, out);
+                cgls(self.keys.len(), &self.rhs, apply, apply_t)
+            }
+        };
         self.meet_rows(&self.row_grams(), &mut u);
         (u, iterations)
+    }
+
+    /// The right-hand sides in the scalar system's layout: per scalar
+    /// constraint (each row's translation and D moments, then each column)
+    /// its D components.
+    fn scalar_rhs(&self) -> Vec<f64> {
+        let per = self.per;
+        let mut out = Vec::with_capacity(self.m);
+        for ri in 0..self.rows.len() {
+            out.extend_from_slice(&self.rhs[ri * per..ri * per + D]);
+            for d in 0..D {
+                out.extend_from_slice(&self.rhs[ri * per + D + d * D..ri * per + D + (d + 1) * D]);
+            }
+        }
+        out.extend_from_slice(&self.rhs[self.nr..]);
+        out
     }
 
     /// The pseudo-inverse of every row's Gram matrix (see [`least_change`]).
@@ -560,6 +592,50 @@ impl<const D: usize> Constraints<D> {
             }
         }
     }
+}
+
+/// The most plain iterations' worth of work that forming B Bᵀ may cost.
+/// A band that is thin in conditions (a curve in 2-D) costs a few dozen
+/// and saves thousands; where every entry reaches hundreds of columns (a
+/// 3-D band under grid kinematics) B Bᵀ and its factor fill up, cost more
+/// time and memory than the plain iterations, and the solve goes without.
+const PRODUCT_IN_ITERATIONS: f64 = 64.0;
+
+/// The scalar constraint matrix B (the same for every velocity component):
+/// per row its translation Σ_e t_e u_e and moments Σ_e dx_e u_e, then per
+/// column Σ w vol u over the entries of the correction columns that read it.
+fn scalar_system<const D: usize>(
+    rows: usize,
+    coef: &[(usize, f64, Vector<D>, f64, usize)],
+    row_start: &[usize],
+    by_k: &[Vec<usize>],
+    kmap: &[Vec<(usize, f64)>],
+    kmap_t: &[Vec<(usize, f64)>],
+) -> BandSystem {
+    // Each entry's column of B holds its row's 1 + D conditions and the
+    // columns its kinematics reach; forming B Bᵀ costs the sum of their
+    // squares, one plain iteration the sum of their lengths.
+    let per_entry = |c: &(usize, f64, Vector<D>, f64, usize)| (1 + D + kmap[c.4].len()) as f64;
+    let nnz: f64 = coef.iter().map(per_entry).sum();
+    let product: f64 = coef.iter().map(|c| per_entry(c).powi(2)).sum();
+    if product > PRODUCT_IN_ITERATIONS * nnz {
+        return BandSystem::unpreconditioned();
+    }
+    let mut b: Vec<Vec<(u32, f64)>> = Vec::with_capacity(rows * (1 + D) + kmap_t.len());
+    for ri in 0..rows {
+        let es = row_start[ri]..row_start[ri + 1];
+        b.push(es.clone().map(|e| (e as u32, coef[e].1)).collect());
+        for d in 0..D {
+            b.push(es.clone().map(|e| (e as u32, coef[e].2[d])).collect());
+        }
+    }
+    b.par_extend(kmap_t.par_iter().map(|ks| {
+        let mut row: Vec<(u32, f64)> =
+            ks.iter().flat_map(|&(k, w)| by_k[k].iter().map(move |&e| (e as u32, w * coef[e].3))).collect();
+        row.sort_unstable_by_key(|e| e.0);
+        row
+    }));
+    BandSystem::new(Csr::from_rows(b), coef.len())
 }
 
 /// CGLS (conjugate gradients on the normal equations AᵀA y = Aᵀr, from zero)

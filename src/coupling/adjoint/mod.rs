@@ -12,6 +12,7 @@
 mod affine;
 pub mod band;
 mod band_setup;
+mod band_solver;
 pub mod operator;
 
 pub use band::{BandCorrection, CorrectionReport, Kinematics, NominalRow};
