@@ -13,6 +13,7 @@
 //! factor stays sparse. Conditions that cannot all be met are left to the
 //! caller: their least-squares solution is not what the band wants.
 
+use super::sparse::Rows;
 use crate::math::Vector;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
@@ -21,74 +22,10 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 use rayon::prelude::*;
 
-/// A sparse matrix in compressed rows.
-#[derive(Clone, Debug, Default)]
-pub(super) struct Csr {
-    /// Row i's entries are `start[i]..start[i + 1]`.
-    pub start: Vec<usize>,
-    /// Their columns, increasing within a row.
-    pub col: Vec<u32>,
-    /// Their values.
-    pub val: Vec<f64>,
-}
-
-impl Csr {
-    fn rows(&self) -> usize {
-        self.start.len() - 1
-    }
-
-    fn row(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
-        let r = self.start[i]..self.start[i + 1];
-        self.col[r.clone()].iter().map(|&c| c as usize).zip(self.val[r].iter().copied())
-    }
-
-    /// From rows given as (column, value) lists, columns increasing.
-    pub fn from_rows(rows: Vec<Vec<(u32, f64)>>) -> Self {
-        let mut c = Self { start: Vec::with_capacity(rows.len() + 1), col: Vec::new(), val: Vec::new() };
-        c.start.push(0);
-        for row in rows {
-            for (j, v) in row {
-                c.col.push(j);
-                c.val.push(v);
-            }
-            c.start.push(c.col.len());
-        }
-        c
-    }
-
-    /// The transpose, with `ncols` rows.
-    fn transpose(&self, ncols: usize) -> Self {
-        let mut start = vec![0usize; ncols + 1];
-        for &j in &self.col {
-            start[j as usize + 1] += 1;
-        }
-        for j in 0..ncols {
-            start[j + 1] += start[j];
-        }
-        let mut fill = start.clone();
-        let (mut col, mut val) = (vec![0u32; self.col.len()], vec![0.0; self.col.len()]);
-        for i in 0..self.rows() {
-            for (j, v) in self.row(i) {
-                col[fill[j]] = i as u32;
-                val[fill[j]] = v;
-                fill[j] += 1;
-            }
-        }
-        Self { start, col, val }
-    }
-
-    /// out = self · u, each output summed by one task in a fixed order.
-    fn apply(&self, u: &[f64], out: &mut [f64]) {
-        out.par_iter_mut().enumerate().with_min_len(64).for_each(|(i, o)| {
-            *o = self.row(i).map(|(j, v)| v * u[j]).sum();
-        });
-    }
-}
-
 /// The constraint matrix B, its transpose and the preconditioner.
 pub(super) struct BandSystem {
-    b: Csr,
-    bt: Csr,
+    b: Rows<f64>,
+    bt: Rows<f64>,
     pre: Option<Preconditioner>,
 }
 
@@ -105,19 +42,15 @@ struct Preconditioner {
 
 impl BandSystem {
     /// From B (constraints × `n` entries).
-    pub fn new(b: Csr, n: usize) -> Self {
-        let bt = b.transpose(n);
+    pub fn new(b: Rows<f64>, n: usize) -> Self {
+        let bt = b.transpose(n).0;
         let pre = Preconditioner::new(&b, &bt);
         Self { b, bt, pre }
     }
 
     /// No system: [`BandSystem::solve`] always returns None.
     pub fn unpreconditioned() -> Self {
-        Self {
-            b: Csr { start: vec![0], ..Default::default() },
-            bt: Csr { start: vec![0], ..Default::default() },
-            pre: None,
-        }
+        Self { b: Rows::default(), bt: Rows::default(), pre: None }
     }
 
     /// The least-norm solution of B u = r for each velocity component,
@@ -214,7 +147,7 @@ impl Preconditioner {
     /// dependent. ε is raised if round-off leaves a pivot non-positive; None
     /// if no factor forms. Sequential, so the factor's bits do not depend on
     /// the thread count.
-    fn new(b: &Csr, bt: &Csr) -> Option<Self> {
+    fn new(b: &Rows<f64>, bt: &Rows<f64>) -> Option<Self> {
         let m = b.rows();
         let bbt = normal_matrix(b, bt);
         let mut lower = Vec::with_capacity(bbt.col.len() / 2 + m);
@@ -224,7 +157,7 @@ impl Preconditioner {
                 if j == i {
                     diagonal.push(lower.len());
                 }
-                lower.push(Triplet::new(j, i, v));
+                lower.push(Triplet::new(j, i, *v));
             }
         }
         let scale = diagonal.iter().map(|&d| lower[d].val).fold(0.0, f64::max);
@@ -275,7 +208,7 @@ impl Preconditioner {
 }
 
 /// B Bᵀ, every row's entries summed in one fixed order.
-fn normal_matrix(b: &Csr, bt: &Csr) -> Csr {
+fn normal_matrix(b: &Rows<f64>, bt: &Rows<f64>) -> Rows<f64> {
     let m = b.rows();
     let rows: Vec<Vec<(u32, f64)>> = (0..m)
         .into_par_iter()
@@ -284,8 +217,8 @@ fn normal_matrix(b: &Csr, bt: &Csr) -> Csr {
             || (vec![0.0; m], vec![false; m]),
             |(acc, seen), i| {
                 let mut touched: Vec<u32> = Vec::new();
-                for (e, bie) in b.row(i) {
-                    for (j, bje) in bt.row(e) {
+                for (e, &bie) in b.row(i) {
+                    for (j, &bje) in bt.row(e) {
                         if !seen[j] {
                             seen[j] = true;
                             touched.push(j as u32);
@@ -305,5 +238,110 @@ fn normal_matrix(b: &Csr, bt: &Csr) -> Csr {
             },
         )
         .collect();
-    Csr::from_rows(rows)
+    Rows::from_rows(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    /// A random sparse B (columns increasing in each row) whose last rows
+    /// are sums of two earlier ones, so B Bᵀ is singular as the band's is.
+    fn dependent_rows(m: usize, n: usize, dependent: usize) -> Vec<Vec<(u32, f64)>> {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut rows: Vec<Vec<(u32, f64)>> = (0..m)
+            .map(|_| {
+                let mut cols: Vec<u32> = (0..5).map(|_| (next() % n as u64) as u32).collect();
+                cols.sort_unstable();
+                cols.dedup();
+                cols.into_iter().map(|j| (j, (next() % 2001) as f64 / 1000.0 - 1.0)).collect()
+            })
+            .collect();
+        for k in 0..dependent {
+            let mut sum = DMatrix::<f64>::zeros(1, n);
+            for &(j, v) in rows[k].iter().chain(&rows[k + 1]) {
+                sum[j as usize] += v;
+            }
+            rows.push((0..n).filter(|&j| sum[j] != 0.0).map(|j| (j as u32, sum[j])).collect());
+        }
+        rows
+    }
+
+    fn dense(rows: &[Vec<(u32, f64)>], n: usize) -> DMatrix<f64> {
+        let mut b = DMatrix::zeros(rows.len(), n);
+        for (i, row) in rows.iter().enumerate() {
+            for &(j, v) in row {
+                b[(i, j as usize)] = v;
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn the_preconditioned_solve_finds_the_least_norm_solution_of_consistent_dependent_conditions() {
+        let (m, n) = (40, 90);
+        let rows = dependent_rows(m, n, 4);
+        let b = dense(&rows, n);
+        let system = BandSystem::new(Rows::from_rows(rows.clone()), n);
+        // A right-hand side B x that the conditions can meet, two components.
+        let x: Vec<Vector<2>> =
+            (0..n).map(|e| Vector::<2>::new((e as f64 * 0.37).sin(), (e as f64 * 0.11).cos())).collect();
+        let mut rhs = vec![0.0; rows.len() * 2];
+        for j in 0..2 {
+            let r = &b * nalgebra::DVector::from_iterator(n, x.iter().map(|v| v[j]));
+            for i in 0..rows.len() {
+                rhs[i * 2 + j] = r[i];
+            }
+        }
+        let (u, iterations) = system.solve::<2>(&rhs).expect("consistent conditions are met");
+        let pinv = b.clone().pseudo_inverse(1e-12).unwrap();
+        for j in 0..2 {
+            let r = nalgebra::DVector::from_iterator(rows.len(), (0..rows.len()).map(|i| rhs[i * 2 + j]));
+            let uj = nalgebra::DVector::from_iterator(n, u.iter().map(|v| v[j]));
+            let least_norm = &pinv * &r;
+            assert!((&b * &uj - &r).norm() <= 1e-12 * r.norm(), "component {j}: conditions missed");
+            assert!(
+                (&uj - &least_norm).norm() <= 1e-9 * least_norm.norm(),
+                "component {j}: not the least-norm solution ({:e} off)",
+                (&uj - &least_norm).norm() / least_norm.norm()
+            );
+        }
+        // The factor makes the operator's spectrum cluster at one.
+        assert!(iterations <= 10, "{iterations} iterations");
+    }
+
+    #[test]
+    fn conditions_that_cannot_all_be_met_are_left_to_the_caller() {
+        let n = 90;
+        let mut rows = dependent_rows(40, n, 0);
+        rows.push(rows[3].clone());
+        let b = dense(&rows, n);
+        let system = BandSystem::new(Rows::from_rows(rows.clone()), n);
+        let x = nalgebra::DVector::from_fn(n, |e, _| (e as f64).sin());
+        let mut rhs: Vec<f64> = (&b * x).iter().copied().collect();
+        // The copy of row 3 asks for another value: no u meets both.
+        *rhs.last_mut().unwrap() += 1.0;
+        assert!(system.solve::<1>(&rhs).is_none());
+    }
+
+    #[test]
+    fn a_transpose_keeps_every_entry_and_its_place() {
+        let rows = dependent_rows(30, 50, 3);
+        let a = Rows::from_rows(rows.clone());
+        let (t, from) = a.transpose(50);
+        let (back, _) = t.transpose(a.rows());
+        assert_eq!((&back.start, &back.col, &back.val), (&a.start, &a.col, &a.val));
+        for j in 0..t.rows() {
+            for (e, (i, &v)) in (t.start[j]..t.start[j + 1]).zip(t.row(j)) {
+                assert_eq!((a.val[from[e]], a.row(i).any(|(c, _)| c == j)), (v, true));
+            }
+        }
+    }
 }

@@ -11,9 +11,11 @@
 
 mod affine;
 pub mod band;
+mod band_constraints;
 mod band_setup;
 mod band_solver;
 pub mod operator;
+mod sparse;
 
 pub use band::{BandCorrection, CorrectionReport, Kinematics, NominalRow};
 pub use operator::Hourglass;
