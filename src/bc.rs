@@ -101,6 +101,39 @@ pub struct ParticleVelocity<const D: usize> {
     pub axes: Vec<usize>,
 }
 
+/// A viscous (Lysmer–Kuhlemeyer) boundary: the outer face of the listed
+/// particles carries the traction of dashpots matched to the material,
+/// t = −Zₙ (v·n) n − Zₛ (v − (v·n) n), with Zₙ = ρ c_p and Zₛ = ρ c_s its
+/// impedances to dilatational and shear waves. That is the traction an
+/// unbounded body beyond the face would exert on a plane wave leaving
+/// through it, so such a wave leaves without reflection at normal
+/// incidence (and with little at other angles): the face of a truncated
+/// domain acts as a far field. It acts like a [`Traction`], through the
+/// face's nodes on material points, directly on SPH particles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViscousBoundary<const D: usize> {
+    /// The particles of the boundary face (the outermost layer).
+    pub particles: Vec<usize>,
+    /// Outward unit normal, along a coordinate axis.
+    pub normal: Vector<D>,
+    /// Per listed particle, (Zₙ, Zₛ) in Pa·s/m.
+    pub impedance: Vec<(f64, f64)>,
+}
+
+impl<const D: usize> ViscousBoundary<D> {
+    /// The axis the normal points along.
+    pub fn axis(&self) -> usize {
+        self.normal.iamax()
+    }
+    /// The traction on the face of listed particle `i` moving at `v`.
+    #[inline]
+    pub fn traction(&self, i: usize, v: &Vector<D>) -> Vector<D> {
+        let (zn, zs) = self.impedance[i];
+        let vn = self.normal * self.normal.dot(v);
+        -(vn * zn + (v - vn) * zs)
+    }
+}
+
 /// All particle boundary conditions of a simulation.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ParticleBcs<const D: usize> {
@@ -110,4 +143,6 @@ pub struct ParticleBcs<const D: usize> {
     pub layer_stress: Vec<LayerStress<D>>,
     /// Prescribed particle velocities.
     pub velocity: Vec<ParticleVelocity<D>>,
+    /// Viscous boundaries.
+    pub viscous: Vec<ViscousBoundary<D>>,
 }

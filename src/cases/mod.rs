@@ -7,6 +7,7 @@ pub mod block;
 pub mod cantilever;
 pub mod cell_crossing;
 pub mod coupling;
+pub mod far_field;
 pub mod plate_hole;
 pub mod reflection;
 pub mod rotation;

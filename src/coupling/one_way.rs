@@ -199,7 +199,7 @@ pub(crate) fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>
         let out = Output { rates: &mut *rates, vel_grad: &mut *vel_grad, clock: &mut *clock };
         mpm_pass(rule, ws, cx, state, t, out, kick)?;
     }
-    loads::on_particles(cx, &ws.shares.alpha, ws.shares.any_sph_share, t, rates);
+    loads::on_particles(cx, &ws.shares.alpha, ws.shares.any_sph_share, t, &state.v, rates);
     Ok(())
 }
 
@@ -315,7 +315,7 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
             affine: affine_input(cx, &state.x, &state.affine)?,
         },
     );
-    loads::through_grid(cx, &state.x, t, &shares.grid_share, &mut gp.grid.force);
+    loads::through_grid(cx, &state.x, &state.v, t, &shares.grid_share, &mut gp.grid.force);
     if points_only {
         let GridState { active, mass, .. } = &mut gp.grid;
         active.par_iter_mut().zip(&*mass).with_min_len(crate::PAR_MIN_LEN).for_each(|(a, &m)| *a = m > 0.0);

@@ -1,5 +1,6 @@
 //! Effects: laws of motion added to the equations beyond the stress
-//! divergence, built in ([`Gravity`], [`Damping`]) or a program's own.
+//! divergence, built in ([`Gravity`], [`Damping`], [`AbsorbingLayer`]) or a
+//! program's own.
 //!
 //! An [`Effect`] is a body force, a drag, an elastic foundation, contact
 //! with a rigid obstacle. It is called once per rate evaluation (every stage
@@ -14,9 +15,11 @@
 //! hourglass control) are part of the SPH pass, not effects: they change the
 //! pair loop it is compiled with.
 
+mod absorbing_layer;
 mod damping;
 mod gravity;
 
+pub use absorbing_layer::AbsorbingLayer;
 pub use damping::Damping;
 pub use gravity::Gravity;
 

@@ -147,6 +147,10 @@ impl<const D: usize> Constitutive<D> for DruckerPrager {
     fn wave_speed(&self, density: f64) -> f64 {
         <LinearElastic as Constitutive<D>>::wave_speed(&self.elastic, density)
     }
+    #[inline]
+    fn shear_wave_speed(&self, density: f64) -> Option<f64> {
+        <LinearElastic as Constitutive<D>>::shear_wave_speed(&self.elastic, density)
+    }
     fn project(&self, stress: &mut Matrix<D>, h: &mut PlasticHistory) {
         let f = self.yield_function(stress, h);
         if f <= 0.0 {

@@ -90,6 +90,10 @@ impl<const D: usize> Constitutive<D> for J2Plastic {
     fn wave_speed(&self, density: f64) -> f64 {
         <LinearElastic as Constitutive<D>>::wave_speed(&self.elastic, density)
     }
+    #[inline]
+    fn shear_wave_speed(&self, density: f64) -> Option<f64> {
+        <LinearElastic as Constitutive<D>>::shear_wave_speed(&self.elastic, density)
+    }
     fn project(&self, stress: &mut Matrix<D>, h: &mut J2History) {
         let (e, hard, mu) = (self.elastic.young, self.hardening, self.elastic.mu);
         let limit = self.yield_stress + hard * h[0];

@@ -26,6 +26,10 @@ impl<const D: usize, M: Constitutive<D>> Constitutive<D> for Jaumann<M> {
         self.0.wave_speed(density)
     }
     #[inline]
+    fn shear_wave_speed(&self, density: f64) -> Option<f64> {
+        self.0.shear_wave_speed(density)
+    }
+    #[inline]
     fn project(&self, stress: &mut Matrix<D>, history: &mut Self::History) {
         self.0.project(stress, history)
     }

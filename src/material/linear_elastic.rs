@@ -106,6 +106,10 @@ impl<const D: usize> Constitutive<D> for LinearElastic {
         ((self.lambda + 2.0 * self.mu) / density).sqrt()
     }
     #[inline]
+    fn shear_wave_speed(&self, density: f64) -> Option<f64> {
+        (self.kind != ElasticKind::Bar).then(|| (self.mu / density).sqrt())
+    }
+    #[inline]
     fn tangent(&self, stress: &Matrix<D>, _: &(), dstrain: &Matrix<D>) -> Option<Matrix<D>> {
         Some(<Self as Constitutive<D>>::stress_rate(self, stress, dstrain, &()))
     }

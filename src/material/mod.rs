@@ -34,6 +34,12 @@ pub trait Constitutive<const D: usize>: Send + Sync + 'static {
     /// Speed of the fastest (dilatational) wave at this density, for the time step
     /// and for artificial viscosity (m/s).
     fn wave_speed(&self, density: f64) -> f64;
+    /// Speed of shear waves at this density (m/s), for boundaries that
+    /// absorb them ([`crate::bc::ViscousBoundary`]); None if the law does not
+    /// say (the default).
+    fn shear_wave_speed(&self, _density: f64) -> Option<f64> {
+        None
+    }
     /// Return mapping after a completed step; elastic models keep this default.
     #[inline]
     fn project(&self, _stress: &mut Matrix<D>, _history: &mut Self::History) {}
@@ -108,6 +114,9 @@ pub trait MaterialBatch<const D: usize>: Send + Sync {
     /// Wave speeds of the body's particles at their densities (`out` has the
     /// body's length): one call per body, the law's own function inside.
     fn wave_speeds(&self, density: &[f64], out: &mut [f64]);
+    /// The law's dilatational and shear wave speeds at `density`
+    /// ([`Constitutive::wave_speed`], [`Constitutive::shear_wave_speed`]).
+    fn wave_speed_pair(&self, density: f64) -> (f64, Option<f64>);
     /// Return mapping after a step.
     fn project(&mut self, stress: &mut [Matrix<D>]);
     /// Out-of-plane normal stress of the body's particles.
@@ -149,6 +158,9 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
             .zip(density.par_iter())
             .with_min_len(crate::PAR_MIN_LEN)
             .for_each(|(c, &rho)| *c = self.model.wave_speed(rho));
+    }
+    fn wave_speed_pair(&self, density: f64) -> (f64, Option<f64>) {
+        (self.model.wave_speed(density), self.model.shear_wave_speed(density))
     }
     fn project(&mut self, stress: &mut [Matrix<D>]) {
         let model = &self.model;

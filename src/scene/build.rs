@@ -456,6 +456,12 @@ fn add_conditions<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         };
         b.bcs().tractions.push(Traction { particles, normal, normal_stress: t.stress, shear, ramp: ramp(&t.ramp) });
     }
+    for (i, v) in scene.viscous_boundary.iter().enumerate() {
+        let path = format!("viscous_boundary[{i}]");
+        let particles = select(&b, &v.select, &path)?;
+        let normal = geometry::vector::<D>(&v.normal, &format!("{path}.normal"))?;
+        b.viscous_boundary(particles, normal).map_err(|e| e.rebase("viscous_boundary", &path))?;
+    }
     for (i, l) in scene.layer_stress.iter().enumerate() {
         let path = format!("layer_stress[{i}]");
         let particles = select(&b, &l.select, &path)?;
@@ -567,6 +573,10 @@ fn add_effects_and_numerics<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     }
     if let Some(c) = fx.damping {
         b = b.damping(c);
+    }
+    for (i, l) in fx.absorbing_layer.iter().enumerate() {
+        b.absorbing_layer(l.axis, l.side == super::Side::Max, l.width, l.strength)
+            .map_err(|e| e.rebase("absorbing_layer", &format!("effects.absorbing_layer[{i}]")))?;
     }
     match fx.hourglass {
         None => {}

@@ -97,6 +97,9 @@ pub struct Scene {
     /// Prescribed particle velocities.
     #[serde(default)]
     pub particle_velocity: Vec<ParticleVelocitySpec>,
+    /// Viscous boundaries: faces through which waves leave.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub viscous_boundary: Vec<ViscousBoundarySpec>,
     /// Prescribed nodal velocity components.
     #[serde(default)]
     pub node_velocity: Vec<NodeVelocitySpec>,

@@ -228,6 +228,7 @@ where
             (bcs.tractions.len(), "traction"),
             (bcs.layer_stress.len(), "layer stress"),
             (bcs.velocity.len(), "particle velocity"),
+            (bcs.viscous.len(), "viscous boundary"),
             (m.node_bcs.len(), "node velocity"),
         ] {
             if n > 0 {

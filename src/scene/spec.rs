@@ -358,6 +358,19 @@ pub struct TractionSpec {
     pub ramp: RampSpec,
 }
 
+/// A viscous (Lysmer–Kuhlemeyer) boundary on the outer faces of the
+/// particles in `select`: dashpots matched to their material let waves
+/// leave through the face as into an unbounded body (a far field).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViscousBoundarySpec {
+    /// The boundary's particles (the outermost layer).
+    #[serde(rename = "where")]
+    pub select: SelectSpec,
+    /// Outward unit normal along a coordinate axis.
+    pub normal: Vec<f64>,
+}
+
 /// Stress prescribed on the particles in `select`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -482,11 +495,32 @@ pub struct EffectsSpec {
     /// Mass-proportional damping dv/dt −= c v, c in 1/s.
     #[serde(default)]
     pub damping: Option<f64>,
+    /// Graded absorbing layers inside faces of the bodies: damping that
+    /// rises smoothly towards the face, so waves die in the layer.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub absorbing_layer: Vec<AbsorbingLayerSpec>,
     /// Hourglass control of SPH pairs (adjoint couplings only). Left out,
     /// an adjoint coupling applies its default to SPH particles; `false`
     /// turns it off.
     #[serde(default)]
     pub hourglass: Option<HourglassSpec>,
+}
+
+/// A graded absorbing layer ([`crate::effect::AbsorbingLayer`]): `width`
+/// metres inside the bodies' face on `side` along `axis`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AbsorbingLayerSpec {
+    /// The axis the face is normal to (0-based).
+    pub axis: usize,
+    /// Which face.
+    pub side: Side,
+    /// The layer's width (m); a few wavelengths of the waves to absorb.
+    pub width: f64,
+    /// The damping at the face (1/s); by default the one that damps the
+    /// fastest wave to 1 % through the layer and back.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strength: Option<f64>,
 }
 
 /// `effects.hourglass`: `true` (the default, [`Hourglass::DEFAULT`]),

@@ -169,6 +169,16 @@ impl Scene {
             }
             ramp(&format!("traction[{i}].ramp"), &t.ramp)?;
         }
+        for (i, v) in self.viscous_boundary.iter().enumerate() {
+            selection(format!("viscous_boundary[{i}].where"), &v.select)?;
+            let path = format!("viscous_boundary[{i}].normal");
+            coords(&path, &v.normal, d)?;
+            if v.normal.iter().filter(|&&c| c != 0.0).count() != 1
+                || v.normal.iter().any(|&c| c != 0.0 && c.abs() != 1.0)
+            {
+                return Err(Error::invalid(path, "must be a unit vector along a coordinate axis, e.g. [1.0, 0.0]"));
+            }
+        }
         for (i, l) in self.layer_stress.iter().enumerate() {
             selection(format!("layer_stress[{i}].where"), &l.select)?;
             if l.stress.len() != d || l.stress.iter().any(|r| r.len() != d) {
@@ -279,6 +289,16 @@ impl Scene {
         }
         if let Some(bv) = &self.effects.bulk_viscosity {
             bv.check("effects.bulk_viscosity")?;
+        }
+        for (i, l) in self.effects.absorbing_layer.iter().enumerate() {
+            let path = format!("effects.absorbing_layer[{i}]");
+            if l.axis >= d {
+                return Err(Error::invalid(format!("{path}.axis"), format!("must be below {d}, got {}", l.axis)));
+            }
+            positive(&format!("{path}.width"), l.width)?;
+            if let Some(a) = l.strength {
+                positive(&format!("{path}.strength"), a)?;
+            }
         }
         if let Some(a) = &self.effects.artificial_stress {
             non_negative("effects.artificial_stress.epsilon", a.epsilon)?;

@@ -5,7 +5,7 @@ use super::{BodySlot, Model, SchemeMap, Simulation};
 use crate::bc::ParticleBcs;
 use crate::coupling::adjoint::Hourglass;
 use crate::coupling::{self, Consistent, Coupling, CouplingPass};
-use crate::effect::{Damping, Effect, Effects, Gravity};
+use crate::effect::{AbsorbingLayer, Damping, Effect, Effects, Gravity};
 use crate::error::Error;
 use crate::grid::Grid;
 use crate::integrate::IntegratorKind;
@@ -319,6 +319,81 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         &mut self.bcs
     }
 
+    /// An absorbing layer ([`AbsorbingLayer`]) of `width` metres inside the
+    /// bodies' face on the `high` (or low) side along `axis`, its strength
+    /// `strength` (1/s) or, if None, the one that damps the fastest wave of
+    /// any particle to 1 % through the layer and back.
+    pub fn absorbing_layer(&mut self, axis: usize, high: bool, width: f64, strength: Option<f64>) -> Result<(), Error> {
+        if axis >= D {
+            return Err(Error::invalid("absorbing_layer.axis", format!("must be below {D}, got {axis}")));
+        }
+        if !(width > 0.0 && width.is_finite()) {
+            return Err(Error::invalid("absorbing_layer.width", format!("must be positive, got {width}")));
+        }
+        if let Some(a) = strength
+            && !(a > 0.0 && a.is_finite())
+        {
+            return Err(Error::invalid("absorbing_layer.strength", format!("must be positive, got {a}")));
+        }
+        if self.x.is_empty() {
+            return Err(Error::invalid("absorbing_layer", "no particles to put it in"));
+        }
+        let sign = if high { 1.0 } else { -1.0 };
+        let face = sign
+            * (0..self.x.len())
+                .map(|p| sign * self.x[p][axis] + self.particles.half_size[p][axis])
+                .fold(f64::NEG_INFINITY, f64::max);
+        let strength = match strength {
+            Some(a) => a,
+            None => {
+                let c = (0..self.x.len())
+                    .map(|p| {
+                        let body = &self.bodies[self.particles.body[p]];
+                        body.material.wave_speed_pair(self.particles.rest_density[p]).0
+                    })
+                    .fold(0.0, f64::max);
+                AbsorbingLayer::strength_for(c, width, 0.01)
+            }
+        };
+        self.effects.push(Box::new(AbsorbingLayer { axis, high, face, width, strength }));
+        Ok(())
+    }
+
+    /// A viscous boundary ([`crate::bc::ViscousBoundary`]) on the face of
+    /// `particles` with outward `normal`, its dashpots matched to each
+    /// particle's material at its density: Zₙ = ρ c_p, Zₛ = ρ c_s. Refused if
+    /// a material gives no shear wave speed ([`Constitutive::shear_wave_speed`])
+    /// where one is needed (D > 1); [`Self::bcs`] takes one with impedances
+    /// of the program's own.
+    pub fn viscous_boundary(&mut self, particles: Vec<usize>, normal: Vector<D>) -> Result<(), Error> {
+        let n = self.x.len();
+        let mut impedance = Vec::with_capacity(particles.len());
+        for &p in &particles {
+            if p >= n {
+                return Err(Error::invalid(
+                    "viscous_boundary.particles",
+                    format!("particle index {p} out of range (n = {n})"),
+                ));
+            }
+            let rho = self.particles.rest_density[p];
+            let body = &self.bodies[self.particles.body[p]];
+            let (cp, cs) = body.material.wave_speed_pair(rho);
+            let cs = match cs {
+                Some(cs) => cs,
+                None if D == 1 => 0.0,
+                None => {
+                    return Err(Error::invalid(
+                        "viscous_boundary",
+                        format!("the material `{}` gives no shear wave speed to match", body.material.name()),
+                    ));
+                }
+            };
+            impedance.push((rho * cp, rho * cs));
+        }
+        self.bcs.viscous.push(crate::bc::ViscousBoundary { particles, normal, impedance });
+        Ok(())
+    }
+
     /// Every setting checked before anything is built.
     fn check(&self) -> Result<(), Error> {
         if self.x.is_empty() {
@@ -340,6 +415,21 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         }
         for l in &self.bcs.layer_stress {
             check(&l.particles, "layer_stress.particles")?;
+        }
+        for vb in &self.bcs.viscous {
+            check(&vb.particles, "viscous_boundary.particles")?;
+            let nonzero = vb.normal.iter().filter(|c| **c != 0.0).count();
+            if nonzero != 1 || (vb.normal.norm() - 1.0).abs() > 1e-12 {
+                return Err(Error::invalid("viscous_boundary.normal", "must be a unit vector along a coordinate axis"));
+            }
+            if vb.impedance.len() != vb.particles.len()
+                || vb.impedance.iter().any(|&(zn, zs)| !(zn >= 0.0 && zs >= 0.0 && zn.is_finite() && zs.is_finite()))
+            {
+                return Err(Error::invalid(
+                    "viscous_boundary.impedance",
+                    "one pair of finite, non-negative impedances per particle",
+                ));
+            }
         }
         for v in &self.bcs.velocity {
             check(&v.particles, "particle_velocity.particles")?;

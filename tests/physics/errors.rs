@@ -110,3 +110,41 @@ steps = 1
     let e = scene(0.9, 1.1, 0.4).expect("refused");
     assert!(e.contains("node_velocity[0]") && e.contains("holds no particle"), "{e}");
 }
+
+#[test]
+fn a_viscous_boundary_needs_an_axis_normal_and_a_law_that_knows_its_shear_waves() {
+    use mpmsph::cases::far_field::{End, Outflow, Wave, scene};
+    let o = Outflow { method: Method::Mpm, wave: Wave::P, cell: 0.02, width_cells: 10.0, end: End::Dashpots(1.0) };
+    let mut s = scene::<2>(&o).unwrap();
+    s.viscous_boundary[0].normal = vec![0.6, 0.8];
+    match s.validate() {
+        Err(Error::InvalidParameter { path, .. }) => assert_eq!(path, "viscous_boundary[0].normal"),
+        other => panic!("expected an invalid normal, got {other:?}"),
+    }
+    // A law that does not say how fast its shear waves run cannot be matched in 2-D.
+    struct Silent(LinearElastic);
+    impl Constitutive<2> for Silent {
+        type History = ();
+        fn name(&self) -> &str {
+            "silent"
+        }
+        fn stress_rate(&self, s: &Matrix<2>, l: &Matrix<2>, h: &()) -> Matrix<2> {
+            self.0.stress_rate(s, l, h)
+        }
+        fn wave_speed(&self, density: f64) -> f64 {
+            <LinearElastic as Constitutive<2>>::wave_speed(&self.0, density)
+        }
+    }
+    let grid = Grid::<2>::covering(Vector::repeat(0.0), Vector::repeat(1.0), 0.1).unwrap();
+    let mut b = SimulationBuilder::new(grid, CubicSpline, Gimp);
+    let pts = lattice(Vector::repeat(0.0), Vector::repeat(1.0), 0.05);
+    b.body(&pts, 0.05, 8960.0, Silent(LinearElastic::plane_strain(1.28e11, 0.3).unwrap()), |_| Scheme::Mpm).unwrap();
+    let face = b.outer_layers(0, true, 1);
+    match b.viscous_boundary(face, Vector::<2>::new(1.0, 0.0)) {
+        Err(Error::InvalidParameter { path, reason }) => {
+            assert_eq!(path, "viscous_boundary");
+            assert!(reason.contains("silent") && reason.contains("shear wave"), "{reason}");
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+}

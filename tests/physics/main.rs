@@ -11,6 +11,7 @@ mod conservation;
 mod coupling;
 mod determinism;
 mod errors;
+mod far_field;
 mod hard;
 mod kick;
 mod objective;

@@ -67,6 +67,9 @@ impl<const D: usize> Constitutive<D> for Maxwell {
     fn wave_speed(&self, density: f64) -> f64 {
         <LinearElastic as Constitutive<D>>::wave_speed(&self.elastic, density)
     }
+    fn shear_wave_speed(&self, density: f64) -> Option<f64> {
+        <LinearElastic as Constitutive<D>>::shear_wave_speed(&self.elastic, density)
+    }
 }
 // ANCHOR_END: maxwell
 

@@ -84,7 +84,7 @@ pub(super) fn kicked_rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         ws.base.grid.add_bulk_viscosity(bv, cx, &inp, &mut out.v);
         clock.lap("bulk viscosity");
     }
-    loads::on_particles(cx, &ws.base.shares.alpha, true, t, out);
+    loads::on_particles(cx, &ws.base.shares.alpha, true, t, &state.v, out);
     Ok(())
 }
 

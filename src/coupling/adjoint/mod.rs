@@ -408,7 +408,7 @@ fn grid<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         affine: one_way::affine_input(cx, f.x, f.affine)?,
     };
     mpm::p2g(&mut gp.grid, &inp);
-    loads::through_grid(cx, f.x, f.t, &shares.grid_share, &mut gp.grid.force);
+    loads::through_grid(cx, f.x, f.v, f.t, &shares.grid_share, &mut gp.grid.force);
     let tr = cx.transfer(f.x, &gp.stencils, &gp.scatter, f.t);
     let out = G2pOutput { accel: &mut ws.acc_grid, dx: &mut ws.v_grid, vel_grad: &mut ws.l_grid };
     let rule = gp.nodal.get_mut(cx.nodal_velocity);
@@ -517,7 +517,7 @@ fn rates<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
         *d = -state.density[p] * vel_grad[p].trace();
     });
-    loads::on_particles(cx, &ws.base.shares.alpha, ws.shares().any_sph_share, t, out);
+    loads::on_particles(cx, &ws.base.shares.alpha, ws.shares().any_sph_share, t, &state.v, out);
     Ok(())
 }
 
