@@ -20,6 +20,7 @@
 
 use crate::cases::bar::{DENSITY as RHO, Method, YOUNG as E};
 use crate::cases::coordinates;
+use crate::cases::reflection::cell_averages;
 use crate::error::Error;
 use crate::kernel::CubicSpline;
 use crate::math::Dim;
@@ -233,24 +234,12 @@ where
     let st = sim.state();
     let x0 = &sim.model.reference;
     // The invariant averaged over a cell either side (see the reflection case).
-    let mut order: Vec<usize> = (0..st.len()).collect();
-    order.sort_by(|&a, &b| x0[a][0].total_cmp(&x0[b][0]));
-    let (mut reflected, mut lo, mut hi) = (0.0f64, 0, 0);
-    for &p in &order {
-        let x = x0[p][0];
-        while x0[order[lo]][0] < x - o.cell {
-            lo += 1;
+    let xs: Vec<f64> = x0.iter().map(|x| x[0]).collect();
+    let mut reflected = 0.0f64;
+    for (x, v, sigma) in cell_averages(&xs, o.cell, |j| (st.v[j][k], st.stress[j][(0, k)])) {
+        if x >= band + 2.0 * o.cell && x <= end {
+            reflected = reflected.max((0.5 * (v + sigma / z)).abs());
         }
-        while hi < order.len() && x0[order[hi]][0] <= x + o.cell {
-            hi += 1;
-        }
-        if x < band + 2.0 * o.cell || x > end {
-            continue;
-        }
-        let n = (hi - lo) as f64;
-        let v = order[lo..hi].iter().map(|&j| st.v[j][k]).sum::<f64>() / n;
-        let sigma = order[lo..hi].iter().map(|&j| st.stress[j][(0, k)]).sum::<f64>() / n;
-        reflected = reflected.max((0.5 * (v + sigma / z)).abs());
     }
     Ok(reflected / v0)
 }

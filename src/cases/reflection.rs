@@ -150,22 +150,10 @@ pub fn run_scene(p: &Pulse, s: &Scene) -> Result<Crossed, Error> {
     // cannot see (it strains nothing and does not travel), left behind
     // where a pulse has passed; the average removes it and changes a
     // pulse ten cells wide at half its height by a few parts in a thousand.
-    let mut order: Vec<usize> = (0..st.len()).collect();
-    order.sort_by(|&a, &b| x0[a][0].total_cmp(&x0[b][0]));
+    let xs: Vec<f64> = x0.iter().map(|x| x[0]).collect();
     let (mut reflected, mut transmitted) = (0.0f64, 0.0f64);
     let clear = 2.0 * p.cell;
-    let (mut lo, mut hi) = (0, 0);
-    for &k in &order {
-        let x = x0[k][0];
-        while x0[order[lo]][0] < x - p.cell {
-            lo += 1;
-        }
-        while hi < order.len() && x0[order[hi]][0] <= x + p.cell {
-            hi += 1;
-        }
-        let n = (hi - lo) as f64;
-        let v = order[lo..hi].iter().map(|&j| st.v[j][0]).sum::<f64>() / n;
-        let sigma = order[lo..hi].iter().map(|&j| st.stress[j][(0, 0)]).sum::<f64>() / n;
+    for (x, v, sigma) in cell_averages(&xs, p.cell, |j| (st.v[j][0], st.stress[j][(0, 0)])) {
         let left = 0.5 * (v + sigma / z);
         let right = 0.5 * (v - sigma / z);
         // The reflection lies within 2W of the interface; further back is
@@ -178,4 +166,28 @@ pub fn run_scene(p: &Pulse, s: &Scene) -> Result<Crossed, Error> {
         }
     }
     Ok(Crossed { reflected: reflected / v0, transmitted: transmitted / v0 })
+}
+
+/// Each particle's reference position `xs[p]` (in increasing order) with
+/// the velocity and stress components `value(p)` averaged over the
+/// particles within a cell either side.
+pub(crate) fn cell_averages(xs: &[f64], cell: f64, value: impl Fn(usize) -> (f64, f64)) -> Vec<(f64, f64, f64)> {
+    let mut order: Vec<usize> = (0..xs.len()).collect();
+    order.sort_by(|&a, &b| xs[a].total_cmp(&xs[b]));
+    let (mut lo, mut hi) = (0, 0);
+    let mut out = Vec::with_capacity(xs.len());
+    for &k in &order {
+        let x = xs[k];
+        while xs[order[lo]] < x - cell {
+            lo += 1;
+        }
+        while hi < order.len() && xs[order[hi]] <= x + cell {
+            hi += 1;
+        }
+        let n = (hi - lo) as f64;
+        let v = order[lo..hi].iter().map(|&j| value(j).0).sum::<f64>() / n;
+        let sigma = order[lo..hi].iter().map(|&j| value(j).1).sum::<f64>() / n;
+        out.push((x, v, sigma));
+    }
+    out
 }
