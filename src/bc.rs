@@ -146,3 +146,26 @@ pub struct ParticleBcs<const D: usize> {
     /// Viscous boundaries.
     pub viscous: Vec<ViscousBoundary<D>>,
 }
+
+impl<const D: usize> ParticleBcs<D> {
+    /// Move every listed particle p to `place[p]` and put each list in
+    /// ascending `id` (the order of the sums over it: a face's loads reach
+    /// shared nodes in list order).
+    pub(crate) fn rename(&mut self, place: &[usize], id: &[u64]) {
+        let sorted = |list: &mut Vec<usize>| {
+            for p in list.iter_mut() {
+                *p = place[*p];
+            }
+            list.sort_by_key(|&p| id[p]);
+        };
+        self.tractions.iter_mut().for_each(|t| sorted(&mut t.particles));
+        self.layer_stress.iter_mut().for_each(|l| sorted(&mut l.particles));
+        self.velocity.iter_mut().for_each(|v| sorted(&mut v.particles));
+        for vb in &mut self.viscous {
+            let mut pairs: Vec<(usize, (f64, f64))> =
+                vb.particles.iter().map(|&p| place[p]).zip(vb.impedance.iter().copied()).collect();
+            pairs.sort_by_key(|&(p, _)| id[p]);
+            (vb.particles, vb.impedance) = pairs.into_iter().unzip();
+        }
+    }
+}

@@ -44,7 +44,7 @@ pub enum Error {
         step: u64,
         /// Simulated time (s).
         time: f64,
-        /// Particle index.
+        /// The particle's global id (the lowest of those that went non-finite).
         particle: usize,
         /// Field name (`x`, `v`, `density`, `stress`, ...).
         field: &'static str,
@@ -54,7 +54,7 @@ pub enum Error {
     ParticleOutsideGrid {
         /// Step at which it was found.
         step: u64,
-        /// Particle index.
+        /// The particle's global id.
         particle: usize,
         /// Its position.
         position: Vec<f64>,

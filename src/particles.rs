@@ -39,6 +39,12 @@ pub struct Particles<const D: usize> {
     pub scheme: Vec<Scheme>,
     /// Index of the body (and so the material) the particle belongs to.
     pub body: Vec<usize>,
+    /// Global id: the particle's name wherever it is stored (its index when
+    /// built). Every order that reaches a floating-point sum follows ids,
+    /// never storage places, so storage may be permuted without changing a bit.
+    id: Vec<u64>,
+    /// Storage places in ascending id; empty while storage is in id order.
+    by_id: Vec<u32>,
 }
 
 impl<const D: usize> Particles<D> {
@@ -58,6 +64,60 @@ impl<const D: usize> Particles<D> {
     pub fn count(&self, s: Scheme) -> usize {
         self.scheme.iter().filter(|&&x| x == s).count()
     }
+    /// Append one particle to storage still in id order, with the next id.
+    pub(crate) fn push(&mut self, mass: f64, rest_density: f64, half_size: Vector<D>, scheme: Scheme, body: usize) {
+        debug_assert!(self.by_id.is_empty(), "particles are added only as built");
+        let next = self.len() as u64;
+        self.mass.push(mass);
+        self.rest_density.push(rest_density);
+        self.half_size.push(half_size);
+        self.scheme.push(scheme);
+        self.body.push(body);
+        self.id.push(next);
+    }
+    /// Global ids, by storage place.
+    pub fn ids(&self) -> &[u64] {
+        &self.id
+    }
+    /// Storage places in ascending id, or `None` when storage is in id order
+    /// (as built): what a loop whose order reaches a sum walks.
+    pub fn by_id(&self) -> Option<&[u32]> {
+        (!self.by_id.is_empty()).then_some(&self.by_id[..])
+    }
+    /// Global ids, or `None` when storage is in id order (then a particle's
+    /// place orders it as its id does).
+    pub fn permuted_ids(&self) -> Option<&[u64]> {
+        (!self.by_id.is_empty()).then_some(&self.id[..])
+    }
+    /// Storage places in ascending id.
+    pub fn in_id_order(&self) -> impl Iterator<Item = usize> + '_ {
+        let n = if self.by_id.is_empty() { self.len() } else { 0 };
+        self.by_id.iter().map(|&p| p as usize).chain(0..n)
+    }
+    /// Reorder storage: the particle at place `order[k]` moves to place k
+    /// (`order` must be a permutation; [`crate::sim::Simulation::permute`]
+    /// checks it and moves every other per-particle field with it).
+    pub(crate) fn permute(&mut self, order: &[usize]) {
+        permute(&mut self.mass, order);
+        permute(&mut self.rest_density, order);
+        permute(&mut self.half_size, order);
+        permute(&mut self.scheme, order);
+        permute(&mut self.body, order);
+        permute(&mut self.id, order);
+        let mut places: Vec<u32> = (0..self.len() as u32).collect();
+        places.sort_unstable_by_key(|&p| self.id[p as usize]);
+        let identity = places.iter().enumerate().all(|(k, &p)| k == p as usize);
+        self.by_id = if identity { Vec::new() } else { places };
+    }
+}
+
+/// `v[k] = old v[order[k]]` for every k.
+pub(crate) fn permute<T: Clone>(v: &mut Vec<T>, order: &[usize]) {
+    if v.is_empty() {
+        return;
+    }
+    debug_assert_eq!(v.len(), order.len());
+    *v = order.iter().map(|&p| v[p].clone()).collect();
 }
 
 /// A region of space: something that says whether it contains a point.

@@ -92,6 +92,18 @@ impl<const D: usize> State<D> {
         self.x.len()
     }
 
+    /// Reorder: the particle at place `order[k]` moves to place k.
+    pub(crate) fn permute(&mut self, order: &[usize]) {
+        use crate::particles::permute;
+        permute(&mut self.x, order);
+        permute(&mut self.v, order);
+        permute(&mut self.density, order);
+        permute(&mut self.stress, order);
+        permute(&mut self.strain, order);
+        permute(&mut self.work, order);
+        permute(&mut self.affine, order);
+    }
+
     /// True if there are no particles.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
@@ -202,6 +214,16 @@ impl<const D: usize> State<D> {
 
     /// [`State::first_non_finite`]'s search.
     fn locate_non_finite(&self) -> Option<(usize, &'static str)> {
+        // The lowest such particle whatever the threads (`find_first`).
+        (0..self.len())
+            .into_par_iter()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .find_map_first(|p| self.non_finite_field(p).map(|f| (p, f)))
+    }
+
+    /// The first field of particle `p` that is not finite (or a density
+    /// that is not positive).
+    pub(crate) fn non_finite_field(&self, p: usize) -> Option<&'static str> {
         let bad = |p: usize| -> Option<&'static str> {
             if !self.x[p].iter().all(|c| c.is_finite()) {
                 Some("position")
@@ -221,8 +243,7 @@ impl<const D: usize> State<D> {
                 None
             }
         };
-        // The lowest such particle whatever the threads (`find_first`).
-        (0..self.len()).into_par_iter().with_min_len(crate::PAR_MIN_LEN).find_map_first(|p| bad(p).map(|f| (p, f)))
+        bad(p)
     }
 }
 

@@ -386,3 +386,81 @@ fn waves_leave_a_plate_through_its_viscous_edges() {
     assert!(left < 0.15, "{left:.3} of the energy is still in the plate");
     assert!(p < 1e-9, "momentum {p:e}");
 }
+
+/// Every sample scene, coarsened to at most `most` particles per dimension
+/// (100 in 1-D, 20² in 2-D, 6³ in 3-D), cut to `steps` steps.
+fn sample_scenes(steps: u64) -> Vec<(String, Scene)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut files: Vec<PathBuf> = ["", "hard", "peers"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+        .into_iter()
+        .map(|p| {
+            let scene = Scene::from_file(&p).unwrap();
+            let bound: f64 = scene.particle_bounds().unwrap().iter().sum();
+            let most = [100.0f64, 400.0, 216.0][scene.dimension - 1];
+            let factor = (most / bound).powf(1.0 / scene.dimension as f64).min(1.0);
+            let mut small = [factor, factor.sqrt(), 1.0]
+                .into_iter()
+                .map(|f| scene.clone().refined(f))
+                .find(|s| s.build().is_ok())
+                .unwrap();
+            small.run.end_time = None;
+            small.run.steps = Some(steps);
+            small.output.von_mises_png = false;
+            (p.file_name().unwrap().to_string_lossy().into_owned(), small)
+        })
+        .collect()
+}
+
+/// The bytes of a runner's frame now.
+fn frame(r: &dyn scene::Runner, at: &Path) -> Vec<u8> {
+    r.write_vtk(at).unwrap();
+    let bytes = std::fs::read(at).unwrap();
+    std::fs::remove_file(at).ok();
+    bytes
+}
+
+/// Storage order changes no bit: on every sample scene, a run whose
+/// particles were shuffled within their bodies before the first step, or
+/// after some steps (so the integrator cache, material history, coupling
+/// shares and band correction move too), writes the frame and the energies
+/// of the run stored as built; a checkpoint of the shuffled run resumes in
+/// a fresh runner to the same frame.
+#[test]
+fn shuffled_particle_storage_gives_the_same_bits_on_every_scene() {
+    let out = dir("shuffled");
+    std::fs::create_dir_all(&out).unwrap();
+    let at = out.join("frame.vtu");
+    let (half, steps) = (12, 24);
+    for (name, scene) in sample_scenes(steps) {
+        let mut plain = scene.build().unwrap();
+        plain.advance(steps).unwrap();
+        let (want, energy) = (frame(&*plain, &at), plain.report());
+        let mut first = scene.build().unwrap();
+        first.shuffle(7).unwrap();
+        first.advance(steps).unwrap();
+        assert!(frame(&*first, &at) == want, "{name}: shuffled before the first step, the frame differs");
+        let e = first.report();
+        assert_eq!(
+            (e.kinetic.to_bits(), e.internal.to_bits()),
+            (energy.kinetic.to_bits(), energy.internal.to_bits()),
+            "{name}: energies"
+        );
+        let mut later = scene.build().unwrap();
+        later.advance(half).unwrap();
+        later.shuffle(11).unwrap();
+        let cp = later.checkpoint();
+        later.advance(steps - half).unwrap();
+        assert!(frame(&*later, &at) == want, "{name}: shuffled at step {half}, the frame differs");
+        let mut resumed = scene.build().unwrap();
+        resumed.restore(&cp).unwrap();
+        resumed.advance(steps - half).unwrap();
+        assert!(frame(&*resumed, &at) == want, "{name}: resumed from a shuffled run, the frame differs");
+    }
+    std::fs::remove_dir_all(&out).ok();
+}

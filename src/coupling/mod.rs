@@ -210,6 +210,14 @@ pub trait Coupling<const D: usize>: Send + Sync + 'static {
     }
     /// The particles' schemes changed (re-typing): the shares are stale.
     fn schemes_changed(&self, ws: &mut Self::Workspace);
+    /// Storage was reordered: the particle at place `order[k]` is now at k.
+    /// Move what the coupling keeps per particle with it, so the run
+    /// continues bit for bit. The default empties the workspace, which a
+    /// coupling that keeps nothing from one evaluation to the next can keep.
+    fn permute(&self, ws: &mut Self::Workspace, order: &[usize]) {
+        let _ = order;
+        *ws = Self::Workspace::default();
+    }
     /// Rebuild what the coupling fixes from one configuration from `state`
     /// (after re-typing). Returns whether it keeps such data, so that the
     /// driver records `state` for checkpoints. Nothing by default.
@@ -279,6 +287,8 @@ pub trait CouplingPass<const D: usize, K: Kernel<D>, S: ShapeFn<D>>: Send + Sync
     fn fuses_kick(&self, cx: &Context<'_, D, K, S>) -> bool;
     /// [`Coupling::schemes_changed`].
     fn schemes_changed(&mut self);
+    /// [`Coupling::permute`].
+    fn permute(&mut self, order: &[usize]);
     /// [`Coupling::rebuild`].
     fn rebuild(&mut self, cx: &Context<'_, D, K, S>, state: &State<D>) -> Result<bool, Error>;
     /// [`Coupling::take_rebuilt`].
@@ -335,6 +345,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>, C: Coupling<D>> CouplingPass<D
     }
     fn schemes_changed(&mut self) {
         self.coupling.schemes_changed(&mut self.ws)
+    }
+    fn permute(&mut self, order: &[usize]) {
+        self.coupling.permute(&mut self.ws, order)
     }
     fn rebuild(&mut self, cx: &Context<'_, D, K, S>, state: &State<D>) -> Result<bool, Error> {
         self.coupling.rebuild(&mut self.ws, cx, state)

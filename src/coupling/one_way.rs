@@ -230,7 +230,7 @@ fn sph_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
     }
     let sees = rule.sph_sees_points();
     sb.candidate.par_iter_mut().zip(cx.sph).with_min_len(crate::PAR_MIN_LEN).for_each(|(c, &s)| *c = sees || s);
-    sb.neighbors.build_candidates(&state.x, cx.sph, &sb.candidate, cx.h());
+    sb.neighbors.build_candidates(&state.x, cx.sph, &sb.candidate, cx.h(), cx.particles.permuted_ids());
     sph::stress_over_rho2(&state.stress, &state.density, &mut sb.stress_over_rho2);
     let inp = SphInput {
         x: &state.x,
@@ -283,11 +283,11 @@ fn mpm_pass<const D: usize, K: Kernel<D>, S: ShapeFn<D>, R: ScatterRule>(
     if let Some(p) = outside {
         return Err(Error::ParticleOutsideGrid {
             step: 0,
-            particle: p,
+            particle: cx.particles.ids()[p] as usize,
             position: state.x[p].iter().copied().collect(),
         });
     }
-    gp.grid.bin(cx.grid, &state.x);
+    gp.grid.bin(cx.grid, &state.x, cx.particles.by_id());
     // Material points only, all scattering: a node is active iff it
     // receives mass, so the marking pass and the touch tests are skipped.
     let points_only = !shares.any_sph_share && rule.scatters(Scheme::Mpm, true);

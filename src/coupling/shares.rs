@@ -67,6 +67,17 @@ impl Shares {
         }
     }
 
+    /// Reorder: the particle at place `order[k]` moves to place k.
+    pub fn permute(&mut self, order: &[usize]) {
+        use crate::particles::permute;
+        permute(&mut self.alpha, order);
+        permute(&mut self.row, order);
+        permute(&mut self.grid_row, order);
+        permute(&mut self.sph_row, order);
+        permute(&mut self.sph_only, order);
+        permute(&mut self.grid_share, order);
+    }
+
     /// Mark the shares stale (recomputed at the next evaluation).
     pub fn clear(&mut self) {
         self.alpha.clear();

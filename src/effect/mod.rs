@@ -55,7 +55,9 @@ pub trait Effect<const D: usize>: Send + Sync {
     /// Add this effect's acceleration (m/s²) of every particle to `accel`
     /// (dv/dt, already holding the other forces), for `state` at time `t`.
     /// Must not depend on anything but its arguments and the effect's own
-    /// constant data, so results stay deterministic and checkpoints exact.
+    /// constant data, so results stay deterministic and checkpoints exact;
+    /// to single particles out, name them by id ([`Particles::ids`]), not
+    /// by storage place, which a run may reorder.
     fn accelerate(&self, t: f64, state: &State<D>, particles: &Particles<D>, accel: &mut [Vector<D>]);
     /// A uniform acceleration of every particle (m/s²) that the coupling
     /// applies by share instead of [`Effect::accelerate`] (see the module);

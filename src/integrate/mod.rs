@@ -59,9 +59,30 @@ pub trait Integrator<const D: usize>: Send {
     /// Rate evaluations used by the last step.
     fn last_evaluations(&self) -> usize;
     /// What the integrator carries from one step to the next (a cached
-    /// acceleration, say), flattened for a checkpoint; empty if nothing.
+    /// acceleration, say), flattened for a checkpoint particle by particle
+    /// (the same count of numbers for each, in storage order, so that
+    /// [`Integrator::permute`] can move them); empty if nothing.
     fn save(&self) -> Vec<f64> {
         Vec::new()
+    }
+    /// Storage was reordered: the particle at place `order[k]` is now at k.
+    /// The default moves what [`Integrator::save`] gives particle by
+    /// particle and restores it.
+    fn permute(&mut self, order: &[usize]) -> Result<(), Error> {
+        let saved = self.save();
+        let n = order.len();
+        if saved.is_empty() || n == 0 {
+            return Ok(());
+        }
+        if saved.len() % n != 0 {
+            return Err(Error::invalid(
+                format!("{} cache", self.name()),
+                format!("{} numbers for {n} particles: not the same count for each", saved.len()),
+            ));
+        }
+        let k = saved.len() / n;
+        let moved: Vec<f64> = order.iter().flat_map(|&p| saved[k * p..k * (p + 1)].iter().copied()).collect();
+        self.restore(&moved, n)
     }
     /// Restore what [`Integrator::save`] returned, for a state of `n` particles.
     fn restore(&mut self, saved: &[f64], n: usize) -> Result<(), Error> {

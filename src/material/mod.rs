@@ -126,6 +126,9 @@ pub trait MaterialBatch<const D: usize>: Send + Sync {
     /// Restore what [`MaterialBatch::save_history`] returned; refused if the
     /// length does not match this body.
     fn load_history(&mut self, saved: &[f64]) -> Result<(), crate::error::Error>;
+    /// The body's particles were reordered: the one at place `order[k]` of
+    /// the body (counted from its first) is now at k.
+    fn permute(&mut self, order: &[usize]);
 }
 
 /// A model plus the history of the particles it governs.
@@ -183,6 +186,9 @@ impl<M: Constitutive<D>, const D: usize> MaterialBatch<D> for Body<M, D> {
             }
         }
         out
+    }
+    fn permute(&mut self, order: &[usize]) {
+        crate::particles::permute(&mut self.history, order);
     }
     fn load_history(&mut self, saved: &[f64]) -> Result<(), crate::error::Error> {
         let want = M::History::LEN * self.history.len();

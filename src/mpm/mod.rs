@@ -129,10 +129,12 @@ impl<const D: usize> GridState<D> {
         &self.bins
     }
 
-    /// Bin the particles at `x` for the sums of this evaluation (call after
-    /// [`GridState::reset`], before [`mark_active`], [`p2g`] and [`route`]).
-    pub fn bin(&mut self, grid: &Grid<D>, x: &[Vector<D>]) {
-        self.bins.build(grid, x);
+    /// Bin the particles at `x` for the sums of this evaluation, in id
+    /// order (`by_id` as [`crate::particles::Particles::by_id`] gives it;
+    /// call after [`GridState::reset`], before [`mark_active`], [`p2g`] and
+    /// [`route`]).
+    pub fn bin(&mut self, grid: &Grid<D>, x: &[Vector<D>], by_id: Option<&[u32]>) {
+        self.bins.build(grid, x, by_id);
     }
 }
 
@@ -530,7 +532,7 @@ mod tests {
             .collect();
         let mut gs = GridState::<D>::default();
         gs.reset(grid.num_nodes());
-        gs.bin(&grid, &x);
+        gs.bin(&grid, &x, None);
         let inp = P2gInput {
             v: &v,
             volume: &volume,

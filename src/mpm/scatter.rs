@@ -5,11 +5,11 @@
 //! split among threads without either races or an order of floating-point
 //! additions that depends on scheduling. Here the grid's cells are cut into
 //! blocks; particles are binned by the block of their cell (a stable counting
-//! sort, so they stay in index order inside a block); each block sums its own
+//! sort in global-id order, so they stay in id order inside a block); each block sums its own
 //! particles into a private patch of nodes covering the block and the ring its
 //! stencils reach, and the blocks run in parallel; the patches are then added
 //! into the grid in block order. A node's sum is thus: over the blocks in
-//! order, the sum of that block's particles in index order. The same order
+//! order, the sum of that block's particles in id order, wherever they are stored. The same order
 //! serves P2G, the routed forces and the active-node marks.
 //!
 //! The binning also makes the memory access local: a block's particles touch
@@ -79,8 +79,11 @@ impl<const D: usize> Default for Bins<D> {
 
 impl<const D: usize> Bins<D> {
     /// Bin the particles at `x` (every one of them; a particle off the grid
-    /// goes to the nearest block and its stencil holds only nodes inside).
-    pub fn build(&mut self, grid: &Grid<D>, x: &[Vector<D>]) {
+    /// goes to the nearest block and its stencil holds only nodes inside),
+    /// each block's in id order: `by_id` lists the storage places in
+    /// ascending id (`None`: storage is in id order,
+    /// [`crate::particles::Particles::by_id`]).
+    pub fn build(&mut self, grid: &Grid<D>, x: &[Vector<D>], by_id: Option<&[u32]>) {
         let (b, shift) = (block_cells(D), block_shift(D));
         let cells: [usize; D] = std::array::from_fn(|d| grid.dims[d].saturating_sub(1).max(1));
         let bdims: [usize; D] = std::array::from_fn(|d| cells[d].div_ceil(b));
@@ -129,6 +132,14 @@ impl<const D: usize> Bins<D> {
         }
         self.order.resize(x.len(), 0);
         let next = &mut self.count;
+        if let Some(by_id) = by_id {
+            for &p in by_id {
+                let k = self.key[p as usize] as usize;
+                self.order[next[k]] = p;
+                next[k] += 1;
+            }
+            return;
+        }
         for (k, run) in runs(&self.key) {
             let at = next[k as usize];
             next[k as usize] += run.len();
@@ -284,7 +295,7 @@ mod tests {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
                 let mut bins = Bins::default();
-                bins.build(&grid, &x);
+                bins.build(&grid, &x, None);
                 let (mut patches, mut out) = (Vec::new(), vec![Vector::<D>::zeros(); n]);
                 bins.scatter(
                     Vector::zeros(),
@@ -320,7 +331,7 @@ mod tests {
             x.push(Vector::<2>::from([6.0 * u, 6.0 * (1.0 - u * u)]));
         }
         let mut bins = Bins::default();
-        bins.build(&grid, &x);
+        bins.build(&grid, &x, None);
         let mut expected: Vec<u32> = (0..x.len() as u32).collect();
         expected.sort_by_key(|&p| bins.key[p as usize]);
         assert_eq!(bins.order, expected);

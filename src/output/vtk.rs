@@ -55,16 +55,21 @@ pub fn write_collection(path: &Path, frames: &[(f64, String)]) -> Result<(), Err
     write_atomic(path, s.as_bytes())
 }
 
-/// Write the particles with position, velocity, stress and strain tensors,
-/// von Mises stress, density and scheme (0 = SPH, 1 = MPM); XML if the path
-/// ends in `.vtu`, legacy ASCII otherwise.
+/// Write the particles in ascending global id with their id, position,
+/// velocity, stress and strain tensors, von Mises stress, density, mass,
+/// volume and scheme (0 = SPH, 1 = MPM); XML if the path ends in `.vtu`,
+/// legacy ASCII otherwise.
 pub fn write_particles<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     path: &Path,
     sim: &Simulation<D, K, S>,
 ) -> Result<(), Error> {
     let st = sim.state();
     let n = st.len();
-    let points: Vec<f64> = st.x.iter().flat_map(pad3).collect();
+    let particles = &sim.model.particles;
+    // In id order, so a frame does not depend on how storage is arranged.
+    let order: Vec<usize> = particles.in_id_order().collect();
+    let each = |f: &dyn Fn(usize) -> f64| order.iter().map(|&p| f(p)).collect::<Vec<f64>>();
+    let points: Vec<f64> = order.iter().flat_map(|&p| pad3(&st.x[p])).collect();
     let tensor = |m: &crate::math::Matrix<D>, zz: f64| {
         let mut t = [0.0; 9];
         for i in 0..D {
@@ -81,21 +86,20 @@ pub fn write_particles<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     // strain's ν(σxx + σyy)), the one von Mises is taken with.
     let szz = sim.model.out_of_plane_stress(st);
     let vm = sim.model.von_mises(st);
-    let mass = sim.model.particles.mass.clone();
-    let volume: Vec<f64> = mass.iter().zip(&st.density).map(|(m, rho)| m / rho).collect();
-    let scheme: Vec<f64> =
-        sim.model.particles.scheme.iter().map(|s| if *s == Scheme::Sph { 0.0 } else { 1.0 }).collect();
     let data = Attributes {
         point: vec![
-            Attribute::vectors("velocity").with_data(st.v.iter().flat_map(pad3).collect::<Vec<f64>>()),
+            Attribute::scalars("id", 1).with_data(order.iter().map(|&p| particles.ids()[p]).collect::<Vec<u64>>()),
+            Attribute::vectors("velocity").with_data(order.iter().flat_map(|&p| pad3(&st.v[p])).collect::<Vec<f64>>()),
             Attribute::tensors("stress")
-                .with_data(st.stress.iter().zip(&szz).flat_map(|(s, &z)| tensor(s, z)).collect::<Vec<f64>>()),
-            Attribute::tensors("strain").with_data(st.strain.iter().flat_map(|e| tensor(e, 0.0)).collect::<Vec<f64>>()),
-            Attribute::scalars("von_mises", 1).with_data(vm),
-            Attribute::scalars("density", 1).with_data(st.density.clone()),
-            Attribute::scalars("mass", 1).with_data(mass),
-            Attribute::scalars("volume", 1).with_data(volume),
-            Attribute::scalars("scheme", 1).with_data(scheme),
+                .with_data(order.iter().flat_map(|&p| tensor(&st.stress[p], szz[p])).collect::<Vec<f64>>()),
+            Attribute::tensors("strain")
+                .with_data(order.iter().flat_map(|&p| tensor(&st.strain[p], 0.0)).collect::<Vec<f64>>()),
+            Attribute::scalars("von_mises", 1).with_data(each(&|p| vm[p])),
+            Attribute::scalars("density", 1).with_data(each(&|p| st.density[p])),
+            Attribute::scalars("mass", 1).with_data(each(&|p| particles.mass[p])),
+            Attribute::scalars("volume", 1).with_data(each(&|p| particles.mass[p] / st.density[p])),
+            Attribute::scalars("scheme", 1)
+                .with_data(each(&|p| if particles.scheme[p] == Scheme::Sph { 0.0 } else { 1.0 })),
         ],
         cell: vec![],
     };

@@ -55,6 +55,9 @@ pub trait Runner {
     fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error>;
     /// Kinetic energy, stress work and momentum now.
     fn report(&self) -> StepReport;
+    /// Reorder particle storage at random within each body
+    /// ([`crate::sim::Simulation::shuffle`]); the results do not change.
+    fn shuffle(&mut self, seed: u64) -> Result<(), Error>;
     /// Write the particles as VTK (XML for `.vtu`).
     fn write_vtk(&self, path: &Path) -> Result<(), Error>;
     /// Draw the von Mises stress of the particles (2-D scenes only; `Ok(false)` otherwise).
@@ -274,11 +277,14 @@ where
             },
         }
     }
+    fn shuffle(&mut self, seed: u64) -> Result<(), Error> {
+        self.sim.shuffle(seed)
+    }
     fn write_vtk(&self, path: &Path) -> Result<(), Error> {
         crate::output::vtk::write_particles(path, &self.sim)
     }
     fn probe(&self, spec: &super::ProbeSpec) -> (Vec<String>, Vec<Vec<String>>) {
-        let st = self.sim.state();
+        let (st, particles) = (self.sim.state(), &self.sim.model.particles);
         let fields: Vec<super::ProbeField> =
             spec.fields.iter().map(|f| super::ProbeField::parse(f, D).expect("validated probe field")).collect();
         let vm = fields.contains(&super::ProbeField::VonMises).then(|| self.sim.model.von_mises(st));
@@ -293,13 +299,15 @@ where
             .map(|k| {
                 let s = k as f64 / (spec.points - 1) as f64;
                 let x = from + (to - from) * s;
-                // Nearest particle: a linear scan, once per point at the end of a run.
-                let (p, dist) = (0..st.len())
+                // Nearest particle (the lowest id of a tie): a linear scan,
+                // once per point at the end of a run.
+                let (p, dist) = particles
+                    .in_id_order()
                     .map(|p| (p, (st.x[p] - x).norm()))
                     .fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
                 let mut row = vec![format!("{:.6e}", s * (to - from).norm())];
                 row.extend((0..D).map(|d| format!("{:.6e}", x[d])));
-                row.extend([p.to_string(), format!("{dist:.3e}")]);
+                row.extend([particles.ids()[p].to_string(), format!("{dist:.3e}")]);
                 row.extend(fields.iter().map(|f| {
                     let v = match *f {
                         super::ProbeField::Stress(i, j) => st.stress[p][(i, j)],
@@ -308,7 +316,7 @@ where
                         super::ProbeField::Displacement(i) => st.x[p][i] - self.sim.model.reference[p][i],
                         super::ProbeField::VonMises => vm.as_ref().expect("computed above")[p],
                         super::ProbeField::Density => st.density[p],
-                        super::ProbeField::Scheme => match self.sim.model.particles.scheme[p] {
+                        super::ProbeField::Scheme => match particles.scheme[p] {
                             Scheme::Sph => 0.0,
                             Scheme::Mpm => 1.0,
                         },

@@ -154,11 +154,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
         let vol = spacing.powi(D as i32);
         for (x, f) in positions.iter().zip(fraction) {
             self.x.push(*x);
-            self.particles.mass.push(density * vol * f);
-            self.particles.rest_density.push(density);
-            self.particles.half_size.push(Vector::repeat(0.5 * spacing));
-            self.particles.scheme.push(scheme_at(x));
-            self.particles.body.push(self.bodies.len());
+            let body = self.bodies.len();
+            self.particles.push(density * vol * f, density, Vector::repeat(0.5 * spacing), scheme_at(x), body);
         }
         let range = start..self.x.len();
         self.bodies.push(BodySlot { range: range.clone(), material: Box::new(Body::new(material, positions.len())) });
@@ -514,6 +511,9 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> SimulationBuilder<D, K, S> {
             return Err(crate::coupling::one_way::apic_needs_a_fused_kick());
         }
         let n = self.x.len();
+        // Sums over a condition's particles follow their ids.
+        let places: Vec<usize> = (0..n).collect();
+        self.bcs.rename(&places, self.particles.ids());
         // Damping first, then gravity, then the program's effects, as added.
         let mut effects = Effects::default();
         if let Some(c) = self.damping {

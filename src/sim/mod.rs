@@ -289,8 +289,17 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         // are swapped once it succeeded (no copy of the state per step).
         let (old, new) = (&self.state, &mut self.spare);
         let res = self.integrator.step_into(&mut self.model, old, new, self.time, self.dt);
+        let particles = &self.model.particles;
         let res = res.and_then(|_| match new.first_non_finite() {
-            Some((particle, field)) => {
+            Some(first) => {
+                // Named by id, the lowest that failed wherever it is stored.
+                let (p, field) = match particles.by_id() {
+                    None => first,
+                    Some(_) => {
+                        particles.in_id_order().find_map(|p| new.non_finite_field(p).map(|f| (p, f))).unwrap_or(first)
+                    }
+                };
+                let particle = particles.ids()[p] as usize;
                 Err(Error::NonFinite { step: self.step + 1, time: self.time + self.dt, particle, field })
             }
             None => Ok(()),
@@ -339,6 +348,36 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     }
     /// Everything that changes during the run, for a checkpoint.
     pub fn checkpoint(&self) -> crate::checkpoint::Checkpoint {
+        // Particles in id order, so a checkpoint does not depend on how
+        // storage is arranged (and resumes into any arrangement).
+        let order: Option<Vec<usize>> = self.model.particles.by_id().map(|o| o.iter().map(|&p| p as usize).collect());
+        fn in_order<'a, const D: usize>(s: &'a State<D>, order: Option<&[usize]>) -> std::borrow::Cow<'a, State<D>> {
+            match order {
+                Some(o) => {
+                    let mut s = s.clone();
+                    s.permute(o);
+                    std::borrow::Cow::Owned(s)
+                }
+                None => std::borrow::Cow::Borrowed(s),
+            }
+        }
+        let state = in_order(&self.state, order.as_deref());
+        let blocks = |v: Vec<f64>, order: &[usize]| -> Vec<f64> {
+            let n = order.len();
+            if v.is_empty() || n == 0 {
+                return v;
+            }
+            let k = v.len() / n;
+            order.iter().flat_map(|&p| v[k * p..k * (p + 1)].iter().copied()).collect()
+        };
+        let histories = self.model.bodies.iter().map(|b| {
+            let h = b.material.save_history();
+            match &order {
+                Some(o) => blocks(h, &o[b.range.clone()].iter().map(|&p| p - b.range.start).collect::<Vec<_>>()),
+                None => h,
+            }
+        });
+        let cache = self.integrator.save();
         crate::checkpoint::Checkpoint {
             dimension: D,
             particles: self.state.len(),
@@ -346,11 +385,18 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             step: self.step,
             time: self.time,
             dt: self.dt,
-            fields: crate::checkpoint::Checkpoint::fields_of(&self.state),
-            integrator_cache: self.integrator.save(),
-            histories: self.model.bodies.iter().map(|b| b.material.save_history()).collect(),
-            coupling_reference: self.model.coupling_reference.as_ref().map(crate::checkpoint::Checkpoint::fields_of),
-            affine: crate::checkpoint::flatten(&self.state.affine),
+            fields: crate::checkpoint::Checkpoint::fields_of(&state),
+            integrator_cache: match &order {
+                Some(o) => blocks(cache, o),
+                None => cache,
+            },
+            histories: histories.collect(),
+            coupling_reference: self
+                .model
+                .coupling_reference
+                .as_ref()
+                .map(|s| crate::checkpoint::Checkpoint::fields_of(&in_order(s, order.as_deref()))),
+            affine: crate::checkpoint::flatten(&state.affine),
         }
     }
     /// Continue from a checkpoint. `self` must be freshly built from the same
@@ -364,6 +410,11 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
     pub fn restore(&mut self, cp: &crate::checkpoint::Checkpoint) -> Result<(), Error> {
         if self.step != 0 {
             return Err(Error::invalid("restore", "needs a freshly built simulation (step 0)"));
+        }
+        // A checkpoint holds its particles in id order.
+        if let Some(order) = self.model.particles.by_id() {
+            let order: Vec<usize> = order.iter().map(|&p| p as usize).collect();
+            self.permute(&order)?;
         }
         if cp.particles != self.state.len() || cp.integrator != self.integrator.name() {
             return Err(Error::invalid(
@@ -424,6 +475,58 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
         self.step = cp.step;
         self.dt = cp.dt;
         Ok(())
+    }
+    /// Reorder particle storage: the particle at place `order[k]` moves to
+    /// place k, with everything kept per particle (state, reference
+    /// configuration, boundary-condition lists, material history,
+    /// integrator cache, coupling shares and band correction). Every sum
+    /// follows global ids ([`crate::particles::Particles::ids`]), so the run
+    /// continues with the same bits it would have had. Each body keeps its
+    /// range: `order` must map every body's places onto themselves.
+    pub fn permute(&mut self, order: &[usize]) -> Result<(), Error> {
+        let n = self.state.len();
+        if order.len() != n {
+            return Err(Error::invalid("permute", format!("{} places for {n} particles", order.len())));
+        }
+        let mut seen = vec![false; n];
+        for (k, &p) in order.iter().enumerate() {
+            if p >= n || std::mem::replace(&mut seen[p], true) {
+                return Err(Error::invalid("permute", format!("place {p} (at {k}) is out of range or repeated")));
+            }
+        }
+        for b in &self.model.bodies {
+            if let Some(k) = b.range.clone().find(|&k| !b.range.contains(&order[k])) {
+                return Err(Error::invalid(
+                    "permute",
+                    format!("place {k} of body {:?} would take particle {} from outside it", b.range, order[k]),
+                ));
+            }
+        }
+        self.integrator.permute(order)?;
+        self.model.permute(order);
+        self.state.permute(order);
+        Ok(())
+    }
+    /// [`Simulation::permute`] with each body's particles in a random order
+    /// drawn from `seed`: a check that nothing depends on storage order.
+    pub fn shuffle(&mut self, seed: u64) -> Result<(), Error> {
+        let mut state = seed;
+        // SplitMix64: a full-period stream from any seed.
+        let mut next = move || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        };
+        let mut order: Vec<usize> = (0..self.state.len()).collect();
+        for b in &self.model.bodies {
+            let places = &mut order[b.range.clone()];
+            for i in (1..places.len()).rev() {
+                places.swap(i, (next() % (i as u64 + 1)) as usize);
+            }
+        }
+        self.permute(&order)
     }
     /// Evaluate the rates at the current state without stepping (for tests and probes).
     pub fn rates(&mut self) -> Result<Rates<D>, Error> {

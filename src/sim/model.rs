@@ -295,7 +295,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             momentum: Vector::zeros(),
             angular_momentum: Matrix::zeros(),
         };
-        for p in 0..state.len() {
+        // In id order: the sums do not depend on how storage is arranged.
+        for p in self.particles.in_id_order() {
             let m = self.particles.mass[p];
             let (x, v) = (&state.x[p], &state.v[p]);
             d.kinetic += 0.5 * m * v.norm_squared();
@@ -306,8 +307,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         if let (Some(k), false) = (self.shape.inertia(), state.affine.is_empty()) {
             // ½ m tr(C D Cᵀ) with C = B D⁻¹ and D = k dx² I.
             let inv = 1.0 / (k * self.grid.dx * self.grid.dx);
-            for (p, b) in state.affine.iter().enumerate() {
-                let m = self.particles.mass[p];
+            for p in self.particles.in_id_order() {
+                let (m, b) = (self.particles.mass[p], &state.affine[p]);
                 d.kinetic += 0.5 * m * b.norm_squared() * inv;
                 d.angular_momentum += (b.transpose() - b) * m;
             }
@@ -332,7 +333,7 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
         let n = self.reference.len();
         let all = vec![true; n];
         let mut nl = NeighborList::default();
-        nl.build(&self.reference, &all, &all, self.grid.dx);
+        nl.build(&self.reference, &all, &all, self.grid.dx, self.particles.permuted_ids());
         self.ws.inv_w_dp = (0..n)
             .map(|p| {
                 let d = nl
@@ -362,6 +363,34 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
             self.coupling_reference = Some(state.clone());
         }
         Ok(())
+    }
+
+    /// Reorder storage: the particle at place `order[k]` moves to place k,
+    /// with everything the model keeps per particle (checked by
+    /// [`super::Simulation::permute`]).
+    pub(crate) fn permute(&mut self, order: &[usize]) {
+        use crate::particles::permute;
+        let n = order.len();
+        self.particles.permute(order);
+        permute(&mut self.reference, order);
+        let mut place = vec![0usize; n];
+        for (k, &p) in order.iter().enumerate() {
+            place[p] = k;
+        }
+        self.bcs.rename(&place, self.particles.ids());
+        for b in &mut self.bodies {
+            let start = b.range.start;
+            let local: Vec<usize> = order[b.range.clone()].iter().map(|&p| p - start).collect();
+            b.material.permute(&local);
+        }
+        if let Some(s) = &mut self.coupling_reference {
+            s.permute(order);
+        }
+        permute(&mut self.ws.inv_w_dp, order);
+        if self.ws.sph.len() == n {
+            self.scheme_flags();
+        }
+        self.coupling.permute(order);
     }
 
     /// Give every particle the scheme of the re-typing map at `x`; returns

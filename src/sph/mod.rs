@@ -163,7 +163,7 @@ mod tests {
         let x = [Vector::<2>::new(0.0, 0.0), Vector::<2>::new(0.05, 0.01)];
         let v = [Vector::<2>::new(10.0, 0.0), Vector::<2>::new(-10.0, 0.0)];
         let mut nl = NeighborList::default();
-        nl.build(&x, &[true, true], &[true, true], 0.1);
+        nl.build(&x, &[true, true], &[true, true], 0.1, None);
         let inp = SphInput {
             x: &x,
             v: &v,

@@ -1,8 +1,9 @@
 //! Neighbour search through a cell index with cells of the kernel's support width.
 //!
-//! Particles are binned by a stable counting sort, so each particle's neighbour
-//! list comes out in a fixed order (cell by cell, index by index) whatever the
-//! thread count: sums over it are bit-reproducible. Cost O(N).
+//! Particles are binned by a counting sort, and each particle's neighbours
+//! are listed in ascending global id: one order whatever the thread count,
+//! wherever the particles are stored and whenever the cell search last ran,
+//! so sums over a list are bit-reproducible. Cost O(N).
 //!
 //! A Verlet list with a skin makes the binning rare: the cell search runs at
 //! radius (1 + [`SKIN`]) h and is kept until some particle has moved half the
@@ -49,6 +50,8 @@ struct Verlet {
     candidate: Vec<bool>,
     /// The `full` flags of a one-sided build (empty for a plain one).
     full: Vec<bool>,
+    /// The ids of the build (empty: storage order).
+    ids: Vec<u64>,
     radius: f64,
     builds: u64,
 }
@@ -90,9 +93,19 @@ impl NeighborList {
     /// For every particle `a` with `query[a]`, list every other particle `b`
     /// with `candidate[b]` and |x_a − x_b| < radius. Non-query particles get
     /// empty rows. Rows are in a fixed order that depends on the positions at
-    /// the last cell search, never on the thread count.
-    pub fn build<const D: usize>(&mut self, x: &[Vector<D>], query: &[bool], candidate: &[bool], radius: f64) {
-        self.build_rule(x, query, candidate, &[], radius);
+    /// Rows list neighbours in ascending id, never in an order that depends
+    /// on the thread count, the storage or the search: `ids` are the
+    /// particles' global ids (`None`: storage is in id order,
+    /// [`crate::particles::Particles::permuted_ids`]).
+    pub fn build<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        query: &[bool],
+        candidate: &[bool],
+        radius: f64,
+        ids: Option<&[u64]>,
+    ) {
+        self.build_rule(x, query, candidate, &[], radius, ids);
     }
 
     /// Every particle is a query and a candidate, but a pair is listed only if
@@ -101,11 +114,17 @@ impl NeighborList {
     /// a sum over pairs needs when a pair of two non-`full` particles adds
     /// nothing (two material points in an adjoint coupling), at the cost of
     /// the pairs that do.
-    pub fn build_one_sided<const D: usize>(&mut self, x: &[Vector<D>], full: &[bool], radius: f64) {
+    pub fn build_one_sided<const D: usize>(
+        &mut self,
+        x: &[Vector<D>],
+        full: &[bool],
+        radius: f64,
+        ids: Option<&[u64]>,
+    ) {
         assert_eq!(full.len(), x.len(), "one `full` flag per particle");
         let mut all = std::mem::take(&mut self.all);
         all.resize(x.len(), true);
-        self.build_rule(x, &all, &all, full, radius);
+        self.build_rule(x, &all, &all, full, radius, ids);
         self.all = all;
     }
 
@@ -123,8 +142,9 @@ impl NeighborList {
         query: &[bool],
         candidate: &[bool],
         radius: f64,
+        ids: Option<&[u64]>,
     ) {
-        self.verlet_rows(x, query, candidate, &[], radius);
+        self.verlet_rows(x, query, candidate, &[], radius, ids);
         self.end.clear();
     }
 
@@ -144,6 +164,7 @@ impl NeighborList {
         candidate: &[bool],
         full: &[bool],
         radius: f64,
+        ids: Option<&[u64]>,
     ) {
         let skin = SKIN * radius;
         let v = &self.verlet;
@@ -152,6 +173,7 @@ impl NeighborList {
             && v.query == query
             && v.candidate == candidate
             && v.full == full
+            && v.ids == ids.unwrap_or_default()
             && {
                 // Two particles each moving less than skin/2 stay inside the candidate radius.
                 let lim = 0.25 * skin * skin;
@@ -161,7 +183,7 @@ impl NeighborList {
                     .all(|(p, xp)| (0..D).map(|d| (xp[d] - v.x_ref[D * p + d]).powi(2)).sum::<f64>() < lim)
             };
         if !valid {
-            self.search(x, query, candidate, full, radius + skin);
+            self.search(x, query, candidate, full, radius + skin, ids);
             let v = &mut self.verlet;
             v.x_ref.clear();
             v.x_ref.extend(x.iter().flat_map(|p| p.iter().copied()));
@@ -171,6 +193,8 @@ impl NeighborList {
             v.candidate.extend_from_slice(candidate);
             v.full.clear();
             v.full.extend_from_slice(full);
+            v.ids.clear();
+            v.ids.extend_from_slice(ids.unwrap_or_default());
             v.radius = radius + skin;
             v.builds += 1;
         }
@@ -185,8 +209,9 @@ impl NeighborList {
         candidate: &[bool],
         full: &[bool],
         radius: f64,
+        ids: Option<&[u64]>,
     ) {
-        self.verlet_rows(x, query, candidate, full, radius);
+        self.verlet_rows(x, query, candidate, full, radius, ids);
         let v = &self.verlet;
         let n = x.len();
         let r2 = radius * radius;
@@ -215,6 +240,7 @@ impl NeighborList {
         candidate: &[bool],
         full: &[bool],
         radius: f64,
+        ids: Option<&[u64]>,
     ) {
         let n = x.len();
         self.verlet.start.clear();
@@ -292,6 +318,12 @@ impl NeighborList {
                     row[k] = b;
                     k += 1;
                 });
+                // Cell by cell the order would depend on where the cell
+                // table starts, which moves with the particles.
+                match ids {
+                    Some(id) => row.sort_unstable_by_key(|&b| id[b as usize]),
+                    None => row.sort_unstable(),
+                }
             }
         });
     }
@@ -424,7 +456,7 @@ fn fill_range<T: Send, R: Send + Default>(
 pub fn nearest_neighbour_ratio<const D: usize>(x: &[Vector<D>], reference: &[Vector<D>], who: &[bool], h: f64) -> f64 {
     let nearest = |x: &[Vector<D>]| -> Vec<f64> {
         let mut nl = NeighborList::default();
-        nl.build(x, who, who, h);
+        nl.build(x, who, who, h, None);
         (0..x.len())
             .map(|p| {
                 if !who[p] {
@@ -460,7 +492,7 @@ mod tests {
         let query: Vec<bool> = (0..500).map(|i| i % 3 != 0).collect();
         let mut nl = NeighborList::default();
         let cand: Vec<bool> = (0..500).map(|i| i % 5 != 1).collect();
-        nl.build(&x, &query, &cand, 0.07);
+        nl.build(&x, &query, &cand, 0.07, None);
         for a in 0..x.len() {
             let mut got: Vec<u32> = nl.of(a).to_vec();
             got.sort();
@@ -486,7 +518,7 @@ mod tests {
         let full: Vec<bool> = x.iter().map(|p| p[0] < 0.4).collect();
         let mut nl = NeighborList::default();
         for step in 0..4 {
-            nl.build_one_sided(&x, &full, radius);
+            nl.build_one_sided(&x, &full, radius, None);
             for a in 0..n {
                 let mut got: Vec<u32> = nl.of(a).to_vec();
                 got.sort();
@@ -518,7 +550,7 @@ mod tests {
         let all = vec![true; n];
         for step in 0..12 {
             let query: Vec<bool> = if step < 8 { all.clone() } else { (0..n).map(|i| i % 2 == 0).collect() };
-            nl.build(&x, &query, &all, radius);
+            nl.build(&x, &query, &all, radius, None);
             for a in 0..n {
                 let mut got: Vec<u32> = nl.of(a).to_vec();
                 got.sort();

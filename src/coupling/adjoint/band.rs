@@ -155,6 +155,9 @@ impl<const D: usize> BandCorrection<D> {
 
 /// Everything the solve needs to know about the particles.
 pub struct BandInput<'a, const D: usize> {
+    /// Storage places in ascending id (`None`: storage is in id order): the
+    /// solve runs in id order, so its bits do not depend on storage.
+    pub by_id: Option<&'a [u32]>,
     /// Positions (initial configuration).
     pub x: &'a [Vector<D>],
     /// Volumes.
@@ -210,10 +213,58 @@ pub struct NominalRow<const D: usize> {
 
 /// Compute the correction. `rows(p)` must return row p of the nominal operator.
 pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> NominalRow<D>) -> BandCorrection<D> {
+    let Some(at) = inp.by_id else { return solve_in_order(inp, rows) };
+    // Every sum of the solve follows particle order: solve with particles
+    // renamed by their rank in id order, entries in rank order, and name
+    // the result's rows and columns back.
+    let mut rank = vec![0u32; at.len()];
+    for (r, &p) in at.iter().enumerate() {
+        rank[p as usize] = r as u32;
+    }
+    fn gather<T: Copy>(v: &[T], at: &[u32]) -> Vec<T> {
+        at.iter().map(|&p| v[p as usize]).collect()
+    }
+    fn ranked<T>(entries: Vec<(u32, T)>, rank: &[u32]) -> Vec<(u32, T)> {
+        let mut e: Vec<_> = entries.into_iter().map(|(q, v)| (rank[q as usize], v)).collect();
+        e.sort_by_key(|e| e.0);
+        e
+    }
+    let kinematics = inp.kinematics.map(|k| {
+        let rank = &rank;
+        move |r: usize| {
+            let mut row = k(at[r] as usize);
+            row.free = ranked(std::mem::take(&mut row.free), rank);
+            row
+        }
+    });
+    let (x, volume) = (gather(inp.x, at), gather(inp.volume, at));
+    let (scheme, column_target, exact_rows) =
+        (gather(inp.scheme, at), gather(inp.column_target, at), gather(inp.exact_rows, at));
+    let by_rank = BandInput {
+        by_id: None,
+        x: &x,
+        volume: &volume,
+        scheme: &scheme,
+        reach: inp.reach,
+        spacing: inp.spacing,
+        column_target: &column_target,
+        exact_rows: &exact_rows,
+        kinematics: kinematics.as_ref().map(|k| k as &(dyn Fn(usize) -> Kinematics<D> + Sync)),
+    };
+    let c = solve_in_order(&by_rank, |r| {
+        let mut row = rows(at[r] as usize);
+        row.entries = ranked(std::mem::take(&mut row.entries), &rank);
+        row
+    });
+    c.relabel(at, inp.x)
+}
+
+/// [`solve`] for particles stored in id order.
+fn solve_in_order<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> NominalRow<D>) -> BandCorrection<D> {
     let n = inp.x.len();
     let all = vec![true; n];
     let mut nl = NeighborList::default();
-    nl.build(inp.x, &all, &all, inp.reach);
+    nl.build(inp.x, &all, &all, inp.reach, None);
     let band: Vec<bool> = (0..n).map(|p| nl.of(p).iter().any(|&q| inp.scheme[q as usize] != inp.scheme[p])).collect();
     if !band.iter().any(|&b| b) {
         return BandCorrection::default();
@@ -231,9 +282,7 @@ pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> Nom
     by_row.sort_by_key(|e| (e.0, e.1));
     let rows = Rows::from_sorted(n, by_row.iter().copied());
     let (cols, from_row) = rows.transpose(n);
-    let mut rows_with_entries: Vec<u32> = by_row.iter().map(|e| e.0).collect();
-    rows_with_entries.dedup();
-    let row_of = by_row.iter().map(|e| rows_with_entries.partition_point(|&p| p < e.0) as u32).collect();
+    let (rows_with_entries, row_of) = rows_with_entries(&rows);
     BandCorrection {
         rows,
         cols,
@@ -252,5 +301,60 @@ pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> Nom
             residual_after,
             iterations,
         },
+    }
+}
+
+/// The rows with entries, and each entry's index among them.
+fn rows_with_entries<T: Copy + Send + Sync>(rows: &Rows<T>) -> (Vec<u32>, Vec<u32>) {
+    let mut with = Vec::new();
+    let mut row_of = Vec::with_capacity(rows.col.len());
+    for p in 0..rows.rows() {
+        let k = rows.start[p + 1] - rows.start[p];
+        if k > 0 {
+            row_of.extend(std::iter::repeat_n(with.len() as u32, k));
+            with.push(p as u32);
+        }
+    }
+    (with, row_of)
+}
+
+impl<const D: usize> BandCorrection<D> {
+    /// Storage reordered: the particle at place `order[k]` is now at k.
+    pub(crate) fn permute(self, order: &[usize]) -> Self {
+        if self.x0.is_empty() {
+            return self;
+        }
+        let mut place = vec![0u32; order.len()];
+        for (k, &p) in order.iter().enumerate() {
+            place[p] = k as u32;
+        }
+        let x0: Vec<Vector<D>> = order.iter().map(|&p| self.x0[p]).collect();
+        self.relabel(&place, &x0)
+    }
+
+    /// The correction with particle i renamed `at[i]` (a permutation), at
+    /// positions `x` (the solve's, renamed): each row and column keeps the
+    /// order of its entries, so every sum over them keeps its bits.
+    fn relabel(self, at: &[u32], x: &[Vector<D>]) -> Self {
+        let (rows, from) = self.rows.relabel(at);
+        let mut to = vec![0usize; from.len()];
+        for (e, &o) in from.iter().enumerate() {
+            to[o] = e;
+        }
+        let (cols, from_col) = self.cols.relabel(at);
+        let from_row = from_col.iter().map(|&o| to[self.from_row[o]]).collect();
+        let (rows_with_entries, row_of) = rows_with_entries(&rows);
+        Self {
+            solved: from.iter().map(|&e| self.solved[e]).collect(),
+            rows,
+            cols,
+            from_row,
+            rows_with_entries,
+            row_of,
+            maps: Vec::new(),
+            reach: self.reach,
+            x0: x.to_vec(),
+            report: self.report,
+        }
     }
 }

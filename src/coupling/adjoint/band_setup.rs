@@ -10,6 +10,7 @@ use crate::kernel::Kernel;
 use crate::math::{Matrix, Vector};
 use crate::mpm;
 use crate::mpm::{NodalRule, VelocityTransfer};
+use crate::particles::Particles;
 use crate::shape::{ShapeFn, Stencil};
 use crate::sim::StageClock;
 use crate::sph::neighbors::NeighborList;
@@ -44,7 +45,7 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             bc_node[i] = true;
         }
     }
-    let (start, list) = node_lists(gp, n, nn);
+    let (start, list) = node_lists(gp, cx.particles, nn);
     let h = cx.h();
     let mass = &cx.particles.mass;
     // A free node's velocity as weights on particle velocities,
@@ -157,6 +158,7 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     let column_target = column_targets(cx, gp, sh, state, form, &bc_node, &volume);
     let exact_rows: Vec<bool> = sh.row.iter().map(|&a| a > 0.0).collect();
     let inp = BandInput {
+        by_id: cx.particles.by_id(),
         column_target: &column_target,
         exact_rows: &exact_rows,
         x: &state.x,
@@ -170,10 +172,10 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
 }
 
 /// Node → (particle, weight) lists of the scattering particles, compressed:
-/// node i's are `list[start[i]..start[i + 1]]`.
-fn node_lists<const D: usize>(gp: &GridPass<D>, n: usize, nn: usize) -> (Vec<usize>, Vec<(u32, f64)>) {
+/// node i's are `list[start[i]..start[i + 1]]`, in id order.
+fn node_lists<const D: usize>(gp: &GridPass<D>, particles: &Particles<D>, nn: usize) -> (Vec<usize>, Vec<(u32, f64)>) {
     let mut start = vec![0usize; nn + 1];
-    for q in 0..n {
+    for q in 0..particles.len() {
         if gp.scatter[q] {
             for (i, _, _) in gp.stencils[q].iter() {
                 start[i + 1] += 1;
@@ -185,7 +187,7 @@ fn node_lists<const D: usize>(gp: &GridPass<D>, n: usize, nn: usize) -> (Vec<usi
     }
     let mut fill = start.clone();
     let mut list = vec![(0u32, 0.0f64); start[nn]];
-    for q in 0..n {
+    for q in particles.in_id_order() {
         if gp.scatter[q] {
             for (i, w, _) in gp.stencils[q].iter() {
                 list[fill[i]] = (q as u32, w);
@@ -224,7 +226,7 @@ fn column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     // First and second moments about the node, for the least-squares rule.
     let mut first = vec![Vector::<D>::zeros(); nn];
     let mut second = vec![Matrix::<D>::zeros(); nn];
-    for p in 0..n {
+    for p in cx.particles.in_id_order() {
         for (i, w, g) in full_stencils[p].iter() {
             full_mass[i] += mass[p] * w;
             b[i] += g * volume[p];
@@ -280,9 +282,9 @@ fn sph_column_targets<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
 ) -> Vec<Vector<D>> {
     let (n, h, mass) = (state.len(), cx.h(), &cx.particles.mass);
     let mut all_pairs = NeighborList::default();
-    all_pairs.build(&state.x, &gp.all, &gp.all, h);
+    all_pairs.build(&state.x, &gp.all, &gp.all, h, cx.particles.permuted_ids());
     let mut sph_target = vec![Vector::<D>::zeros(); n];
-    for p in 0..n {
+    for p in cx.particles.in_id_order() {
         let mut moment = Matrix::<D>::zeros();
         let grads: Vec<(usize, Vector<D>)> = all_pairs
             .of(p)

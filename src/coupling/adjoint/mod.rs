@@ -136,6 +136,18 @@ impl<const D: usize> AdjointWorkspace<D> {
     fn shares(&self) -> &Shares {
         &self.base.shares
     }
+
+    /// Storage reordered: the shares and the band correction move with
+    /// their particles; the rest is rebuilt by the next evaluation.
+    fn permute(&mut self, order: &[usize]) {
+        let mut shares = std::mem::take(&mut self.base.shares);
+        let (band, rebuilt) = (self.band.take(), self.rebuilt);
+        *self = Self::default();
+        shares.permute(order);
+        self.base.shares = shares;
+        self.band = band.map(|b| b.permute(order));
+        self.rebuilt = rebuilt;
+    }
 }
 
 /// An adjoint coupling is a [`Coupling`] through its [`AdjointForm`].
@@ -192,6 +204,9 @@ macro_rules! adjoint_coupling {
             }
             fn schemes_changed(&self, ws: &mut Self::Workspace) {
                 ws.base.shares.clear();
+            }
+            fn permute(&self, ws: &mut Self::Workspace, order: &[usize]) {
+                ws.permute(order);
             }
             fn rebuild<K: Kernel<D>, S: ShapeFn<D>>(
                 &self,
@@ -284,7 +299,7 @@ fn held_points<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         return held;
     }
     let mut near = NeighborList::default();
-    near.build(x, &held, &shares.sph_row, 2.0 * cx.h());
+    near.build(x, &held, &shares.sph_row, 2.0 * cx.h(), cx.particles.permuted_ids());
     (0..n).map(|p| held[p] && !near.of(p).is_empty()).collect()
 }
 
@@ -323,9 +338,10 @@ fn stencils<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     gp.grid.reset(cx.grid.num_nodes());
     let outside = mpm::stencils(cx.shape, cx.grid, x, half_size, &shares.grid_row, &shares.grid_row, &mut gp.stencils);
     if let Some(p) = outside {
-        return Err(Error::ParticleOutsideGrid { step: 0, particle: p, position: x[p].iter().copied().collect() });
+        let (particle, position) = (cx.particles.ids()[p] as usize, x[p].iter().copied().collect());
+        return Err(Error::ParticleOutsideGrid { step: 0, particle, position });
     }
-    gp.grid.bin(cx.grid, x);
+    gp.grid.bin(cx.grid, x, cx.particles.by_id());
     mpm::mark_active(&mut gp.grid, &gp.stencils, &shares.grid_row);
     // Pure SPH particles (α = 1) need a stencil only if they reach an
     // active node: most of an SPH region never computes its weights.
@@ -376,7 +392,7 @@ fn core<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     clock.lap("stencils");
     // Two material points (α = 0) add nothing to any SPH sum, so their
     // pairs are not listed.
-    ws.neighbors.build_one_sided(f.x, &ws.base.shares.sph_row, cx.h());
+    ws.neighbors.build_one_sided(f.x, &ws.base.shares.sph_row, cx.h(), cx.particles.permuted_ids());
     operator::pair_gradients(cx.kernel, f.x, &ws.neighbors, cx.h(), &mut ws.pair_grad);
     clock.lap("neighbour search and kernel gradients");
     if ws.shares().any_grid_share {

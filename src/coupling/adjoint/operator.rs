@@ -34,7 +34,8 @@ pub fn blend_weights<const D: usize>(x: &[Vector<D>], scheme: &[Scheme], width: 
     let radius = 0.5 * width + spacing;
     let mut nl = NeighborList::default();
     let all = vec![true; n];
-    nl.build(x, &all, &all, radius);
+    // Only minima are read: the order of the rows does not matter.
+    nl.build(x, &all, &all, radius, None);
     (0..n)
         .map(|p| {
             let nearest = nl

@@ -3,7 +3,8 @@
 use rayon::prelude::*;
 
 /// Entries in compressed rows: row i's are `start[i]..start[i + 1]`, each a
-/// column and a value, columns increasing within a row. One row per output
+/// column and a value, in a fixed order within a row (increasing columns as
+/// built). One row per output
 /// lets a product run as a parallel gather, each output summed by one task
 /// in one fixed order, so its bits do not depend on the thread count.
 #[derive(Clone, Debug)]
@@ -83,6 +84,28 @@ impl<T: Copy + Send + Sync> Rows<T> {
                 fill[j] += 1;
             }
         }
+        let val = from.iter().map(|&e| self.val[e]).collect();
+        (Self { start, col, val }, from)
+    }
+}
+
+impl<T: Copy + Send + Sync> Rows<T> {
+    /// Rows and columns renamed i → `at[i]` (a permutation), each row
+    /// keeping the order of its entries; with each new entry's place in `self`.
+    pub fn relabel(&self, at: &[u32]) -> (Self, Vec<usize>) {
+        let n = self.rows();
+        let mut old_row = vec![0usize; n];
+        for (r, &p) in at.iter().enumerate() {
+            old_row[p as usize] = r;
+        }
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
+        let mut from = Vec::with_capacity(self.col.len());
+        for &r in &old_row {
+            from.extend(self.start[r]..self.start[r + 1]);
+            start.push(from.len());
+        }
+        let col = from.iter().map(|&e| at[self.col[e] as usize]).collect();
         let val = from.iter().map(|&e| self.val[e]).collect();
         (Self { start, col, val }, from)
     }
