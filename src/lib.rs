@@ -44,6 +44,7 @@ pub mod checkpoint;
 pub mod coupling;
 pub mod effect;
 pub mod error;
+pub mod exact_sum;
 pub mod grid;
 pub mod integrate;
 pub mod kernel;

@@ -289,31 +289,52 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Model<D, K, S> {
     /// transfer with the affine part of each point's motion (see
     /// [`crate::mpm::affine`]).
     pub fn diagnostics(&self, state: &State<D>) -> super::Diagnostics<D> {
-        let mut d = super::Diagnostics {
-            kinetic: 0.0,
-            internal: 0.0,
-            momentum: Vector::zeros(),
-            angular_momentum: Matrix::zeros(),
+        use crate::exact_sum::ExactSum;
+        // Exact sums: the same bits in any order, on any thread count, and
+        // when partial sums of several processes are merged. One vector of
+        // them (kinetic, internal, momentum, angular momentum), so that the
+        // fold moves a pointer, not the accumulators, per particle.
+        let (kinetic, internal, momentum, angular) = (0, 1, 2, 2 + D);
+        let zero = || vec![ExactSum::new(); 2 + D + D * D];
+        let merge = |mut a: Vec<ExactSum>, b: Vec<ExactSum>| {
+            a.iter_mut().zip(&b).for_each(|(a, b)| a.merge(b));
+            a
         };
-        // In id order: the sums do not depend on how storage is arranged.
-        for p in self.particles.in_id_order() {
-            let m = self.particles.mass[p];
-            let (x, v) = (&state.x[p], &state.v[p]);
-            d.kinetic += 0.5 * m * v.norm_squared();
-            d.internal += state.work[p];
-            d.momentum += v * m;
-            d.angular_momentum += (x * v.transpose() - v * x.transpose()) * m;
-        }
-        if let (Some(k), false) = (self.shape.inertia(), state.affine.is_empty()) {
+        let affine = match (self.shape.inertia(), state.affine.is_empty()) {
             // ½ m tr(C D Cᵀ) with C = B D⁻¹ and D = k dx² I.
-            let inv = 1.0 / (k * self.grid.dx * self.grid.dx);
-            for p in self.particles.in_id_order() {
-                let (m, b) = (self.particles.mass[p], &state.affine[p]);
-                d.kinetic += 0.5 * m * b.norm_squared() * inv;
-                d.angular_momentum += (b.transpose() - b) * m;
-            }
+            (Some(k), false) => Some(1.0 / (k * self.grid.dx * self.grid.dx)),
+            _ => None,
+        };
+        let mass = &self.particles.mass;
+        let sums = (0..state.len())
+            .into_par_iter()
+            .with_min_len(crate::PAR_MIN_LEN)
+            .fold(zero, |mut s, p| {
+                let m = mass[p];
+                let (x, v) = (&state.x[p], &state.v[p]);
+                s[kinetic].add(0.5 * m * v.norm_squared());
+                s[internal].add(state.work[p]);
+                for d in 0..D {
+                    s[momentum + d].add(v[d] * m);
+                }
+                let mut l = (x * v.transpose() - v * x.transpose()) * m;
+                if let Some(inv) = affine {
+                    let b = &state.affine[p];
+                    s[kinetic].add(0.5 * m * b.norm_squared() * inv);
+                    l += (b.transpose() - b) * m;
+                }
+                for (a, c) in s[angular..].iter_mut().zip(l.iter()) {
+                    a.add(*c);
+                }
+                s
+            })
+            .reduce(zero, merge);
+        super::Diagnostics {
+            kinetic: sums[kinetic].value(),
+            internal: sums[internal].value(),
+            momentum: Vector::from_fn(|d, _| sums[momentum + d].value()),
+            angular_momentum: Matrix::from_iterator(sums[angular..].iter().map(ExactSum::value)),
         }
-        d
     }
 
     /// Apply each material's return mapping after a completed step.
