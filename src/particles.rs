@@ -111,6 +111,21 @@ impl<const D: usize> Particles<D> {
     }
 }
 
+/// Numbers laid out particle by particle, the same count for each (a
+/// checkpoint's layout), reordered as [`permute`] reorders particles; `None`
+/// if the count does not divide evenly.
+pub(crate) fn permute_blocks(v: &[f64], order: &[usize]) -> Option<Vec<f64>> {
+    let n = order.len();
+    if v.is_empty() || n == 0 {
+        return Some(v.to_vec());
+    }
+    if !v.len().is_multiple_of(n) {
+        return None;
+    }
+    let k = v.len() / n;
+    Some(order.iter().flat_map(|&p| v[k * p..k * (p + 1)].iter().copied()).collect())
+}
+
 /// `v[k] = old v[order[k]]` for every k.
 pub(crate) fn permute<T: Clone>(v: &mut Vec<T>, order: &[usize]) {
     if v.is_empty() {

@@ -2,6 +2,8 @@
 //! the builder: each gives an error or a valid scene, never a panic, and a
 //! valid scene survives a round trip through TOML unchanged.
 
+mod common;
+
 use mpmsph::scene::{RunOptions, Scene};
 use proptest::prelude::*;
 
@@ -230,28 +232,10 @@ proptest! {
 /// Every sample scene, coarsened to a few hundred particles so that
 /// thousands can be built and run, as TOML tables.
 fn sample_tables() -> Vec<(String, toml::Table)> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut files: Vec<std::path::PathBuf> = ["", "hard", "peers"]
-        .iter()
-        .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap().map(|e| e.unwrap().path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
+    common::coarse_samples([100.0, 80.0, 60.0])
         .into_iter()
-        .map(|p| {
-            let scene = Scene::from_file(&p).unwrap();
-            let bound: f64 = scene.particle_bounds().unwrap().iter().sum();
-            let most = [100.0, 80.0, 60.0][scene.dimension - 1];
-            let factor = (most / bound).powf(1.0 / scene.dimension as f64).min(1.0);
-            // Coarser where the scene stays valid (a small body may vanish).
-            let mut small = [factor, factor.sqrt(), 1.0]
-                .into_iter()
-                .map(|f| scene.clone().refined(f))
-                .find(|s| s.build().is_ok())
-                .unwrap();
+        .map(|(name, mut small)| {
             small.output.von_mises_png = false;
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
             (name, toml::from_str(&small.to_toml()).unwrap())
         })
         .collect()

@@ -2,6 +2,8 @@
 //! the run that never stopped, the thread count changes no bit, and a run
 //! that goes non-finite keeps what it wrote and writes its last finite state.
 
+mod common;
+
 use mpmsph::integrate::IntegratorKind;
 use mpmsph::scene::{self, RunOptions, Scene};
 use std::path::{Path, PathBuf};
@@ -387,32 +389,16 @@ fn waves_leave_a_plate_through_its_viscous_edges() {
     assert!(p < 1e-9, "momentum {p:e}");
 }
 
-/// Every sample scene, coarsened to at most `most` particles per dimension
-/// (100 in 1-D, 20² in 2-D, 6³ in 3-D), cut to `steps` steps.
+/// Every sample scene, coarsened towards 100 particles in 1-D, 20² in 2-D
+/// and 6³ in 3-D, cut to `steps` steps.
 fn sample_scenes(steps: u64) -> Vec<(String, Scene)> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
-    let mut files: Vec<PathBuf> = ["", "hard", "peers"]
-        .iter()
-        .flat_map(|d| std::fs::read_dir(root.join(d)).unwrap().map(|e| e.unwrap().path()))
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
+    common::coarse_samples([100.0, 400.0, 216.0])
         .into_iter()
-        .map(|p| {
-            let scene = Scene::from_file(&p).unwrap();
-            let bound: f64 = scene.particle_bounds().unwrap().iter().sum();
-            let most = [100.0f64, 400.0, 216.0][scene.dimension - 1];
-            let factor = (most / bound).powf(1.0 / scene.dimension as f64).min(1.0);
-            let mut small = [factor, factor.sqrt(), 1.0]
-                .into_iter()
-                .map(|f| scene.clone().refined(f))
-                .find(|s| s.build().is_ok())
-                .unwrap();
+        .map(|(name, mut small)| {
             small.run.end_time = None;
             small.run.steps = Some(steps);
             small.output.von_mises_png = false;
-            (p.file_name().unwrap().to_string_lossy().into_owned(), small)
+            (name, small)
         })
         .collect()
 }

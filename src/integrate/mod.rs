@@ -69,19 +69,16 @@ pub trait Integrator<const D: usize>: Send {
     /// The default moves what [`Integrator::save`] gives particle by
     /// particle and restores it.
     fn permute(&mut self, order: &[usize]) -> Result<(), Error> {
-        let saved = self.save();
-        let n = order.len();
+        let (saved, n) = (self.save(), order.len());
         if saved.is_empty() || n == 0 {
             return Ok(());
         }
-        if saved.len() % n != 0 {
+        let Some(moved) = crate::particles::permute_blocks(&saved, order) else {
             return Err(Error::invalid(
                 format!("{} cache", self.name()),
                 format!("{} numbers for {n} particles: not the same count for each", saved.len()),
             ));
-        }
-        let k = saved.len() / n;
-        let moved: Vec<f64> = order.iter().flat_map(|&p| saved[k * p..k * (p + 1)].iter().copied()).collect();
+        };
         self.restore(&moved, n)
     }
     /// Restore what [`Integrator::save`] returned, for a state of `n` particles.

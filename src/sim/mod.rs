@@ -362,14 +362,8 @@ impl<const D: usize, K: Kernel<D>, S: ShapeFn<D>> Simulation<D, K, S> {
             }
         }
         let state = in_order(&self.state, order.as_deref());
-        let blocks = |v: Vec<f64>, order: &[usize]| -> Vec<f64> {
-            let n = order.len();
-            if v.is_empty() || n == 0 {
-                return v;
-            }
-            let k = v.len() / n;
-            order.iter().flat_map(|&p| v[k * p..k * (p + 1)].iter().copied()).collect()
-        };
+        // Saved as laid out by the integrator and the materials: particle by particle.
+        let blocks = |v: Vec<f64>, order: &[usize]| crate::particles::permute_blocks(&v, order).unwrap_or(v);
         let histories = self.model.bodies.iter().map(|b| {
             let h = b.material.save_history();
             match &order {
