@@ -6,12 +6,13 @@
 //! back is the band's reflection. Splitting the state into its Riemann
 //! invariants, w∓ = (v ± σ/(ρc))/2, gives the left- and the right-going
 //! waves at every particle: the reflection is the largest |w₋| on the
-//! incident side once the pulse has passed, over V.
+//! incident side once the pulse has passed, over V, of what differs from a
+//! bar of the incident scheme alone.
 
 use crate::cases::bar::{DENSITY as RHO, YOUNG as E};
 use crate::error::Error;
 use crate::kernel::CubicSpline;
-use crate::scene::Scene;
+use crate::scene::{Scene, SchemeName};
 
 /// The interface (m).
 pub const INTERFACE: f64 = 1.0;
@@ -119,12 +120,72 @@ pub fn run(p: &Pulse) -> Result<Crossed, Error> {
 
 /// [`run`] on the pulse's scene `s` as edited by the caller (its effects
 /// or numerics; its geometry must stay the pulse's).
+///
+/// What the band sends back is measured on the difference between this
+/// bar and a bar of the incident scheme alone, run from the same state:
+/// the problem is linear, so on the incident side the difference is the
+/// band's wave and nothing else (a scheme's own dispersion leaves a wake
+/// whose left-going invariant is not zero, the same in both bars). A bar of
+/// one scheme is measured as it is: what the measure sees with no band.
 pub fn run_scene(p: &Pulse, s: &Scene) -> Result<Crossed, Error> {
+    let (xs, mut v, mut sigma) = final_state(p, s)?;
+    let incident = match p.crossing {
+        Crossing::MpmToSph => Some(SchemeName::Mpm),
+        Crossing::SphToMpm => Some(SchemeName::Sph),
+        Crossing::Mpm | Crossing::Sph => None,
+    };
+    if let Some(scheme) = incident {
+        let mut alone = s.clone();
+        alone.default_scheme = scheme;
+        alone.regions.iter_mut().for_each(|r| r.scheme = scheme);
+        let (xr, vr, sr) = final_state(p, &alone)?;
+        debug_assert_eq!(xs, xr);
+        for k in 0..xs.len() {
+            if xs[k] < INTERFACE {
+                v[k] -= vr[k];
+                sigma[k] -= sr[k];
+            }
+        }
+    }
+    let (c, w) = (wave_speed(), support(p));
+    let z = RHO * c;
+    // The invariants of the state averaged over a cell either side: a
+    // material point's own velocity carries a grid-scale part the grid
+    // cannot see (it strains nothing and does not travel), left behind
+    // where a pulse has passed; the average removes it and changes a
+    // pulse ten cells wide at half its height by a few parts in a thousand.
+    let (mut reflected, mut transmitted) = (0.0f64, 0.0f64);
+    let clear = 2.0 * p.cell;
+    for (x, v, sigma) in cell_averages(&xs, p.cell, |j| (v[j], sigma[j])) {
+        let left = 0.5 * (v + sigma / z);
+        let right = 0.5 * (v - sigma / z);
+        // The reflection lies within 2W of the interface; further back is
+        // what the initial state sent left itself (it is not an exact
+        // right-going wave of the discrete scheme).
+        if x < INTERFACE - clear && x > INTERFACE - 2.0 * w - clear {
+            reflected = reflected.max(left.abs());
+        } else if x > INTERFACE + clear {
+            transmitted = transmitted.max(right.abs());
+        }
+    }
+    let v0 = amplitude();
+    Ok(Crossed { reflected: reflected / v0, transmitted: transmitted / v0 })
+}
+
+/// The pulse's amplitude V (m/s).
+fn amplitude() -> f64 {
+    1e-4 * wave_speed()
+}
+
+/// Each particle's reference position, velocity and stress along the bar.
+type Bar = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The bar of scene `s` once the pulse has crossed.
+fn final_state(p: &Pulse, s: &Scene) -> Result<Bar, Error> {
     let mut sim = crate::scene::simulation::<1, _, _>(s, CubicSpline, s.numerics.shape_function)?;
     let (c, w) = (wave_speed(), support(p));
-    let v0 = 1e-4 * c;
+    let (v0, z) = (amplitude(), RHO * c);
     let centre = INTERFACE - 0.5 * w - 0.1;
-    let z = RHO * c;
     {
         let st = sim.state_mut();
         for k in 0..st.len() {
@@ -144,28 +205,8 @@ pub fn run_scene(p: &Pulse, s: &Scene) -> Result<Crossed, Error> {
         };
     }
     let st = sim.state();
-    let x0 = &sim.model.reference;
-    // The invariants of the state averaged over a cell either side: a
-    // material point's own velocity carries a grid-scale part the grid
-    // cannot see (it strains nothing and does not travel), left behind
-    // where a pulse has passed; the average removes it and changes a
-    // pulse ten cells wide at half its height by a few parts in a thousand.
-    let xs: Vec<f64> = x0.iter().map(|x| x[0]).collect();
-    let (mut reflected, mut transmitted) = (0.0f64, 0.0f64);
-    let clear = 2.0 * p.cell;
-    for (x, v, sigma) in cell_averages(&xs, p.cell, |j| (st.v[j][0], st.stress[j][(0, 0)])) {
-        let left = 0.5 * (v + sigma / z);
-        let right = 0.5 * (v - sigma / z);
-        // The reflection lies within 2W of the interface; further back is
-        // what the initial state sent left itself (it is not an exact
-        // right-going wave of the discrete scheme).
-        if x < INTERFACE - clear && x > INTERFACE - 2.0 * w - clear {
-            reflected = reflected.max(left.abs());
-        } else if x > INTERFACE + clear {
-            transmitted = transmitted.max(right.abs());
-        }
-    }
-    Ok(Crossed { reflected: reflected / v0, transmitted: transmitted / v0 })
+    let xs = sim.model.reference.iter().map(|x| x[0]).collect();
+    Ok((xs, st.v.iter().map(|v| v[0]).collect(), st.stress.iter().map(|s| s[(0, 0)]).collect()))
 }
 
 /// Each particle's reference position `xs[p]` (in increasing order) with

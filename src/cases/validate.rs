@@ -102,6 +102,12 @@ pub const CASES: &[Case] = &[
         run: shock_1d,
     },
     Case {
+        name: "band-reflection",
+        about: "1-D copper bar, a cos⁴ pulse 10 and 20 cells wide at half height crossing the band each way, default coupling: what comes back (of V) under 1 % at ten cells, falling at least at second order",
+        figures: "cargo test --release --test physics reflection -- --nocapture",
+        run: band_reflection,
+    },
+    Case {
         name: "vibration",
         about: "free bar in its first mode at 1 % strain for five periods, SPH in the middle (coupled) and everywhere, 1-D and 2-D, default SPH: no energy growth, no pairing, the mode kept",
         figures: "cargo test --release --test physics vibrat -- --ignored --nocapture",
@@ -337,6 +343,18 @@ fn shock_1d() -> Result<Vec<Measure>, Error> {
         if coupled || numerics == Numerics::Apic {
             out.push(Measure::at_most(format!("{label}: plateau velocity (of V)"), r.velocity, 0.02));
         }
+    }
+    Ok(out)
+}
+
+fn band_reflection() -> Result<Vec<Measure>, Error> {
+    use crate::cases::reflection::{Crossing, Pulse, run};
+    let mut out = Vec::new();
+    for (crossing, label) in [(Crossing::MpmToSph, "MPM → SPH"), (Crossing::SphToMpm, "SPH → MPM")] {
+        let at = |width_cells| run(&Pulse { crossing, coupling: "consistent", cell: 0.01, width_cells });
+        let (ten, twenty) = (at(10.0)?.reflected, at(20.0)?.reflected);
+        out.push(Measure::at_most(format!("{label}: reflected, 10 cells (of V)"), ten, 0.01));
+        out.push(Measure::at_least(format!("{label}: reflection 10 cells / 20 cells"), ten / twenty, 4.0));
     }
     Ok(out)
 }

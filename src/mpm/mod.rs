@@ -382,6 +382,41 @@ pub struct RouteWork<const D: usize> {
     node_accel: Vec<Vector<D>>,
 }
 
+/// The grid velocity Σᵢ Sᵢₚ vᵢ at every particle `tr` scatters (into
+/// `out`; other entries are left alone), of the nodal velocities `rule`
+/// forms from the particle velocities `v`: nodal momentum Σₚ mₚ Sᵢₚ vₚ over
+/// the masses P2G left in `grid`, then the rule's solve with its
+/// conditions. Leaves `grid`'s momentum and velocities those of `v`.
+pub fn read_through_grid<const D: usize, R: NodalVelocities<D> + ?Sized>(
+    rule: &mut R,
+    grid: &mut GridState<D>,
+    tr: &Transfer<'_, D>,
+    v: &[Vector<D>],
+    mass: &[f64],
+    out: &mut [Vector<D>],
+) {
+    let scatter = tr.scatter;
+    grid.momentum.iter_mut().for_each(|m| *m = Vector::zeros());
+    let GridState { bins, vector_patches, momentum, .. } = grid;
+    bins.scatter(
+        Vector::zeros(),
+        tr.stencils,
+        vector_patches,
+        momentum,
+        |p| scatter[p].then(|| v[p] * mass[p]),
+        |mv, w, _| mv * w,
+    );
+    rule.solve(grid, tr, v, mass, None);
+    let velocity = &grid.velocity;
+    out.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, u)| {
+        if scatter[p] {
+            let mut vel = Vector::<D>::zeros();
+            tr.stencils[p].for_each(|n, w, _| vel += velocity[n] * w);
+            *u = vel;
+        }
+    });
+}
+
 /// Forces `force[p]` on the particles `tr` scatters, passed through the grid
 /// as the FLIP transfer passes the internal force: nodal fᵢ = Σₚ Sᵢₚ forceₚ,
 /// the node's acceleration by `rule` (the same cut-off and velocity

@@ -1,7 +1,8 @@
-//! A pulse crossing the band (`mpmsph::cases::reflection`): what the band
-//! reflects shrinks with the pulse's width at least at second order, in
-//! either direction, under the default coupling; a bar of one scheme
-//! reflects nothing.
+//! A pulse crossing the band (`mpmsph::cases::reflection`): a pulse ten
+//! cells wide at half its height sends back under 1 % of its amplitude, and
+//! what the band reflects shrinks with the pulse's width at least at second
+//! order, in either direction, under the default coupling; a bar of one
+//! scheme reflects nothing.
 
 use mpmsph::cases::reflection::{Crossing, Pulse, run};
 
@@ -20,7 +21,7 @@ fn the_band_reflects_less_the_wider_the_pulse_at_second_order() {
     assert!(crossing(Crossing::Sph, 10.0) < 1e-3);
     for c in [Crossing::MpmToSph, Crossing::SphToMpm] {
         let (ten, twenty) = (crossing(c, 10.0), crossing(c, 20.0));
-        assert!(ten < 0.05, "{c:?}: {ten:.2e} of the pulse reflected at 10 cells");
+        assert!(ten < 0.01, "{c:?}: {ten:.2e} of the pulse reflected at 10 cells");
         assert!(twenty <= ten / 4.0, "{c:?}: reflection {ten:.2e} → {twenty:.2e} from 10 to 20 cells");
     }
 }

@@ -100,12 +100,12 @@ pub(super) fn after_kick<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     form: AdjointForm,
 ) {
     let Output { rates: out, vel_grad, clock } = out;
-    crate::coupling::kicked_velocities(&state.v, &out.v, dt, &mut ws.w_kin);
+    crate::coupling::kicked_velocities(&state.v, &out.v, dt, &mut ws.w_read);
     blended_rows(ws, cx, &state.x, None, &state.density, form, vel_grad);
     if let Some(band) = &ws.band {
-        band.add_velocity_gradient(&ws.w_kin, vel_grad);
+        band.add_velocity_gradient(&ws.w_read, vel_grad);
     }
-    out.x.copy_from_slice(&ws.w_kin);
+    out.x.copy_from_slice(&ws.w_read);
     let vel_grad = &*vel_grad;
     out.density.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, d)| {
         *d = -state.density[p] * vel_grad[p].trace();

@@ -15,6 +15,7 @@ use crate::shape::{ShapeFn, Stencil};
 use crate::sim::StageClock;
 use crate::sph::neighbors::NeighborList;
 use crate::state::State;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 
 /// Solve for the band correction in the configuration of `state`, from
@@ -120,13 +121,57 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         }
         Kinematics { free: k.into_iter().collect(), prescribed }
     };
+    // With sharpened kinematics SPH rows read W′ = 2W − W² (see
+    // AdjointForm::sharpened_kinematics) and the correction reads W:
+    // W v = F v + c gives W′ v = (2F − F²) v + c − F c, each point's row
+    // twice less the rows of the particles it reads, by their weights.
+    let sharpened = form.grid_kinematics && form.sharpened_kinematics && cx.transfer == VelocityTransfer::Flip;
+    let ids = cx.particles.ids();
+    let sharpen_row = |q: usize| -> Option<Kinematics<D>> {
+        let once = kin_row(q);
+        if once.free.iter().all(|&(r, _)| r as usize == q) {
+            return None;
+        }
+        // In id order, so that the sums do not depend on storage order.
+        let mut outer = once.free.clone();
+        outer.sort_unstable_by_key(|&(r, _)| ids[r as usize]);
+        let mut k: BTreeMap<u32, f64> = BTreeMap::new();
+        let mut prescribed = once.prescribed;
+        for &(r, w) in &outer {
+            *k.entry(r).or_insert(0.0) += 2.0 * w;
+            let inner = kin_row(r as usize);
+            for (r2, w2) in inner.free {
+                *k.entry(r2).or_insert(0.0) -= w * w2;
+            }
+            prescribed.0 -= w * inner.prescribed.0;
+            prescribed.1 -= inner.prescribed.1 * w;
+        }
+        Some(Kinematics { free: k.into_iter().collect(), prescribed })
+    };
+    // Formed once for every particle an SPH row reads.
+    let mut read = vec![false; if sharpened { n } else { 0 }];
+    for p in (0..read.len()).filter(|&p| sh.row[p] > 0.0) {
+        read[p] = true;
+        for &b in ws.neighbors.of(p) {
+            read[b as usize] = true;
+        }
+    }
+    let sharp: Vec<Option<Kinematics<D>>> =
+        read.par_iter().enumerate().map(|(q, &r)| if r { sharpen_row(q) } else { None }).collect();
     let rows = |p: usize| -> NominalRow<D> {
         let mut row: BTreeMap<u32, Vector<D>> = BTreeMap::new();
         let (mut trans, mut moment) = (Vector::<D>::zeros(), Matrix::<D>::zeros());
         let a = sh.row[p];
         let mut seen = |q: usize, g: Vector<D>, row: &mut BTreeMap<u32, Vector<D>>| {
-            let k = kin_row(q);
-            for (r, w) in k.free {
+            let once;
+            let k = match sharp.get(q) {
+                Some(Some(k)) => k,
+                _ => {
+                    once = kin_row(q);
+                    &once
+                }
+            };
+            for &(r, w) in &k.free {
                 *row.entry(r).or_insert_with(Vector::zeros) += g * w;
             }
             trans += g * k.prescribed.0;

@@ -60,6 +60,16 @@ pub struct AdjointForm {
     /// gradient. Seen through the grid, the null space stays null; the forces,
     /// the adjoint, reach material points through the grid.
     pub grid_kinematics: bool,
+    /// With grid kinematics and FLIP transfers, SPH rows read a material
+    /// point at W′v = (2W − W²)v instead of Wv (W the reading above; the
+    /// band correction still reads Wv): one Jacobi step of the projection
+    /// onto what the grid can represent. The grid velocity is a smoothed
+    /// field, Wv = v + O(Δx²) v″ for a smooth v, so SPH rows reading it next
+    /// to SPH particles read at their own velocity see a step of that size
+    /// at the interface, which reflects waves; W′v = v + O(Δx⁴), while a
+    /// mode the grid cannot see (Wv = 0) stays unseen, and W′'s spectrum
+    /// stays in [0, 1] as W's does.
+    pub sharpened_kinematics: bool,
 }
 
 /// The one-cell linear blend (physics reference §5.1): α = 1 in SPH, 0 in MPM,
@@ -80,14 +90,24 @@ pub struct Consistent;
 
 impl Blended {
     /// The operator's form.
-    pub const FORM: AdjointForm =
-        AdjointForm { blend_cells: 1.0, corrected_gradient: false, band_correction: false, grid_kinematics: false };
+    pub const FORM: AdjointForm = AdjointForm {
+        blend_cells: 1.0,
+        corrected_gradient: false,
+        band_correction: false,
+        grid_kinematics: false,
+        sharpened_kinematics: false,
+    };
 }
 
 impl Consistent {
     /// The operator's form.
-    pub const FORM: AdjointForm =
-        AdjointForm { blend_cells: 0.0, corrected_gradient: true, band_correction: true, grid_kinematics: true };
+    pub const FORM: AdjointForm = AdjointForm {
+        blend_cells: 0.0,
+        corrected_gradient: true,
+        band_correction: true,
+        grid_kinematics: true,
+        sharpened_kinematics: true,
+    };
 }
 
 /// The buffers of an adjoint coupling, each sized at its first evaluation.
@@ -107,6 +127,14 @@ pub struct AdjointWorkspace<const D: usize> {
     v_grid: Vec<Vector<D>>,
     /// The velocity each particle moves with (dx/dt).
     w_kin: Vec<Vector<D>>,
+    /// The velocity SPH rows and the band read each particle at (see
+    /// [`AdjointForm::sharpened_kinematics`]), and its second reading.
+    w_read: Vec<Vector<D>>,
+    w_twice: Vec<Vector<D>>,
+    /// Accelerations routed once through the grid, and the band
+    /// correction's, routed apart under sharpened kinematics.
+    routed_once: Vec<Vector<D>>,
+    band_accel: Vec<Vector<D>>,
     f_route: Vec<Vector<D>>,
     acc_route: Vec<Vector<D>>,
     route: RouteWork<D>,
@@ -128,7 +156,17 @@ impl<const D: usize> AdjointWorkspace<D> {
             *m = vec![Matrix::zeros(); n];
         }
         self.m_inv = vec![Matrix::identity(); n];
-        for v in [&mut self.acc_grid, &mut self.v_grid, &mut self.w_kin, &mut self.f_route, &mut self.acc_route] {
+        for v in [
+            &mut self.acc_grid,
+            &mut self.v_grid,
+            &mut self.w_kin,
+            &mut self.w_read,
+            &mut self.w_twice,
+            &mut self.f_route,
+            &mut self.acc_route,
+            &mut self.routed_once,
+            &mut self.band_accel,
+        ] {
             *v = vec![Vector::zeros(); n];
         }
     }
@@ -466,11 +504,40 @@ fn rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let a = alpha[p];
         *w = if scatter[p] && a < 1.0 { v[p] * a + v_grid[p] * (1.0 - a) } else { v[p] };
     });
+    if sharpens(cx, form) && ws.shares().any_grid_share {
+        sharpen(ws, cx, f);
+    } else {
+        ws.w_read.copy_from_slice(&ws.w_kin);
+    }
     blended_rows(ws, cx, f.x, (!form.grid_kinematics).then_some(f.v), f.rho, form, vel_grad);
 }
 
-/// The SPH rows reading velocities `v` (the kinematic velocities of the
-/// workspace if `None`), blended with the grid rows into `vel_grad`.
+/// Whether SPH rows read material points at the sharpened velocity
+/// ([`AdjointForm::sharpened_kinematics`]); under the affine transfer they
+/// read the kicked grid's (see `affine.rs`).
+fn sharpens<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(cx: &Context<'_, D, K, S>, form: AdjointForm) -> bool {
+    form.grid_kinematics && form.sharpened_kinematics && cx.transfer == VelocityTransfer::Flip
+}
+
+/// w_read = 2 w − W w, with w = W v the kinematic velocities.
+fn sharpen<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    f: &Fields<'_, D>,
+) {
+    let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
+    let tr = cx.transfer(f.x, &gp.stencils, &gp.scatter, f.t);
+    let rule = gp.nodal.get_mut(cx.nodal_velocity);
+    mpm::read_through_grid(rule, &mut gp.grid, &tr, &ws.w_kin, &cx.particles.mass, &mut ws.w_twice);
+    let (alpha, scatter, w, twice) = (&shares.alpha, &gp.scatter, &ws.w_kin, &ws.w_twice);
+    ws.w_read.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, r)| {
+        let a = alpha[p];
+        *r = if scatter[p] && a < 1.0 { w[p] * (2.0 - a) - twice[p] * (1.0 - a) } else { w[p] };
+    });
+}
+
+/// The SPH rows reading velocities `v` (the workspace's read velocities
+/// if `None`), blended with the grid rows into `vel_grad`.
 fn blended_rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     ws: &mut AdjointWorkspace<D>,
     cx: &Context<'_, D, K, S>,
@@ -480,7 +547,7 @@ fn blended_rows<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     form: AdjointForm,
     vel_grad: &mut [Matrix<D>],
 ) {
-    let rows = sph_rows!(ws, cx, x, v.unwrap_or(&ws.w_kin), rho);
+    let rows = sph_rows!(ws, cx, x, v.unwrap_or(&ws.w_read), rho);
     operator::gradients(&rows, form.corrected_gradient, &mut ws.l_sph, &mut ws.m_inv);
     let (alpha, l_sph, l_grid) = (&ws.base.shares.row, &ws.l_sph, &ws.l_grid);
     vel_grad.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, l)| {
@@ -596,7 +663,7 @@ fn forces<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         let rows = sph_rows!(ws, cx, &state.x, &state.v, &state.density);
         operator::deformation_gradients(&rows, cx.reference, &mut ws.deformation);
     }
-    let rows = sph_rows!(ws, cx, &state.x, if form.grid_kinematics { &ws.w_kin } else { &state.v }, &state.density);
+    let rows = sph_rows!(ws, cx, &state.x, if form.grid_kinematics { &ws.w_read } else { &state.v }, &state.density);
     let fin = ForceInput {
         artificial_stress: cx.artificial_stress.map(|a| (&ws.tension.r[..], cx.inv_w_dp, a, cx.reference)),
         deformation: elastic_hg.then_some((cx.reference, &ws.deformation[..])),
@@ -614,7 +681,12 @@ fn forces<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         ws.vs.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, vs)| {
             *vs = state.stress[p] * volume[p];
         });
-        band.add_forces(&ws.vs, &cx.particles.mass, accel);
+        if sharpens(cx, form) {
+            ws.band_accel.iter_mut().for_each(|a| *a = Vector::zeros());
+            band.add_forces(&ws.vs, &cx.particles.mass, &mut ws.band_accel);
+        } else {
+            band.add_forces(&ws.vs, &cx.particles.mass, accel);
+        }
         clock.lap("band correction");
     }
 }
@@ -629,36 +701,67 @@ fn route_and_gather<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     accel: &mut [Vector<D>],
     clock: &mut StageClock,
 ) {
-    let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
-    if form.grid_kinematics && shares.any_grid_share {
-        // The SPH rows read (1 − α) of a particle's velocity from the grid,
-        // so (1 − α) of the force they exert on it goes back through the grid.
-        let (alpha, scatter, mass) = (&shares.alpha, &gp.scatter, &cx.particles.mass);
-        ws.f_route.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
-            |(p, (f, acc))| {
-                let a = alpha[p];
-                *f = if scatter[p] && a < 1.0 {
-                    let routed = *acc * ((1.0 - a) * mass[p]);
-                    *acc *= a;
-                    routed
-                } else {
-                    Vector::zeros()
-                };
-            },
-        );
-        // The adjoint of the nodal rule the grid velocity was read with.
-        // Routing reads no prescribed value, so the time is immaterial.
-        let tr = cx.transfer(&state.x, &gp.stencils, &gp.scatter, 0.0);
-        gp.nodal.get(cx.nodal_velocity).route(&mut gp.grid, &tr, &ws.f_route, &mut ws.route, &mut ws.acc_route);
+    if form.grid_kinematics && ws.shares().any_grid_share {
+        if sharpens(cx, form) {
+            // The SPH rows read W′ = 2W − W² and the band W: the adjoint is
+            // 2Wᵀa − WᵀWᵀa + Wᵀb = Wᵀ(2a − Wᵀa + b) for the SPH forces a and
+            // the band's b (as accelerations, Wᵀ standing for M⁻¹WᵀM).
+            let mut once = std::mem::take(&mut ws.routed_once);
+            once.copy_from_slice(accel);
+            route_once(ws, cx, state, &mut once);
+            let band = &ws.band_accel;
+            accel
+                .par_iter_mut()
+                .zip(once.par_iter().zip(band))
+                .with_min_len(crate::PAR_MIN_LEN)
+                .for_each(|(a, (o, b))| *a = *a * 2.0 - o + b);
+            ws.routed_once = once;
+            route_once(ws, cx, state, accel);
+        } else {
+            route_once(ws, cx, state, accel);
+        }
         clock.lap("forces routed through the grid");
     }
-    let (scatter, acc_grid, acc_route) = (&gp.scatter, &ws.acc_grid, &ws.acc_route);
+    let (scatter, acc_grid) = (&ws.base.grid.scatter, &ws.acc_grid);
     accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, a)| {
         if scatter[p] {
             *a += acc_grid[p];
-            if form.grid_kinematics {
-                *a += acc_route[p];
-            }
+        }
+    });
+}
+
+/// a ← M⁻¹WᵀM a: the accelerations `accel` of forces on the velocities the
+/// SPH rows read, W = α + (1 − α) K, carried to the particles' own
+/// velocities. The SPH rows read (1 − α) of a particle's velocity from the
+/// grid, so (1 − α) of the force they exert on it goes back through the
+/// grid, by the adjoint of the nodal rule the grid velocity was read with.
+fn route_once<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
+    ws: &mut AdjointWorkspace<D>,
+    cx: &Context<'_, D, K, S>,
+    state: &State<D>,
+    accel: &mut [Vector<D>],
+) {
+    let (gp, shares) = (&mut ws.base.grid, &ws.base.shares);
+    let (alpha, scatter, mass) = (&shares.alpha, &gp.scatter, &cx.particles.mass);
+    ws.f_route.par_iter_mut().zip(accel.par_iter_mut()).enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(
+        |(p, (f, acc))| {
+            let a = alpha[p];
+            *f = if scatter[p] && a < 1.0 {
+                let routed = *acc * ((1.0 - a) * mass[p]);
+                *acc *= a;
+                routed
+            } else {
+                Vector::zeros()
+            };
+        },
+    );
+    // Routing reads no prescribed value, so the time is immaterial.
+    let tr = cx.transfer(&state.x, &gp.stencils, &gp.scatter, 0.0);
+    gp.nodal.get(cx.nodal_velocity).route(&mut gp.grid, &tr, &ws.f_route, &mut ws.route, &mut ws.acc_route);
+    let (scatter, routed) = (&gp.scatter, &ws.acc_route);
+    accel.par_iter_mut().enumerate().with_min_len(crate::PAR_MIN_LEN).for_each(|(p, a)| {
+        if scatter[p] {
+            *a += routed[p];
         }
     });
 }
