@@ -41,6 +41,15 @@ impl<const D: usize> Nominal<D> {
                     entries.insert((p as u32, q), g);
                 }
             }
+            // A band row's own entry is the correction's to change even
+            // where it cancels: SPH's −Σ g is zero in a symmetric
+            // neighbourhood, and without it the last SPH particle before
+            // material points that do not read it (the affine transfer's)
+            // keeps one entry in its column, fixed by that row's
+            // conditions, and no way to balance the force on it.
+            if band[p] {
+                entries.entry((p as u32, p as u32)).or_insert_with(Vector::zeros);
+            }
         }
         Self { entries, col_sum, trans, moment }
     }
