@@ -57,11 +57,15 @@ pub fn wave_speed() -> f64 {
     (E / RHO).sqrt()
 }
 
-/// The bar's scene: [0, 1 + 2W + 0.2] m, the pulse centred W/2 + 0.1 m
-/// before the interface.
+/// The bar's scene: [a, 1 + 2W + 0.2] m, the pulse centred W/2 + 0.1 m
+/// before the interface. The left end a ≤ 0 is far enough that a wave the
+/// initial state sends left, echoed by the free end, is not back where the
+/// reflection is measured by the end of the run.
 pub fn scene(p: &Pulse) -> Result<Scene, Error> {
     let w = support(p);
     let length = INTERFACE + 2.0 * w + 0.2;
+    // On a node, so that the particles keep their places in the cells.
+    let start = ((0.85 - 2.5 * w - p.cell) / p.cell).floor().min(0.0) * p.cell;
     let (default, other) = match p.crossing {
         Crossing::MpmToSph => ("mpm", "sph"),
         Crossing::SphToMpm => ("sph", "mpm"),
@@ -85,7 +89,7 @@ idealisation = "bar"
 [[bodies]]
 material = "copper"
 spacing = {spacing:?}
-shape = {{ box = {{ lo = [0.0], hi = [{length:?}] }} }}
+shape = {{ box = {{ lo = [{start:?}], hi = [{length:?}] }} }}
 [[regions]]
 scheme = "{other}"
 shape = {{ box = {{ {region} }} }}
