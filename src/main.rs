@@ -332,6 +332,25 @@ fn run_scene(r: &mut dyn Runner, out: Option<PathBuf>, options: &scene::RunOptio
         summary.end.kinetic,
         summary.end.internal
     );
+    if let Some(band) = &summary.band {
+        say!(
+            "band correction: {} particles, {} corrected entries, {} conditions met to {:.1e} ({} iterations)",
+            band.band,
+            band.entries,
+            band.constraints,
+            band.residual_after,
+            band.iterations
+        );
+        if band.residual_after > scene::execute::BAND_MISFIT_WARNING {
+            eprintln!(
+                "warning: the band correction could not meet all its conditions (largest scaled misfit {:.1e}, \
+                 {:.1e} before it): the coupling band fails the patch test there and a uniform stress exerts \
+                 ghost forces on it. A layer thinner than the band (an MPM shell one particle layer thick, a \
+                 narrow SPH region) does this; thicken it (book: Couplings, Choosing)",
+                band.residual_after, band.residual_before
+            );
+        }
+    }
     say!("time by stage:");
     for (stage, t) in &summary.stages {
         say!("  {stage:<36} {:>8.2} s  {:>5.1} %", t, 100.0 * t / summary.wall_s.max(1e-30));

@@ -450,3 +450,30 @@ fn shuffled_particle_storage_gives_the_same_bits_on_every_scene() {
     }
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// The run summary says how well the band correction met its conditions:
+/// to round-off when the MPM shell of the biaxial square is two cells
+/// thick, and only to above the warning threshold when it is one particle
+/// layer thick (the band then reaches through the shell, and its patch
+/// test and zero ghost force cannot all hold).
+#[test]
+fn the_summary_reports_how_well_the_band_correction_met_its_conditions() {
+    use mpmsph::scene::ShapeSpec;
+    let base = Scene::from_file(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/biaxial_2d.toml"))).unwrap();
+    let misfit = |shell: f64| {
+        let mut s = base.clone();
+        s.run.end_time = None;
+        s.run.steps = Some(1);
+        s.output.vtk_every = None;
+        s.output.von_mises_png = false;
+        s.regions[0].shape = ShapeSpec::Box { lo: vec![shell; 2], hi: vec![1.0 - shell; 2] };
+        let out = dir(&format!("band-{shell}"));
+        let summary = run(&s, &out, &RunOptions::default()).unwrap();
+        std::fs::remove_dir_all(&out).ok();
+        let band = summary.band.expect("the consistent coupling reports its band correction");
+        eprintln!("MPM shell {shell} m: misfit {:.1e} → {:.1e}", band.residual_before, band.residual_after);
+        band.residual_after
+    };
+    assert!(misfit(0.2) < 1e-12);
+    assert!(misfit(0.05) > scene::execute::BAND_MISFIT_WARNING);
+}

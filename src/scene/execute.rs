@@ -47,9 +47,19 @@ pub struct RunSummary {
     /// ran: the rate evaluations' stages and the integrator's own work; the
     /// rest of the wall time is output.
     pub stages: Vec<(String, f64)>,
+    /// What the band correction's solve achieved (couplings with a band
+    /// correction): its largest scaled misfit `residual_after` is round-off
+    /// when every condition is met, and above [`BAND_MISFIT_WARNING`] the
+    /// band exerts ghost forces of that relative size.
+    pub band: Option<crate::coupling::adjoint::CorrectionReport>,
     /// Files written, relative to the output folder.
     pub files: Vec<String>,
 }
+
+/// The band correction's scaled misfit above which a run warns: its
+/// conditions are met to round-off (1e-12 or less) wherever they can all
+/// be met.
+pub const BAND_MISFIT_WARNING: f64 = 1e-6;
 
 /// How a run is driven, beyond what its scene says.
 #[derive(Clone, Debug, Default)]
@@ -321,6 +331,7 @@ fn finish(
         stopped,
         wall_s: wall,
         stages: runner.stage_times(),
+        band: runner.band_report(),
         particle_steps_per_s: taken as f64 * runner.particle_count() as f64 / wall.max(1e-9),
         files,
     };

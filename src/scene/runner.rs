@@ -64,6 +64,9 @@ pub trait Runner {
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error>;
     /// Wall time of each stage of the rate evaluations so far (s).
     fn stage_times(&self) -> Vec<(String, f64)>;
+    /// What the latest band correction solve achieved, for a coupling that
+    /// has one and once it has been solved.
+    fn band_report(&self) -> Option<crate::coupling::adjoint::CorrectionReport>;
     /// Sample a probe line now: a CSV header and one row per point.
     fn probe(&self, spec: &super::ProbeSpec) -> (Vec<String>, Vec<Vec<String>>);
 }
@@ -330,6 +333,9 @@ where
     }
     fn stage_times(&self) -> Vec<(String, f64)> {
         self.sim.model.stage_times().totals().iter().map(|(n, t)| (n.to_string(), *t)).collect()
+    }
+    fn band_report(&self) -> Option<crate::coupling::adjoint::CorrectionReport> {
+        self.sim.model.band_report()
     }
     #[cfg(feature = "cli")]
     fn draw_von_mises(&self, path: &Path) -> Result<bool, Error> {

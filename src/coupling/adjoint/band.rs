@@ -212,7 +212,10 @@ pub struct NominalRow<const D: usize> {
 }
 
 /// Compute the correction. `rows(p)` must return row p of the nominal operator.
-pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> NominalRow<D>) -> BandCorrection<D> {
+pub fn solve<const D: usize>(
+    inp: &BandInput<'_, D>,
+    rows: impl Fn(usize) -> NominalRow<D> + Sync,
+) -> BandCorrection<D> {
     let Some(at) = inp.by_id else { return solve_in_order(inp, rows) };
     // Every sum of the solve follows particle order: solve with particles
     // renamed by their rank in id order, entries in rank order, and name
@@ -260,7 +263,10 @@ pub fn solve<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> Nom
 }
 
 /// [`solve`] for particles stored in id order.
-fn solve_in_order<const D: usize>(inp: &BandInput<'_, D>, rows: impl Fn(usize) -> NominalRow<D>) -> BandCorrection<D> {
+fn solve_in_order<const D: usize>(
+    inp: &BandInput<'_, D>,
+    rows: impl Fn(usize) -> NominalRow<D> + Sync,
+) -> BandCorrection<D> {
     let n = inp.x.len();
     let all = vec![true; n];
     let mut nl = NeighborList::default();

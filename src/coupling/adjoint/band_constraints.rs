@@ -18,15 +18,26 @@ pub(super) struct Nominal<const D: usize> {
     moment: Vec<Matrix<D>>,
 }
 
+/// Nominal rows formed at once (their entries are held until summed).
+const ROWS_AT_ONCE: usize = 512;
+
 impl<const D: usize> Nominal<D> {
-    pub(super) fn of(inp: &BandInput<'_, D>, band: &[bool], rows: impl Fn(usize) -> NominalRow<D>) -> Self {
+    pub(super) fn of(inp: &BandInput<'_, D>, band: &[bool], rows: impl Fn(usize) -> NominalRow<D> + Sync) -> Self {
         let (n, h) = (inp.x.len(), inp.reach);
         let mut entries: BTreeMap<(u32, u32), Vector<D>> = BTreeMap::new();
         let mut col_sum = vec![Vector::<D>::zeros(); n];
         let mut trans = vec![Vector::<D>::zeros(); n];
         let mut moment = vec![Matrix::<D>::zeros(); n];
+        // Rows are formed in parallel a chunk at a time and summed in row
+        // order, so the sums keep their bits on any number of threads.
+        let mut formed: Vec<NominalRow<D>> = Vec::new();
         for p in 0..n {
-            let row = rows(p);
+            if p % ROWS_AT_ONCE == 0 {
+                let chunk = p..(p + ROWS_AT_ONCE).min(n);
+                formed = chunk.into_par_iter().map(&rows).collect();
+                formed.reverse();
+            }
+            let row = formed.pop().expect("a chunk holds every row of its range");
             trans[p] += row.prescribed.0;
             moment[p] += row.prescribed.1;
             for (q, g) in row.entries {
@@ -410,18 +421,12 @@ fn cgls<const D: usize>(
             break;
         }
         let alpha = gamma / qq;
-        for e in 0..n {
-            u[e] += pdir[e] * alpha;
-        }
-        for i in 0..m {
-            r[i] -= alpha * q[i];
-        }
+        u.par_iter_mut().zip(&pdir).with_min_len(4096).for_each(|(u, p)| *u += p * alpha);
+        r.par_iter_mut().zip(&q).with_min_len(4096).for_each(|(r, q)| *r -= alpha * q);
         apply_t(&r, &mut sdir);
         let gamma_new = norm2(&sdir);
         let beta = gamma_new / gamma;
-        for e in 0..n {
-            pdir[e] = sdir[e] + pdir[e] * beta;
-        }
+        pdir.par_iter_mut().zip(&sdir).with_min_len(4096).for_each(|(p, s)| *p = s + *p * beta);
         gamma = gamma_new;
         iterations = it + 1;
     }

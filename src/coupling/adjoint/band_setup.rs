@@ -126,49 +126,42 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
     // W v = F v + c gives W′ v = (2F − F²) v + c − F c, each point's row
     // twice less the rows of the particles it reads, by their weights.
     let sharpened = form.grid_kinematics && form.sharpened_kinematics && cx.transfer == VelocityTransfer::Flip;
-    let ids = cx.particles.ids();
-    let sharpen_row = |q: usize| -> Option<Kinematics<D>> {
-        let once = kin_row(q);
-        if once.free.iter().all(|&(r, _)| r as usize == q) {
-            return None;
-        }
-        // In id order, so that the sums do not depend on storage order.
-        let mut outer = once.free.clone();
-        outer.sort_unstable_by_key(|&(r, _)| ids[r as usize]);
-        let mut k: BTreeMap<u32, f64> = BTreeMap::new();
-        let mut prescribed = once.prescribed;
-        for &(r, w) in &outer {
-            *k.entry(r).or_insert(0.0) += 2.0 * w;
-            let inner = kin_row(r as usize);
-            for (r2, w2) in inner.free {
-                *k.entry(r2).or_insert(0.0) -= w * w2;
-            }
-            prescribed.0 -= w * inner.prescribed.0;
-            prescribed.1 -= inner.prescribed.1 * w;
-        }
-        Some(Kinematics { free: k.into_iter().collect(), prescribed })
-    };
-    // Formed once for every particle an SPH row reads.
-    let mut read = vec![false; if sharpened { n } else { 0 }];
+    // F's rows, formed once for every particle an SPH row reads and, when
+    // sharpened, for every particle those read.
+    let mut read = vec![false; if form.grid_kinematics { n } else { 0 }];
     for p in (0..read.len()).filter(|&p| sh.row[p] > 0.0) {
         read[p] = true;
         for &b in ws.neighbors.of(p) {
             read[b as usize] = true;
         }
     }
-    let sharp: Vec<Option<Kinematics<D>>> =
-        read.par_iter().enumerate().map(|(q, &r)| if r { sharpen_row(q) } else { None }).collect();
+    let mut once: Vec<Option<Kinematics<D>>> =
+        read.par_iter().enumerate().map(|(q, &r)| r.then(|| kin_row(q))).collect();
+    if sharpened {
+        let mut inner = vec![false; n];
+        for k in once.iter().flatten() {
+            k.free.iter().for_each(|&(r, _)| inner[r as usize] = true);
+        }
+        let more: Vec<Option<Kinematics<D>>> = inner
+            .par_iter()
+            .zip(&once)
+            .enumerate()
+            .map(|(q, (&i, o))| (i && o.is_none()).then(|| kin_row(q)))
+            .collect();
+        once.iter_mut().zip(more).filter(|(_, m)| m.is_some()).for_each(|(o, m)| *o = m);
+    }
+    let sharp = if sharpened { sharpened_rows(&once, &read, cx.particles.ids()) } else { Vec::new() };
     let rows = |p: usize| -> NominalRow<D> {
         let mut row: BTreeMap<u32, Vector<D>> = BTreeMap::new();
         let (mut trans, mut moment) = (Vector::<D>::zeros(), Matrix::<D>::zeros());
         let a = sh.row[p];
         let mut seen = |q: usize, g: Vector<D>, row: &mut BTreeMap<u32, Vector<D>>| {
-            let once;
-            let k = match sharp.get(q) {
-                Some(Some(k)) => k,
+            let formed;
+            let k = match (sharp.get(q), once.get(q)) {
+                (Some(Some(k)), _) | (_, Some(Some(k))) => k,
                 _ => {
-                    once = kin_row(q);
-                    &once
+                    formed = kin_row(q);
+                    &formed
                 }
             };
             for &(r, w) in &k.free {
@@ -214,6 +207,58 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
         kinematics: if form.grid_kinematics { Some(&kin_row) } else { None },
     };
     Ok(band::solve(&inp, rows))
+}
+
+/// The sharpened rows 2F − F² of the particles `read` marks, from F's rows
+/// (`once`, formed for them and every particle they read): None where F
+/// reads a particle at its own velocity only. Each row's outer sum runs in
+/// id order, so its bits do not depend on storage order; the accumulator is
+/// dense, one per task, and every entry adds its terms in that order.
+fn sharpened_rows<const D: usize>(
+    once: &[Option<Kinematics<D>>],
+    read: &[bool],
+    ids: &[u64],
+) -> Vec<Option<Kinematics<D>>> {
+    let n = once.len();
+    read.par_iter()
+        .enumerate()
+        .map_init(
+            || (vec![0.0f64; n], vec![false; n], Vec::<u32>::new()),
+            |(acc, seen, touched), (q, &r)| {
+                let first = once[q].as_ref().filter(|_| r)?;
+                if first.free.iter().all(|&(r, _)| r as usize == q) {
+                    return None;
+                }
+                let mut add = |r: u32, w: f64| {
+                    if !std::mem::replace(&mut seen[r as usize], true) {
+                        touched.push(r);
+                    }
+                    acc[r as usize] += w;
+                };
+                let mut outer = first.free.clone();
+                outer.sort_unstable_by_key(|&(r, _)| ids[r as usize]);
+                let mut prescribed = first.prescribed;
+                for &(r, w) in &outer {
+                    add(r, 2.0 * w);
+                    let inner = once[r as usize].as_ref().expect("formed for every particle a read row reads");
+                    for &(r2, w2) in &inner.free {
+                        add(r2, -(w * w2));
+                    }
+                    prescribed.0 -= w * inner.prescribed.0;
+                    prescribed.1 -= inner.prescribed.1 * w;
+                }
+                touched.sort_unstable();
+                let free = touched
+                    .drain(..)
+                    .map(|r| {
+                        seen[r as usize] = false;
+                        (r, std::mem::take(&mut acc[r as usize]))
+                    })
+                    .collect();
+                Some(Kinematics { free, prescribed })
+            },
+        )
+        .collect()
 }
 
 /// Node → (particle, weight) lists of the scattering particles, compressed:
