@@ -150,15 +150,20 @@ pub(super) fn solve<const D: usize, K: Kernel<D>, S: ShapeFn<D>>(
             .collect();
         once.iter_mut().zip(more).filter(|(_, m)| m.is_some()).for_each(|(o, m)| *o = m);
     }
-    let sharp = if sharpened { sharpened_rows(&once, &read, cx.particles.ids()) } else { Vec::new() };
+    // Each read particle is seen at its sharpened row where it has one.
+    if sharpened {
+        let sharp = sharpened_rows(&once, &read, cx.particles.ids());
+        once.iter_mut().zip(sharp).filter(|(_, s)| s.is_some()).for_each(|(o, s)| *o = s);
+    }
+    let kin = once;
     let rows = |p: usize| -> NominalRow<D> {
         let mut row: BTreeMap<u32, Vector<D>> = BTreeMap::new();
         let (mut trans, mut moment) = (Vector::<D>::zeros(), Matrix::<D>::zeros());
         let a = sh.row[p];
         let mut seen = |q: usize, g: Vector<D>, row: &mut BTreeMap<u32, Vector<D>>| {
             let formed;
-            let k = match (sharp.get(q), once.get(q)) {
-                (Some(Some(k)), _) | (_, Some(Some(k))) => k,
+            let k = match kin.get(q) {
+                Some(Some(k)) => k,
                 _ => {
                     formed = kin_row(q);
                     &formed
